@@ -1,0 +1,606 @@
+"""Aerodynamic tables of the span-morphing vehicle: Navion data at xi = 0, span rules for xi > 0.
+
+The paper's coefficients C_L(xi), C_D(xi), C_m(xi) come from an unpublished thesis. Its mass and
+geometry are the Ryan Navion's, so this module rebuilds the tables from the Navion's published
+derivatives (Nelson, *Flight Stability and Automatic Control*, App. B) and classical span-scaling
+methods (Helmbold/DATCOM lift slope, lifting-line downwash, Raymer's Oswald trend). Every input
+is a field of :class:`AeroInputs` with its source or the word "assumption"; the same provenance
+goes into the generated data sheet ``docs/aero-data.md`` and the aircraft XML's comments.
+
+Run ``python -m mfv_jsb.aerogen`` to regenerate ``aircraft/mfv/mfv.xml`` and the data sheet; a
+test fails when the committed files drift from what this module writes.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+import numpy as np
+
+from mfv_jsb import units
+
+# Provenance labels used in the data sheet.
+NELSON = "Nelson, Flight Stability and Automatic Control, 2nd ed., App. B (Navion)"
+TEPER = "Teper 1969 (Navion data, via Nelson)"
+PAPER = "paper, Table 3"
+ASSUMPTION = "assumption"
+
+
+@dataclass(frozen=True, slots=True)
+class Sourced:
+    """A number and where it comes from."""
+
+    value: float
+    unit: str
+    source: str
+    note: str = ""
+
+
+@dataclass(frozen=True, slots=True)
+class AeroInputs:
+    """Every input of the table generator, with its source (aero-data.md of the brief)."""
+
+    # Mass and geometry (paper Table 3 = Navion).
+    mass: Sourced = Sourced(1247.0, "kg", PAPER)
+    S_w: Sourced = Sourced(17.09, "m^2", PAPER, "fixed reference area of every coefficient")
+    c_A: Sourced = Sourced(1.74, "m", PAPER, "mean aerodynamic chord, fixed reference")
+    b0: Sourced = Sourced(10.18, "m", NELSON, "span at xi = 0")
+    Ixx: Sourced = Sourced(1420.9, "kg m^2", NELSON)
+    Iyy: Sourced = Sourced(4067.5, "kg m^2", PAPER, "kept constant over xi, as in the paper")
+    Izz: Sourced = Sourced(4786.0, "kg m^2", NELSON)
+    thrust_max: Sourced = Sourced(2130.0, "N", PAPER, "T = T_dt * throttle, throttle in [0, 1]")
+    # Navion longitudinal derivatives at xi = 0 (per rad).
+    CL_ref: Sourced = Sourced(0.41, "-", NELSON, "taken as C_L at alpha = 0, de = 0 (assumption)")
+    CD_ref: Sourced = Sourced(0.05, "-", NELSON, "drag at C_L_ref fixes C_Dp")
+    CL_alpha: Sourced = Sourced(4.44, "1/rad", NELSON)
+    CD_alpha: Sourced = Sourced(0.33, "1/rad", NELSON, "not used: see oswald_e0")
+    Cm_alpha: Sourced = Sourced(-0.683, "1/rad", NELSON)
+    CL_alphadot: Sourced = Sourced(0.0, "1/rad", NELSON)
+    Cm_alphadot: Sourced = Sourced(-4.36, "1/rad", NELSON)
+    CL_q: Sourced = Sourced(3.8, "1/rad", NELSON)
+    Cm_q: Sourced = Sourced(-9.96, "1/rad", NELSON)
+    CL_de: Sourced = Sourced(0.355, "1/rad", NELSON)
+    Cm_de: Sourced = Sourced(-0.923, "1/rad", NELSON)
+    CD_de: Sourced = Sourced(0.0, "1/rad", ASSUMPTION, "no documented estimate")
+    Cm0: Sourced = Sourced(0.0, "-", ASSUMPTION, "gives a trim elevator of about -2 deg")
+    # Navion lateral-directional derivatives (per rad), kept over xi.
+    CY_beta: Sourced = Sourced(-0.564, "1/rad", NELSON)
+    Cl_beta: Sourced = Sourced(-0.074, "1/rad", NELSON)
+    Cn_beta: Sourced = Sourced(0.071, "1/rad", NELSON)
+    Cl_p: Sourced = Sourced(-0.410, "1/rad", NELSON)
+    Cn_p: Sourced = Sourced(-0.0575, "1/rad", NELSON)
+    Cl_r: Sourced = Sourced(0.107, "1/rad", NELSON)
+    Cn_r: Sourced = Sourced(-0.125, "1/rad", NELSON)
+    Cl_da: Sourced = Sourced(-0.134, "1/rad", NELSON)
+    Cn_da: Sourced = Sourced(-0.0035, "1/rad", NELSON)
+    CY_dr: Sourced = Sourced(0.157, "1/rad", NELSON)
+    Cl_dr: Sourced = Sourced(0.107, "1/rad", NELSON)
+    Cn_dr: Sourced = Sourced(-0.072, "1/rad", NELSON)
+    # Tail and wing section.
+    S_t: Sourced = Sourced(3.99, "m^2", NELSON, "horizontal tail area")
+    AR_t: Sourced = Sourced(4.0, "-", NELSON, "horizontal tail aspect ratio")
+    V_H: Sourced = Sourced(0.66, "-", NELSON, "tail volume ratio")
+    a0_section: Sourced = Sourced(0.097 * 180.0 / math.pi, "1/rad", NELSON, "0.097 per deg")
+    # Assumptions of the xi = 0 build.
+    oswald_e0: Sourced = Sourced(0.75, "-", ASSUMPTION,
+                                 "Nelson's C_D_alpha = 0.33 implies e = 0.58 and no climb margin")
+    # Span morphing (telescoping outer panels).
+    span_gain: Sourced = Sourced(0.4, "-", ASSUMPTION, "b(xi) = b0 (1 + 0.4 xi): +40 % span at xi = 1")
+    c_tip: Sourced = Sourced(1.185, "m", ASSUMPTION, "chord of the telescoping panels")
+    cf_skin: Sourced = Sourced(0.0055, "-", ASSUMPTION, "skin friction of the added wetted area")
+    cg_aft_of_ac: Sourced = Sourced(0.045, "-", ASSUMPTION, "h_cg - h_ac of the wing-body, in chords")
+    # Beyond the linear range.
+    CL_knee: Sourced = Sourced(1.3, "-", ASSUMPTION, "end of the linear lift range")
+    CL_max: Sourced = Sourced(1.5, "-", ASSUMPTION, "maximum lift, reached with zero slope")
+    CL_floor: Sourced = Sourced(0.9, "-", ASSUMPTION, "post-stall lift plateau")
+    CD_separation: Sourced = Sourced(1.0, "1/rad^2", ASSUMPTION,
+                                     "extra drag k (alpha - alpha_knee)^2 past the knee")
+
+
+INPUTS = AeroInputs()
+
+#: Table grid: alpha rows (deg) and xi columns. Linear interpolation (JSBSim's rule) is exact in
+#: the linear lift range; 0.5 deg keeps the quadratic drag polar within 2e-5 of the formula.
+ALPHA_GRID_DEG = tuple(-10.0 + 0.5 * i for i in range(61))
+XI_GRID = tuple(round(0.1 * i, 1) for i in range(11))
+
+
+@dataclass(frozen=True, slots=True)
+class SpanGeometry:
+    """Wing geometry at one deformation xi."""
+
+    xi: float
+    span_m: float
+    area_m2: float
+    aspect_ratio: float
+
+
+@dataclass(frozen=True, slots=True)
+class Derivatives:
+    """Longitudinal coefficients at one xi (per rad, referenced to S_w and c_A)."""
+
+    xi: float
+    CL0: float
+    CL_alpha: float
+    CDp: float
+    K: float
+    Cm0: float
+    Cm_alpha: float
+    Cm_alphadot: float
+    CL_alphadot: float
+    CL_q: float
+    Cm_q: float
+    CL_de: float
+    Cm_de: float
+    CD_de: float
+    downwash_gradient: float
+    oswald_e: float
+
+
+def geometry(xi: float, inp: AeroInputs = INPUTS) -> SpanGeometry:
+    """Span, planform area and aspect ratio of the telescoping wing (assumed geometry).
+
+    b(xi) = b0 (1 + span_gain xi), S(xi) = S0 + c_tip (b(xi) - b0), AR = b^2 / S.
+    """
+    b = inp.b0.value * (1.0 + inp.span_gain.value * xi)
+    S = inp.S_w.value + inp.c_tip.value * (b - inp.b0.value)
+    return SpanGeometry(xi, b, S, b * b / S)
+
+
+def lift_slope(aspect_ratio: float, inp: AeroInputs = INPUTS) -> float:
+    """Helmbold / DATCOM lift slope of a straight wing per its own area, 1/rad."""
+    kappa = inp.a0_section.value / (2.0 * math.pi)
+    return 2.0 * math.pi * aspect_ratio / (2.0 + math.sqrt(4.0 + (aspect_ratio / kappa) ** 2))
+
+
+def raymer_oswald(aspect_ratio: float) -> float:
+    """Raymer's straight-wing Oswald factor trend e = 1.78 (1 - 0.045 AR^0.68) - 0.64."""
+    return 1.78 * (1.0 - 0.045 * aspect_ratio**0.68) - 0.64
+
+
+def derivatives(xi: float, inp: AeroInputs = INPUTS) -> Derivatives:
+    """Longitudinal derivatives at deformation xi by the span-scaling rules of aero-data.md."""
+    g0, g = geometry(0.0, inp), geometry(xi, inp)
+    a_w0, a_w = lift_slope(g0.aspect_ratio, inp), lift_slope(g.aspect_ratio, inp)
+    a_t = lift_slope(inp.AR_t.value, inp)
+    deda0 = 2.0 * a_w0 / (math.pi * g0.aspect_ratio)
+    deda = 2.0 * a_w / (math.pi * g.aspect_ratio)
+    tail_share = a_t * inp.S_t.value / inp.S_w.value
+    wing_body0 = inp.CL_alpha.value - tail_share * (1.0 - deda0)
+    lift_ratio = a_w * g.area_m2 / (a_w0 * g0.area_m2)  # wing-body lift scales with a_w S
+    wing_body = wing_body0 * lift_ratio
+    CL_alpha = wing_body + tail_share * (1.0 - deda)
+    CL0 = inp.CL_ref.value * lift_ratio
+    arm = inp.cg_aft_of_ac.value
+    Cm_alpha = (inp.Cm_alpha.value + (wing_body - wing_body0) * arm
+                - a_t * inp.V_H.value * ((1.0 - deda) - (1.0 - deda0)))
+    Cm0 = inp.Cm0.value + (CL0 - inp.CL_ref.value) * arm
+    # Oswald factor: Raymer's trend rescaled to e0 at xi = 0.
+    e = raymer_oswald(g.aspect_ratio) * inp.oswald_e0.value / raymer_oswald(g0.aspect_ratio)
+    # [choice] induced drag referenced to the fixed S_w: D_i / (Q S_w) = C_L^2 S_w / (pi e b^2),
+    # i.e. K = 1 / (pi e AR) * S_w / S(xi); equal to 1 / (pi e AR) at xi = 0.
+    K = inp.S_w.value / (math.pi * e * g.span_m**2)
+    K0 = 1.0 / (math.pi * inp.oswald_e0.value * g0.aspect_ratio)
+    CDp0 = inp.CD_ref.value - K0 * inp.CL_ref.value**2
+    CDp = CDp0 + inp.cf_skin.value * 2.0 * (g.area_m2 - g0.area_m2) / inp.S_w.value
+    return Derivatives(
+        xi=xi, CL0=CL0, CL_alpha=CL_alpha, CDp=CDp, K=K, Cm0=Cm0, Cm_alpha=Cm_alpha,
+        Cm_alphadot=inp.Cm_alphadot.value * deda / deda0, CL_alphadot=inp.CL_alphadot.value,
+        CL_q=inp.CL_q.value, Cm_q=inp.Cm_q.value, CL_de=inp.CL_de.value, Cm_de=inp.Cm_de.value,
+        CD_de=inp.CD_de.value, downwash_gradient=deda, oswald_e=e,
+    )
+
+
+def alpha_knee(d: Derivatives, inp: AeroInputs = INPUTS) -> float:
+    """Angle of attack (rad) where the linear lift range ends (C_L = CL_knee)."""
+    return (inp.CL_knee.value - d.CL0) / d.CL_alpha
+
+
+def lift_coefficient(alpha: float, d: Derivatives, inp: AeroInputs = INPUTS) -> float:
+    """Basic C_L (de = 0, q = 0): linear, then a quadratic cap to C_L_max and a post-stall plateau."""
+    a1 = alpha_knee(d, inp)
+    width = 2.0 * (inp.CL_max.value - inp.CL_knee.value) / d.CL_alpha  # zero slope at a1 + width
+    if alpha <= a1:
+        return d.CL0 + d.CL_alpha * alpha
+    x = alpha - a1
+    if x <= width:
+        return inp.CL_knee.value + d.CL_alpha * x - 0.5 * d.CL_alpha * x * x / width
+    past = x - width
+    return max(inp.CL_floor.value, inp.CL_max.value - 0.5 * d.CL_alpha * past * past / width)
+
+
+def drag_coefficient(alpha: float, d: Derivatives, inp: AeroInputs = INPUTS) -> float:
+    """Basic C_D: parabolic polar on the basic C_L plus separation drag past the knee."""
+    CL = lift_coefficient(alpha, d, inp)
+    sep = max(0.0, alpha - alpha_knee(d, inp))
+    return d.CDp + d.K * CL * CL + inp.CD_separation.value * sep * sep
+
+
+def moment_coefficient(alpha: float, d: Derivatives) -> float:
+    """Basic C_m (de = 0, q = 0): linear in alpha over the whole table (assumption)."""
+    return d.Cm0 + d.Cm_alpha * alpha
+
+
+@dataclass(frozen=True)
+class TableSet:
+    """The generated tables: alpha (rad) x xi grids and the xi-scheduled linear terms."""
+
+    alpha_rad: np.ndarray
+    xi: np.ndarray
+    CL: np.ndarray
+    CD: np.ndarray
+    Cm: np.ndarray
+    per_xi: dict[str, np.ndarray]
+
+
+#: xi-scheduled linear terms, written as 1-D tables over xi: name in XML -> Derivatives field.
+LINEAR_TERMS = {
+    "CL_de": "CL_de", "CL_q": "CL_q", "CL_alphadot": "CL_alphadot", "CD_de": "CD_de",
+    "Cm_de": "Cm_de", "Cm_q": "Cm_q", "Cm_alphadot": "Cm_alphadot",
+}
+
+
+def build_tables(inp: AeroInputs = INPUTS) -> TableSet:
+    """Evaluate the coefficient model on the table grid."""
+    alpha = np.radians(np.array(ALPHA_GRID_DEG))
+    xis = np.array(XI_GRID)
+    ders = [derivatives(float(x), inp) for x in xis]
+    CL = np.array([[lift_coefficient(a, d, inp) for d in ders] for a in alpha])
+    CD = np.array([[drag_coefficient(a, d, inp) for d in ders] for a in alpha])
+    Cm = np.array([[moment_coefficient(a, d) for d in ders] for a in alpha])
+    per_xi = {name: np.array([getattr(d, f) for d in ders]) for name, f in LINEAR_TERMS.items()}
+    per_xi["alpha_knee"] = np.array([alpha_knee(d, inp) for d in ders])
+    return TableSet(alpha, xis, CL, CD, Cm, per_xi)
+
+
+# ----------------------------------------------------------------------------- XML rendering
+
+def _fmt(x: float) -> str:
+    return f"{x:.7f}"
+
+
+def _table_2d(name: str, data: np.ndarray, alpha: np.ndarray, xi: np.ndarray, pad: str) -> str:
+    head = pad + "    " + " " * 11 + " ".join(f"{x:>11.2f}" for x in xi)
+    rows = [pad + "    " + f"{a:>11.7f}" + " ".join(f"{v:>11.7f}" for v in row)
+            for a, row in zip(alpha, data)]
+    return "\n".join([
+        f'{pad}<table name="{name}">',
+        f'{pad}  <independentVar lookup="row">aero/alpha-rad</independentVar>',
+        f'{pad}  <independentVar lookup="column">morph/xi</independentVar>',
+        f"{pad}  <tableData>",
+        head, *rows,
+        f"{pad}  </tableData>",
+        f"{pad}</table>",
+    ])
+
+
+def _table_1d(name: str, data: np.ndarray, xi: np.ndarray, pad: str) -> str:
+    rows = [f"{pad}    {x:>5.2f} {_fmt(v):>12}" for x, v in zip(xi, data)]
+    return "\n".join([
+        f'{pad}<table name="{name}">',
+        f'{pad}  <independentVar lookup="row">morph/xi</independentVar>',
+        f"{pad}  <tableData>", *rows, f"{pad}  </tableData>",
+        f"{pad}</table>",
+    ])
+
+
+def _term(name: str, desc: str, factors: list[str], coeff: str) -> str:
+    """One aerodynamic term: product of properties and one coefficient (a table or a value)."""
+    pad = "      "
+    props = "\n".join(f"{pad}    <property>{p}</property>" for p in factors)
+    return (f'{pad}<function name="{name}">\n{pad}  <description>{desc}</description>\n'
+            f"{pad}  <product>\n{props}\n{coeff}\n{pad}  </product>\n{pad}</function>")
+
+
+def _value(v: float) -> str:
+    return f"          <value>{_fmt(v)}</value>"
+
+
+QS = ["aero/qbar-psf", "metrics/Sw-sqft"]
+QSC = QS + ["metrics/cbarw-ft"]
+QSB = QS + ["metrics/bw-ft"]
+#: Properties the generated XML declares as inputs (the plant writes them).
+ELEVATOR = "fcs/mfv/elevator-rad"
+AILERON = "fcs/mfv/aileron-rad"
+RUDDER = "fcs/mfv/rudder-rad"
+THROTTLE = "fcs/mfv/throttle"
+XI = "morph/xi"
+D1 = "disturbance/d1-rad_sec2"
+D2 = "disturbance/d2-mps2"
+
+
+def render_xml(t: TableSet, inp: AeroInputs = INPUTS) -> str:
+    """The complete aircraft file ``aircraft/mfv/mfv.xml``."""
+    p6 = "          "
+    pd = t.per_xi
+
+    def xi_tab(name: str) -> str:
+        return _table_1d(f"aero/coefficient/{name}", pd[name], t.xi, p6)
+
+    def grid(name: str, data: np.ndarray) -> str:
+        return _table_2d(f"aero/coefficient/{name}", data, t.alpha_rad, t.xi, p6)
+
+    lbf_per_N = units.LBF_PER_N
+    lift = [
+        _term("aero/force/L_basic", "Lift, C_L(alpha, xi)", QS, grid("CL_basic", t.CL)),
+        _term("aero/force/L_de", "Lift due to elevator, C_L_de(xi)", QS + [ELEVATOR], xi_tab("CL_de")),
+        _term("aero/force/L_q", "Lift due to pitch rate, C_L_q(xi)",
+              QS + ["aero/ci2vel", "velocities/q-aero-rad_sec"], xi_tab("CL_q")),
+        _term("aero/force/L_alphadot", "Lift due to alpha rate, C_L_alphadot(xi)",
+              QS + ["aero/ci2vel", "aero/alphadot-rad_sec"], xi_tab("CL_alphadot")),
+    ]
+    drag = [
+        _term("aero/force/D_basic", "Drag, C_D(alpha, xi)", QS, grid("CD_basic", t.CD)),
+        _term("aero/force/D_de", "Drag due to elevator, C_D_de(xi)", QS + [ELEVATOR], xi_tab("CD_de")),
+    ]
+    side = [
+        _term("aero/force/Y_beta", "Side force due to sideslip", QS + ["aero/beta-rad"],
+              _value(inp.CY_beta.value)),
+        _term("aero/force/Y_dr", "Side force due to rudder", QS + [RUDDER], _value(inp.CY_dr.value)),
+    ]
+    roll = [
+        _term("aero/moment/l_beta", "Roll due to sideslip", QSB + ["aero/beta-rad"],
+              _value(inp.Cl_beta.value)),
+        _term("aero/moment/l_p", "Roll damping", QSB + ["aero/bi2vel", "velocities/p-aero-rad_sec"],
+              _value(inp.Cl_p.value)),
+        _term("aero/moment/l_r", "Roll due to yaw rate", QSB + ["aero/bi2vel", "velocities/r-aero-rad_sec"],
+              _value(inp.Cl_r.value)),
+        _term("aero/moment/l_da", "Roll due to aileron", QSB + [AILERON], _value(inp.Cl_da.value)),
+        _term("aero/moment/l_dr", "Roll due to rudder", QSB + [RUDDER], _value(inp.Cl_dr.value)),
+    ]
+    pitch = [
+        _term("aero/moment/m_basic", "Pitch, C_m(alpha, xi)", QSC, grid("Cm_basic", t.Cm)),
+        _term("aero/moment/m_de", "Pitch due to elevator, C_m_de(xi)", QSC + [ELEVATOR], xi_tab("Cm_de")),
+        _term("aero/moment/m_q", "Pitch damping, C_m_q(xi)",
+              QSC + ["aero/ci2vel", "velocities/q-aero-rad_sec"], xi_tab("Cm_q")),
+        _term("aero/moment/m_alphadot", "Pitch due to alpha rate, C_m_alphadot(xi)",
+              QSC + ["aero/ci2vel", "aero/alphadot-rad_sec"], xi_tab("Cm_alphadot")),
+    ]
+    yaw = [
+        _term("aero/moment/n_beta", "Yaw due to sideslip", QSB + ["aero/beta-rad"],
+              _value(inp.Cn_beta.value)),
+        _term("aero/moment/n_p", "Yaw due to roll rate", QSB + ["aero/bi2vel", "velocities/p-aero-rad_sec"],
+              _value(inp.Cn_p.value)),
+        _term("aero/moment/n_r", "Yaw damping", QSB + ["aero/bi2vel", "velocities/r-aero-rad_sec"],
+              _value(inp.Cn_r.value)),
+        _term("aero/moment/n_da", "Yaw due to aileron", QSB + [AILERON], _value(inp.Cn_da.value)),
+        _term("aero/moment/n_dr", "Yaw due to rudder", QSB + [RUDDER], _value(inp.Cn_dr.value)),
+    ]
+
+    def axis(name: str, terms: list[str]) -> str:
+        return f'    <axis name="{name}">\n' + "\n".join(terms) + "\n    </axis>"
+
+    # Mass properties in JSBSim's own units, converted with JSBSim's constants, so that the
+    # reduced model (which converts back the same way) and JSBSim hold identical numbers.
+    w_lbs = inp.mass.value * units.KG_TO_SLUG * units.SLUG_TO_LB
+    inertia = {k: getattr(inp, k).value * units.KGM2_TO_SLUGFT2 for k in ("Ixx", "Iyy", "Izz")}
+    thrust_lbf = inp.thrust_max.value * lbf_per_N
+    knee = _table_1d("aero/alpha-knee-rad", pd["alpha_knee"], t.xi, "        ")
+    return f"""<?xml version="1.0"?>
+<!-- Generated by mfv_jsb.aerogen from the data sheet docs/aero-data.md. Do not edit by hand:
+     change mfv_jsb/aerogen.py and run `python -m mfv_jsb.aerogen`. -->
+<fdm_config name="mfv" version="2.0" release="BETA">
+  <fileheader>
+    <author>mfv-jsb</author>
+    <description>Span-morphing UAV of Ye et al., Drones 2025, 9(4), 292 (Navion mass and geometry);
+      C_L, C_D, C_m tabulated over alpha and the span deformation xi (property morph/xi).</description>
+    <reference refID="Nelson" author="R. C. Nelson" title="Flight Stability and Automatic Control" date="1998"/>
+    <reference refID="Ye2025" author="Ye, Cai, Xu, Shang, Hu" title="Prescribed Performance Sliding Mode Fault-Tolerant Tracking Control for Unmanned Morphing Flight Vehicles with Actuator Faults" date="2025"/>
+  </fileheader>
+
+  <metrics>
+    <wingarea unit="FT2"> {inp.S_w.value * units.M2_TO_FT2:.9f} </wingarea>
+    <wingspan unit="FT"> {inp.b0.value / units.FT_TO_M:.9f} </wingspan>
+    <chord unit="FT"> {inp.c_A.value / units.FT_TO_M:.9f} </chord>
+    <htailarea unit="FT2"> {inp.S_t.value * units.M2_TO_FT2:.9f} </htailarea>
+    <location name="AERORP" unit="M"> <x>0.0</x> <y>0.0</y> <z>0.0</z> </location>
+    <location name="EYEPOINT" unit="M"> <x>0.0</x> <y>0.0</y> <z>0.0</z> </location>
+    <location name="VRP" unit="M"> <x>0.0</x> <y>0.0</y> <z>0.0</z> </location>
+  </metrics>
+
+  <mass_balance>
+    <ixx unit="SLUG*FT2"> {inertia["Ixx"]:.9f} </ixx>
+    <iyy unit="SLUG*FT2"> {inertia["Iyy"]:.9f} </iyy>
+    <izz unit="SLUG*FT2"> {inertia["Izz"]:.9f} </izz>
+    <ixz unit="SLUG*FT2"> 0.0 </ixz>
+    <emptywt unit="LBS"> {w_lbs:.9f} </emptywt>
+    <location name="CG" unit="M"> <x>0.0</x> <y>0.0</y> <z>0.0</z> </location>
+  </mass_balance>
+
+  <!-- No ground reactions: the simulation watches position/h-agl-ft itself. -->
+  <ground_reactions/>
+
+  <system name="mfv-inputs">
+    <!-- Inputs written by the co-simulation each step. -->
+    <property value="0.0">{XI}</property>
+    <property value="0.0">{ELEVATOR}</property>
+    <property value="0.0">{AILERON}</property>
+    <property value="0.0">{RUDDER}</property>
+    <property value="0.0">{THROTTLE}</property>
+    <property value="0.0">{D1}</property>
+    <property value="0.0">{D2}</property>
+    <channel name="morphing">
+      <fcs_function name="morph/wingspan-m">
+        <description>b(xi) = b0 (1 + {inp.span_gain.value} xi) (assumed telescoping panels)</description>
+        <function>
+          <product>
+            <value>{inp.b0.value}</value>
+            <sum>
+              <value>1.0</value>
+              <product><value>{inp.span_gain.value}</value><property>{XI}</property></product>
+            </sum>
+          </product>
+        </function>
+      </fcs_function>
+      <fcs_function name="aero/alpha-linear-max-rad">
+        <description>End of the linear lift range at the current xi</description>
+        <function>
+{knee}
+        </function>
+      </fcs_function>
+    </channel>
+  </system>
+
+  <external_reactions>
+    <!-- Thrust T = T_dt throttle along the body x axis through the CG ({inp.thrust_max.value} N). -->
+    <force name="thrust" frame="BODY">
+      <function>
+        <product><value>{thrust_lbf:.9f}</value><property>{THROTTLE}</property></product>
+      </function>
+      <location unit="M"> <x>0.0</x> <y>0.0</y> <z>0.0</z> </location>
+      <direction> <x>1.0</x> <y>0.0</y> <z>0.0</z> </direction>
+    </force>
+    <!-- Disturbance d2 [m/s^2 on V'] as a body-x force m d2 (lbf). -->
+    <force name="disturbance-d2" frame="BODY">
+      <function>
+        <product>
+          <property>inertia/mass-slugs</property>
+          <value>{1.0 / units.FT_TO_M:.9f}</value>
+          <property>{D2}</property>
+        </product>
+      </function>
+      <location unit="M"> <x>0.0</x> <y>0.0</y> <z>0.0</z> </location>
+      <direction> <x>1.0</x> <y>0.0</y> <z>0.0</z> </direction>
+    </force>
+    <!-- Disturbance d1 [rad/s^2 on theta''] as a pitching moment I_y d1 (lbf ft). -->
+    <moment name="disturbance-d1" frame="BODY">
+      <function>
+        <product>
+          <property>inertia/iyy-slugs_ft2</property>
+          <property>{D1}</property>
+        </product>
+      </function>
+      <direction> <x>0.0</x> <y>1.0</y> <z>0.0</z> </direction>
+    </moment>
+  </external_reactions>
+
+  <aerodynamics>
+{axis("DRAG", drag)}
+{axis("SIDE", side)}
+{axis("LIFT", lift)}
+{axis("ROLL", roll)}
+{axis("PITCH", pitch)}
+{axis("YAW", yaw)}
+  </aerodynamics>
+</fdm_config>
+"""
+
+
+def render_initfile(xml_text: str, V: float = 50.0, h: float = 3000.0) -> str:
+    """Initial-conditions file for the stock ``jsbsim`` command (level flight, xi = 0 trim)."""
+    from mfv_jsb.model import ReducedModel  # the trim comes from the reduced model
+
+    from mfv_jsb import aero
+
+    model = ReducedModel(aero.parse_aircraft(xml_text))
+    tr = model.trim(V=V, h=h, xi=0.0)
+    return f"""<?xml version="1.0"?>
+<!-- Generated by mfv_jsb.aerogen: level trim of the reduced model at xi = 0.
+     throttle {tr.throttle:.4f}, elevator {math.degrees(tr.delta_e):.4f} deg must be set as inputs. -->
+<initialize name="cruise3000">
+  <ubody unit="M/SEC"> {V * math.cos(tr.alpha):.6f} </ubody>
+  <wbody unit="M/SEC"> {V * math.sin(tr.alpha):.6f} </wbody>
+  <altitudeMSL unit="M"> {h} </altitudeMSL>
+  <latitude unit="DEG"> 0.0 </latitude>
+  <longitude unit="DEG"> 0.0 </longitude>
+  <psi unit="DEG"> 0.0 </psi>
+  <theta unit="DEG"> {math.degrees(tr.theta):.6f} </theta>
+</initialize>
+"""
+
+
+# ----------------------------------------------------------------------------- data sheet
+
+def render_datasheet(t: TableSet, inp: AeroInputs = INPUTS) -> str:
+    """The human-readable data sheet ``docs/aero-data.md``."""
+    lines = [
+        "# Aerodynamic data sheet (generated)",
+        "",
+        "Generated by `python -m mfv_jsb.aerogen`; do not edit by hand. The same numbers are in",
+        "`aircraft/mfv/mfv.xml`, which both plants read.",
+        "",
+        "## Inputs",
+        "",
+        "| input | value | unit | source | note |",
+        "|---|---|---|---|---|",
+    ]
+    for f in fields(inp):
+        s: Sourced = getattr(inp, f.name)
+        lines.append(f"| {f.name} | {s.value:.6g} | {s.unit} | {s.source} | {s.note} |")
+    lines += [
+        "",
+        "## Rules for xi in (0, 1]",
+        "",
+        "- Span b = b0 (1 + span_gain xi); area S = S_w + c_tip (b - b0); AR = b^2 / S (assumption).",
+        "- Wing lift slope per own area: a_w = 2 pi AR / (2 + sqrt(4 + (AR / kappa)^2)),",
+        "  kappa = a0 / (2 pi) (Helmbold / DATCOM straight wing). Tail a_t from the same formula at AR_t.",
+        "- Downwash gradient d eps / d alpha = 2 a_w / (pi AR) (lifting line).",
+        "- C_L_alpha = wing-body part scaled by a_w S / (a_w0 S0), plus the tail part",
+        "  a_t (S_t / S_w)(1 - d eps / d alpha) with the new downwash.",
+        "- C_L0 scales like the wing-body lift; C_m0 = C_m0(0) + (C_L0 - C_L0(0)) (h_cg - h_ac).",
+        "- C_m_alpha = C_m_alpha(0) + (change of wing-body lift slope) (h_cg - h_ac)",
+        "  - a_t V_H (change of 1 - d eps / d alpha).",
+        "- C_m_alphadot scales with d eps / d alpha; C_m_q, C_L_q, C_L_de, C_m_de (tail terms) stay constant.",
+        "- Drag: C_D = C_Dp + K C_L^2 (+ separation drag past the knee). Oswald e follows Raymer's",
+        "  straight-wing trend e = 1.78 (1 - 0.045 AR^0.68) - 0.64 rescaled to e0 at xi = 0.",
+        "  Choice: K is referenced to the fixed S_w, K = S_w / (pi e b^2) (= 1 / (pi e AR) at xi = 0).",
+        "  C_Dp(0) makes C_D = C_D_ref at C_L_ref; C_Dp grows by cf_skin x 2 (S - S0) / S_w.",
+        "- Beyond the knee (C_L = CL_knee) lift follows a quadratic cap reaching CL_max with zero slope,",
+        "  then falls to the plateau CL_floor; C_m stays linear in alpha (assumption).",
+        "- Lateral-directional derivatives: the Navion values at every xi, referenced to b0 and S_w",
+        "  (assumption; roll damping would grow with span, so keeping it is conservative).",
+        "",
+        "## Derivatives over xi (per rad)",
+        "",
+        "| xi | span m | area m^2 | AR | C_L0 | C_L_alpha | C_Dp | K | e | C_m0 | C_m_alpha | C_m_alphadot | d eps/d alpha | alpha_knee deg |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for x in t.xi:
+        g, d = geometry(float(x), inp), derivatives(float(x), inp)
+        lines.append(
+            f"| {x:.1f} | {g.span_m:.3f} | {g.area_m2:.3f} | {g.aspect_ratio:.3f} | {d.CL0:.4f} "
+            f"| {d.CL_alpha:.4f} | {d.CDp:.5f} | {d.K:.5f} | {d.oswald_e:.4f} | {d.Cm0:.5f} "
+            f"| {d.Cm_alpha:.4f} | {d.Cm_alphadot:.4f} | {d.downwash_gradient:.4f} "
+            f"| {math.degrees(alpha_knee(d, inp)):.2f} |")
+    lines += [
+        "",
+        f"Constant over xi: C_L_q = {inp.CL_q.value}, C_m_q = {inp.Cm_q.value}, "
+        f"C_L_de = {inp.CL_de.value}, C_m_de = {inp.Cm_de.value}, C_D_de = {inp.CD_de.value}, "
+        f"C_L_alphadot = {inp.CL_alphadot.value}.",
+        "",
+        f"Tables: alpha from {ALPHA_GRID_DEG[0]} to {ALPHA_GRID_DEG[-1]} deg every 0.5 deg, "
+        f"xi from {XI_GRID[0]} to {XI_GRID[-1]} every 0.1; JSBSim interpolates linearly and clamps "
+        "at the edges, and so does the reduced model.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+# ----------------------------------------------------------------------------- files
+
+def generated_files(root: Path) -> dict[Path, str]:
+    """Every file this module generates, keyed by its path under ``root``."""
+    t = build_tables()
+    xml = render_xml(t)
+    return {
+        root / "aircraft" / "mfv" / "mfv.xml": xml,
+        root / "aircraft" / "mfv" / "cruise3000.xml": render_initfile(xml),
+        root / "docs" / "aero-data.md": render_datasheet(t),
+    }
+
+
+def write(root: Path) -> list[Path]:
+    """Write the aircraft XML, its init file and the data sheet under ``root``."""
+    written = []
+    for path, text in generated_files(root).items():
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
+        written.append(path)
+    return written
+
+
+if __name__ == "__main__":
+    for p in write(Path(__file__).resolve().parent.parent):
+        print(p)

@@ -1,0 +1,227 @@
+"""The paper's reduced longitudinal model (Eq. 1), its subsystems (Eqs. 10-13), trim and linearisation.
+
+State x = (V [m/s], alpha [rad], theta [rad], q [rad/s], h [m]); inputs u = (delta_e [rad],
+throttle [-]). The coefficients come from the aircraft XML through :class:`mfv_jsb.aero.AeroData`
+(the tables JSBSim flies), the density from :mod:`mfv_jsb.atmosphere` (JSBSim's US 1976).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+from scipy.optimize import brentq
+
+from mfv_jsb.aero import AeroData
+from mfv_jsb.atmosphere import density
+
+#: Gravity of the paper's model (Table 3). JSBSim uses its own WGS84 gravity; see
+#: :meth:`mfv_jsb.plants.jsbsim.JSBSimPlant.effective_gravity` to match it.
+G_PAPER = 9.8
+#: Elevator travel (rad) a trim may use: the actuator limit of paper-model.md section 4 [choice].
+ELEVATOR_LIMIT = math.radians(20.0)
+
+
+class Subsystems(NamedTuple):
+    """Paper Eqs. 10-13: theta'' = f1 + g1 delta_e + d1, V' = f2 + g2 throttle + d2 (SI)."""
+
+    f1: float
+    g1: float
+    f2: float
+    g2: float
+
+
+@dataclass(frozen=True, slots=True)
+class Trim:
+    """A trimmed flight condition (SI, radians)."""
+
+    V: float
+    h: float
+    xi: float
+    gamma: float
+    alpha: float
+    theta: float
+    delta_e: float
+    throttle: float
+
+    def state(self) -> tuple[float, float, float, float, float]:
+        """(V, alpha, theta, q = 0, h)."""
+        return (self.V, self.alpha, self.theta, 0.0, self.h)
+
+    def as_dict(self) -> dict[str, float]:
+        """The trim in the units the command line prints (degrees, throttle fraction)."""
+        return {"alpha_deg": math.degrees(self.alpha), "theta_deg": math.degrees(self.theta),
+                "elevator_deg": math.degrees(self.delta_e), "throttle": self.throttle}
+
+
+class TrimError(ValueError):
+    """No trim exists at the requested condition (the message says why)."""
+
+
+class ReducedModel:
+    """Paper Eq. 1 with the aircraft's tables.
+
+    Parameters
+    ----------
+    aero
+        Tables and mass properties read from the aircraft XML.
+    g
+        Gravity (m/s^2). The paper's 9.8 by default; pass JSBSim's effective local gravity to
+        compare the two plants term by term.
+
+    Notes
+    -----
+    The model holds no run state: every method is a function of its arguments.
+    [choice] C_m carries the pitch-damping and alpha-rate terms of the tables, and C_L the
+    pitch-rate and alpha-rate terms, so that the model and JSBSim integrate the same forces.
+    """
+
+    def __init__(self, aero: AeroData, g: float = G_PAPER) -> None:
+        self.aero = aero
+        self.g = g
+        self._m = aero.mass
+        self._T = aero.thrust_max
+        self._S = aero.S_w
+        self._c_I = aero.c_A / aero.Iyy
+        self._half_c = 0.5 * aero.c_A
+
+    # ------------------------------------------------------------------ Eq. 1
+
+    def _terms(self, V: float, alpha: float, theta: float, q: float, h: float, xi: float,
+               throttle: float) -> tuple[float, ...]:
+        """Everything Eq. 1 needs that does not multiply delta_e.
+
+        Returns (QS, Vdot0, dVdot_dde, alphadot0, dalphadot_dde, qdot0, dqdot_dde).
+        """
+        CL, CD, Cm, CL_de, CL_q, CL_ad, CD_de, Cm_de, Cm_q, Cm_ad = self.aero.coefficients(alpha, xi)
+        m, g = self._m, self.g
+        QS = 0.5 * density(h) * V * V * self._S
+        ci2v = self._half_c / V
+        T = self._T * throttle
+        sa, ca = math.sin(alpha), math.cos(alpha)
+        gamma = theta - alpha
+        # Eq. 1, V' (no disturbance); delta_e acts through C_D_de.
+        Vdot0 = (T * ca - QS * CD) / m - g * math.sin(gamma)
+        dVdot = -QS * CD_de / m
+        # Eq. 1, alpha'; C_L's alpha-rate term makes it implicit, solved exactly.
+        den = 1.0 + QS * CL_ad * ci2v / (m * V)
+        adot0 = (q - (T * sa + QS * (CL + CL_q * ci2v * q)) / (m * V) + g * math.cos(gamma) / V) / den
+        dadot = -QS * CL_de / (m * V) / den
+        # Eq. 1, q' = M_y / I_y.
+        k = QS * self._c_I
+        qdot0 = k * (Cm + ci2v * (Cm_q * q + Cm_ad * adot0))
+        dqdot = k * (Cm_de + ci2v * Cm_ad * dadot)
+        return QS, Vdot0, dVdot, adot0, dadot, qdot0, dqdot
+
+    def derivatives(self, x: tuple[float, ...], u: tuple[float, float], xi: float,
+                    d: tuple[float, float] = (0.0, 0.0)) -> tuple[float, float, float, float, float]:
+        """State derivative (V', alpha', theta', q', h') of paper Eq. 1.
+
+        Parameters
+        ----------
+        x
+            (V, alpha, theta, q, h).
+        u
+            (delta_e [rad], throttle [-]).
+        xi
+            Span deformation in [0, 1].
+        d
+            Disturbances (d1 on theta'' [rad/s^2], d2 on V' [m/s^2]), paper Eqs. 10-13.
+        """
+        V, alpha, theta, q, h = x
+        de, dt = u
+        _, Vd0, dVd, ad0, dad, qd0, dqd = self._terms(V, alpha, theta, q, h, xi, dt)
+        return (Vd0 + dVd * de + d[1], ad0 + dad * de, q, qd0 + dqd * de + d[0],
+                V * math.sin(theta - alpha))
+
+    def subsystems(self, x: tuple[float, ...], xi: float, delta_e: float, throttle: float) -> Subsystems:
+        """f1, g1, f2, g2 of paper Eqs. 10-13 at state ``x`` (SI).
+
+        theta'' = q' is affine in delta_e; f1 and g1 are its offset and slope exactly (the
+        alpha-rate term included). ``throttle`` enters f1 only through T sin(alpha) in alpha'
+        and ``delta_e`` enters f2 only through C_D_de: [choice] the closed loop passes the
+        inputs of the previous control step for these cross terms (paper Remark 1 computes
+        the attitude law first).
+        """
+        V, alpha, theta, q, h = x
+        _, Vd0, dVd, _, _, qd0, dqd = self._terms(V, alpha, theta, q, h, xi, throttle)
+        g2 = self._T * math.cos(alpha) / self._m
+        f2 = Vd0 - g2 * throttle + dVd * delta_e
+        return Subsystems(qd0, dqd, f2, g2)
+
+    # ------------------------------------------------------------------ trim
+
+    def trim(self, V: float, h: float, xi: float, gamma: float = 0.0) -> Trim:
+        """Steady straight flight at speed ``V``, altitude ``h``, flight-path angle ``gamma`` (rad).
+
+        With q = 0, alpha' = 0: C_m = 0 fixes delta_e, V' = 0 fixes the thrust, and the root of
+        alpha' = 0 in alpha (searched in the linear lift range, lowest root) closes the trim.
+
+        Raises
+        ------
+        TrimError
+            If no alpha in the linear range balances lift, or the trim needs a throttle outside
+            [0, 1] or an elevator beyond +-20 deg.
+        """
+        a, m, g = self.aero, self._m, self.g
+        if V <= 0.0:
+            raise TrimError(f"trim needs a positive speed, got V = {V} m/s")
+        if not 0.0 <= xi <= 1.0:
+            raise TrimError(f"xi must lie in [0, 1], got {xi}")
+        QS = 0.5 * density(h) * V * V * self._S
+
+        def inputs(alpha: float) -> tuple[float, float]:
+            CL, CD, Cm, CL_de, _, _, CD_de, Cm_de, _, _ = a.coefficients(alpha, xi)
+            de = -Cm / Cm_de
+            thrust = (QS * (CD + CD_de * de) + m * g * math.sin(gamma)) / math.cos(alpha)
+            return de, thrust
+
+        def residual(alpha: float) -> float:
+            CL, _, _, CL_de, *_ = a.coefficients(alpha, xi)
+            de, thrust = inputs(alpha)
+            return thrust * math.sin(alpha) + QS * (CL + CL_de * de) - m * g * math.cos(gamma)
+
+        lo, hi = a.alpha_rad[0], a.linear_range_max(xi)
+        grid = np.linspace(lo, hi, 200)
+        r = [residual(float(al)) for al in grid]
+        root = next((i for i in range(len(r) - 1) if r[i] <= 0.0 < r[i + 1]), None)
+        if root is None:
+            raise TrimError(
+                f"no trim at V = {V} m/s, h = {h} m, xi = {xi}, gamma = {math.degrees(gamma):.2f} deg: "
+                "lift cannot balance weight within the linear alpha range")
+        alpha = brentq(residual, grid[root], grid[root + 1], xtol=1e-14, rtol=1e-14)
+        de, thrust = inputs(alpha)
+        throttle = thrust / self._T
+        where = f"V = {V} m/s, h = {h} m, xi = {xi}, gamma = {math.degrees(gamma):.2f} deg"
+        if not 0.0 <= throttle <= 1.0:
+            raise TrimError(f"no trim at {where}: it needs throttle {throttle:.3f}, outside [0, 1]")
+        if abs(de) > ELEVATOR_LIMIT:
+            raise TrimError(f"no trim at {where}: it needs elevator {math.degrees(de):.2f} deg")
+        return Trim(V, h, xi, gamma, alpha, alpha + gamma, de, throttle)
+
+    # ------------------------------------------------------------------ linearisation
+
+    def linearise(self, trim: Trim, step: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
+        """Jacobians (A, B) of Eq. 1 at a trim: x' = A dx + B du, x = (V, alpha, theta, q, h).
+
+        Central differences with relative step ``step``; u = (delta_e, throttle).
+        """
+        x0 = np.array(trim.state())
+        u0 = np.array([trim.delta_e, trim.throttle])
+
+        def f(x: np.ndarray, u: np.ndarray) -> np.ndarray:
+            return np.array(self.derivatives(tuple(x), tuple(u), trim.xi))
+
+        def jac(v0: np.ndarray, fn) -> np.ndarray:
+            cols = []
+            for i in range(v0.size):
+                dv = np.zeros_like(v0)
+                dv[i] = step * max(1.0, abs(v0[i]))
+                cols.append((fn(v0 + dv) - fn(v0 - dv)) / (2.0 * dv[i]))
+            return np.column_stack(cols)
+
+        A = jac(x0, lambda x: f(x, u0))
+        B = jac(u0, lambda u: f(x0, u))
+        return A, B

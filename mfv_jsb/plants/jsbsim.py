@@ -1,0 +1,282 @@
+"""The high-fidelity plant: JSBSim's 6-DOF FGFDMExec flying ``aircraft/mfv/mfv.xml``.
+
+A thin wrapper: the root directory comes from the installed package, JSBSim's messages go to
+Python ``logging``, property nodes are looked up once and cached, and every property name is
+checked (JSBSim silently creates a node for an unknown name and reads it as 0.0).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from pathlib import Path
+
+import jsbsim
+import numpy as np
+
+from mfv_jsb import aerogen, paths, units
+from mfv_jsb.model import Trim
+
+log = logging.getLogger("mfv_jsb.jsbsim")
+
+_LEVELS = {
+    jsbsim.LogLevel.BULK: logging.DEBUG, jsbsim.LogLevel.DEBUG: logging.DEBUG,
+    jsbsim.LogLevel.INFO: logging.INFO, jsbsim.LogLevel.WARN: logging.WARNING,
+    jsbsim.LogLevel.ERROR: logging.ERROR, jsbsim.LogLevel.FATAL: logging.CRITICAL,
+    jsbsim.LogLevel.STDOUT: logging.INFO,
+}
+#: Earth rotation rate JSBSim uses (WGS84), rad/s.
+OMEGA_EARTH = 7.292115e-5
+
+
+class _LoggingBridge(jsbsim.FGLogger):
+    """Collects one JSBSim log record and hands it to Python logging."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._level = logging.INFO
+        self._parts: list[str] = []
+        self._where = ""
+
+    def set_level(self, level) -> None:  # noqa: D102 - JSBSim callback
+        self._level, self._parts, self._where = _LEVELS.get(level, logging.INFO), [], ""
+
+    def file_location(self, filename: str, line: int) -> None:  # noqa: D102
+        self._where = f"{filename}:{line}: "
+
+    def message(self, message: str) -> None:  # noqa: D102
+        self._parts.append(message)
+
+    def format(self, format) -> None:  # noqa: D102, A002
+        pass
+
+    def flush(self) -> None:  # noqa: D102
+        text = "".join(self._parts).strip()
+        if text:
+            log.log(self._level, "%s%s", self._where, text)
+        self._parts = []
+
+
+def _install_logger() -> None:
+    # The logger is per thread in JSBSim; install ours in each thread that builds an FDM.
+    if not isinstance(jsbsim.get_logger(), _LoggingBridge):
+        jsbsim.set_logger(_LoggingBridge())
+
+
+class PropertyError(KeyError):
+    """A JSBSim property name that does not exist."""
+
+
+class Properties:
+    """Checked, cached access to an FDM's property nodes."""
+
+    def __init__(self, fdm: jsbsim.FGFDMExec) -> None:
+        self._pm = fdm.get_property_manager()
+        self._nodes: dict[str, object] = {}
+
+    def node(self, name: str):
+        """The node of an existing property.
+
+        Raises
+        ------
+        PropertyError
+            If the property does not exist (instead of silently creating it).
+        """
+        n = self._nodes.get(name)
+        if n is None:
+            if not self._pm.hasNode(name):
+                raise PropertyError(f"JSBSim property {name!r} does not exist")
+            n = self._nodes[name] = self._pm.get_node(name)
+        return n
+
+    def get(self, name: str) -> float:
+        """Value of an existing property."""
+        return self.node(name).get_double_value()
+
+    def set(self, name: str, value: float) -> None:
+        """Set an existing property."""
+        self.node(name).set_double_value(value)
+
+
+def new_fdm(root: Path | None = None, dt: float = 0.01) -> jsbsim.FGFDMExec:
+    """A fresh FDM with the mfv aircraft loaded, quiet, at time step ``dt`` (s)."""
+    _install_logger()
+    jsbsim.FGJSBBase().debug_lvl = 0
+    fdm = jsbsim.FGFDMExec(str(root or paths.project_root()))
+    fdm.set_debug_level(0)
+    if not fdm.load_model("mfv"):
+        raise RuntimeError("JSBSim could not load aircraft 'mfv' (see the log)")
+    fdm.set_dt(dt)
+    return fdm
+
+
+class JSBSimPlant:
+    """The mfv aircraft in JSBSim, driven by (delta_e, throttle, xi, d1, d2).
+
+    Parameters
+    ----------
+    dt
+        Plant time step (s); JSBSim integrates with its default integrators at this step.
+    root
+        JSBSim root; default: the installed project's.
+    latitude_deg, heading_deg
+        Where the flight starts. [choice] The equator, heading north: the Coriolis
+        acceleration of the relative velocity is then zero, so the remaining Earth effects are
+        the centripetal terms of :meth:`effective_gravity`.
+    """
+
+    name = "jsbsim"
+
+    def __init__(self, dt: float = 0.01, root: Path | None = None,
+                 latitude_deg: float = 0.0, heading_deg: float = 0.0) -> None:
+        self.dt = dt
+        self._root = root
+        self._lat, self._psi = latitude_deg, heading_deg
+        self._build()
+
+    def _build(self) -> None:
+        self.fdm = new_fdm(self._root, self.dt)
+        self.props = Properties(self.fdm)
+        p = self.props.node
+        self._in = [p(n) for n in (aerogen.ELEVATOR, aerogen.THROTTLE, aerogen.XI,
+                                   aerogen.D1, aerogen.D2)]
+        self._out = [p(n) for n in ("simulation/sim-time-sec", "velocities/vt-fps", "aero/alpha-rad",
+                                    "attitude/theta-rad", "velocities/q-rad_sec",
+                                    "position/h-sl-meters")]
+        self._agl = p("position/h-agl-ft")
+
+    # ------------------------------------------------------------------ set-up
+
+    def reset(self, trim: Trim, xi: float | None = None) -> None:
+        """Start a run at a trim point (state and inputs), q = 0, wings level, t = 0.
+
+        A fresh FDM per run: JSBSim's own reset is not bitwise identical to a first run
+        (jsbsim-notes.md), and runs must be reproducible.
+        """
+        self._build()
+        self.set_condition(trim, xi)
+
+    def set_condition(self, trim: Trim, xi: float | None = None) -> None:
+        """Re-initialise the current FDM at a condition (state and inputs), keeping its clock.
+
+        Cheap; for trimming and for evaluating accelerations at many states.
+        """
+        s = self.props.set
+        s("ic/h-sl-ft", trim.h / units.FT_TO_M)
+        s("ic/lat-geod-deg", self._lat)
+        s("ic/long-gc-deg", 0.0)
+        s("ic/psi-true-deg", self._psi)
+        s("ic/vt-fps", trim.V / units.FT_TO_M)
+        s("ic/alpha-rad", trim.alpha)
+        s("ic/beta-rad", 0.0)
+        s("ic/phi-rad", 0.0)
+        s("ic/theta-rad", trim.theta)
+        s("ic/p-rad_sec", 0.0)
+        s("ic/q-rad_sec", 0.0)
+        s("ic/r-rad_sec", 0.0)
+        self.set_inputs(trim.delta_e, trim.throttle, trim.xi if xi is None else xi, 0.0, 0.0)
+        if not self.fdm.run_ic():
+            raise RuntimeError("JSBSim run_ic() failed (see the log)")
+
+    def effective_gravity(self) -> float:
+        """Gravity minus the centripetal terms a level flight at the current point feels, m/s^2.
+
+        g_eff = g - (Omega r cos(lat))^2 / r - V^2 / r: what the reduced model's g must be for
+        its trim to hold altitude on JSBSim's rotating WGS84 Earth (equator, heading north).
+        """
+        g = self.props.get("accelerations/gravity-ft_sec2") * units.FT_TO_M
+        r = self.props.get("position/radius-to-vehicle-ft") * units.FT_TO_M
+        lat = math.radians(self.props.get("position/lat-geod-deg"))
+        v_east = OMEGA_EARTH * r * math.cos(lat)
+        V = self.props.get("velocities/vt-fps") * units.FT_TO_M
+        return g - v_east**2 / r * math.cos(lat) - V**2 / r
+
+    # ------------------------------------------------------------------ stepping
+
+    def set_inputs(self, delta_e: float, throttle: float, xi: float, d1: float, d2: float) -> None:
+        """Write the inputs (rad, -, -, rad/s^2, m/s^2) without stepping."""
+        e, t, x, a, b = self._in
+        e.set_double_value(delta_e)
+        t.set_double_value(throttle)
+        x.set_double_value(xi)
+        a.set_double_value(d1)
+        b.set_double_value(d2)
+
+    def step(self, delta_e: float, throttle: float, xi: float, d1: float, d2: float) -> None:
+        """Hold the inputs for one plant step and advance JSBSim by ``dt``."""
+        self.set_inputs(delta_e, throttle, xi, d1, d2)
+        self.fdm.run()
+
+    def state(self) -> tuple[float, float, float, float, float, float]:
+        """(t [s], V [m/s], alpha [rad], theta [rad], q [rad/s], h [m])."""
+        t, vt, a, th, q, h = (n.get_double_value() for n in self._out)
+        return t, vt * units.FT_TO_M, a, th, q, h
+
+    def height_agl(self) -> float:
+        """Height above the ground (m)."""
+        return self._agl.get_double_value() * units.FT_TO_M
+
+
+def trim(V: float, h: float, xi: float, gamma: float = 0.0, root: Path | None = None) -> Trim:
+    """Trim JSBSim itself: zero body accelerations u', w', q' at (V, h, xi, gamma).
+
+    Solves for (alpha, delta_e, throttle) with JSBSim's own forces and moments (the stock
+    ``do_simple_trim`` needs an engine and a pitch-trim path, which this aircraft does not
+    have), starting from the reduced model's trim at JSBSim's effective gravity.
+
+    Raises
+    ------
+    mfv_jsb.model.TrimError
+        If the reduced model finds no trim, or the solution needs inputs outside their limits.
+    """
+    from mfv_jsb.aero import load_aircraft
+    from mfv_jsb.model import ELEVATOR_LIMIT, ReducedModel, TrimError
+
+    plant = JSBSimPlant(root=root)
+    data = load_aircraft(paths.aircraft_file(root))
+    guess = ReducedModel(data).trim(V, h, xi, gamma)
+    plant.reset(guess)
+    guess = ReducedModel(data, g=plant.effective_gravity()).trim(V, h, xi, gamma)
+    get = plant.props.get
+
+    def residual(z):
+        alpha, de, thr = (float(v) for v in z)
+        plant.set_condition(Trim(V, h, xi, gamma, alpha, alpha + gamma, de, thr))
+        return [get("accelerations/udot-ft_sec2") * units.FT_TO_M,
+                get("accelerations/wdot-ft_sec2") * units.FT_TO_M,
+                get("accelerations/qdot-rad_sec2")]
+
+    # Newton on the three residuals, central-difference Jacobian (the map is smooth and
+    # nearly linear here; fsolve's tiny default steps stall on JSBSim's rounding).
+    z = np.array([guess.alpha, guess.delta_e, guess.throttle])
+    steps = np.array([1e-5, 1e-5, 1e-4])
+    r = np.array(residual(z))
+    for _ in range(20):
+        J = np.column_stack([(np.array(residual(z + dz)) - np.array(residual(z - dz))) / (2 * dz[i])
+                             for i, dz in enumerate(np.diag(steps))])
+        z = z - np.linalg.solve(J, r)
+        r = np.array(residual(z))
+        if np.max(np.abs(r)) < 1e-10:
+            break
+    else:
+        raise TrimError(f"JSBSim trim did not converge at V = {V} m/s, h = {h} m, xi = {xi} "
+                        f"(residual {np.max(np.abs(r)):.2e})")
+    alpha, de, thr = (float(v) for v in z)
+    if not 0.0 <= thr <= 1.0 or abs(de) > ELEVATOR_LIMIT:
+        raise TrimError(f"JSBSim trim at V = {V} m/s, h = {h} m, xi = {xi} needs inputs beyond "
+                        f"their limits (throttle {thr:.3f}, elevator {math.degrees(de):.2f} deg)")
+    return Trim(V, h, xi, gamma, alpha, alpha + gamma, de, thr)
+
+
+def longitudinal_rates(plant: JSBSimPlant) -> tuple[float, float, float]:
+    """(V' [m/s^2], alpha' [rad/s], q' [rad/s^2]) from JSBSim's body accelerations, wings level.
+
+    V' = (u u' + w w') / V and alpha' = (u w' - w u') / (u^2 + w^2) with u, w the body
+    velocities relative to the air (no wind here).
+    """
+    g = plant.props.get
+    u, w = g("velocities/u-fps"), g("velocities/w-fps")
+    ud, wd = g("accelerations/udot-ft_sec2"), g("accelerations/wdot-ft_sec2")
+    uw2 = u * u + w * w
+    return ((u * ud + w * wd) / math.sqrt(uw2) * units.FT_TO_M, (u * wd - w * ud) / uw2,
+            g("accelerations/qdot-rad_sec2"))
