@@ -1,0 +1,90 @@
+"""Speed and altitude references (paper section 5).
+
+    V_d = 50 m/s,  V_d' = 0
+    h_d = 3000 (t <= 10),  2970 + 3 t (10 < t <= 60),  3150 (60 < t)   [m]
+
+The altitude profile is parametrised as (h0, t_climb_start, t_climb_end, climb_rate).
+The speed reference may change by ``dV`` as a linear ramp over (t_start, t_end], or a
+step at t_start when t_end == t_start (not in the paper; default: constant).
+Ramps share morphing.linear_ramp, so all schedules use the interval (t_start, t_end].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from mfv_jsb.morphing import linear_ramp
+
+__all__ = ["AltitudeProfile", "SpeedReference", "altitude_at", "speed_at"]
+
+
+def _check_times(owner: str, t_start: float, t_end: float) -> None:
+    if not t_start >= 0.0:
+        raise ValueError(f"{owner} start time must be >= 0 s (inf = never), got {t_start!r}")
+    if not t_end >= t_start:
+        raise ValueError(f"{owner} end time ({t_end!r}) must be >= its start time ({t_start!r})")
+    if math.isfinite(t_start) and not math.isfinite(t_end):
+        raise ValueError(f"{owner} end time must be finite when its start time is")
+
+
+@dataclass(frozen=True, slots=True)
+class SpeedReference:
+    """Airspeed reference V_d [m/s]: ``V0`` then a ramp (or step) of ``dV`` over (t_start, t_end].
+
+    Parameters
+    ----------
+    V0 : float
+        Initial reference [m/s] (paper 50).
+    dV : float
+        Change of the reference [m/s] (default 0: constant).
+    t_start, t_end : float
+        Ramp start and end [s]; equal values give a step; inf = never.
+    """
+
+    V0: float = 50.0
+    dV: float = 0.0
+    t_start: float = math.inf
+    t_end: float = math.inf
+
+    def __post_init__(self) -> None:
+        for name in ("V0", "dV"):
+            if not math.isfinite(getattr(self, name)):
+                raise ValueError(f"SpeedReference.{name} must be a finite number, got {getattr(self, name)!r}")
+        if not (self.V0 > 0.0 and self.V0 + self.dV > 0.0):
+            raise ValueError("SpeedReference.V0 and V0 + dV must be > 0 m/s")
+        _check_times("SpeedReference", self.t_start, self.t_end)
+
+
+@dataclass(frozen=True, slots=True)
+class AltitudeProfile:
+    """Altitude reference h_d [m]: hold ``h0``, climb at ``climb_rate`` over (t_climb_start, t_climb_end], hold.
+
+    Defaults are the paper's: 3000 m, climb 3 m/s from 10 s to 60 s, 3150 m after.
+    """
+
+    h0: float = 3000.0
+    t_climb_start: float = 10.0
+    t_climb_end: float = 60.0
+    climb_rate: float = 3.0
+
+    def __post_init__(self) -> None:
+        for name in ("h0", "climb_rate"):
+            if not math.isfinite(getattr(self, name)):
+                raise ValueError(f"AltitudeProfile.{name} must be a finite number, got {getattr(self, name)!r}")
+        _check_times("AltitudeProfile climb", self.t_climb_start, self.t_climb_end)
+
+
+def speed_at(ref: SpeedReference, t: float) -> tuple[float, float]:
+    """``(V_d [m/s], V_d' [m/s^2])`` at time t [s]."""
+    p, dp = linear_ramp(t, ref.t_start, ref.t_end)
+    return ref.V0 + ref.dV * p, ref.dV * dp
+
+
+def altitude_at(profile: AltitudeProfile, t: float) -> tuple[float, float]:
+    """``(h_d [m], h_d' [m/s])`` at time t [s] (paper section 5)."""
+    if not math.isfinite(profile.t_climb_start):
+        return profile.h0, 0.0
+    p, dp = linear_ramp(t, profile.t_climb_start, profile.t_climb_end)
+    total = profile.climb_rate * (profile.t_climb_end - profile.t_climb_start)
+    return profile.h0 + total * p, total * dp
