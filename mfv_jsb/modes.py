@@ -1,0 +1,347 @@
+"""Operating points and longitudinal modes of both plants (issue "High-fidelity vs reduced model").
+
+Per span deformation xi: the trims of the reduced model (paper Eq. 1) with the paper's
+g = 9.8 and with JSBSim's effective gravity, JSBSim's own trim, and the short-period and
+phugoid modes of the reduced model's linearisation against JSBSim's own
+``FGLinearization`` at the same condition.
+
+``FGLinearization`` needs an engine: it reads ``GetPropulsion()->GetEngine(0)`` without a
+check (``src/initialization/FGLinearization.cpp``) and the mfv aircraft has none (thrust is an
+external force), so on the aircraft as it is the call dies with SIGSEGV. [choice] JSBSim is
+linearised on a temporary copy of the XML with one inert engine (an electric engine of 0 W
+driving a ``direct`` thruster): same forces and moments (checked: equal accelerations), and a
+non-propeller thruster adds no RPM state. Its B matrix is about JSBSim's stock inputs
+(``fcs/throttle-cmd-norm``, ``fcs/elevator-cmd-norm``, ...), which this aircraft does not
+read, so it is zero; only the A matrices are compared.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+import jsbsim
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from mfv_jsb import paths, units
+from mfv_jsb.aero import AeroData, load_aircraft
+from mfv_jsb.model import G_PAPER, ReducedModel, Trim, TrimError
+from mfv_jsb.plants import jsbsim as jsb
+from mfv_jsb.report import atomic_write_bytes, atomic_write_text
+
+__all__ = [
+    "DEFAULT_XIS",
+    "MODES",
+    "STATE",
+    "jsbsim_linearisation",
+    "longitudinal_modes",
+    "modes_figure",
+    "modes_json",
+    "modes_main",
+    "modes_table",
+    "operating_point",
+    "operating_points",
+    "reduced_linearisation",
+]
+
+#: Span deformations of the comparison.
+DEFAULT_XIS = (0.0, 0.25, 0.5, 0.75, 1.0)
+#: State order of the A matrices: the reduced model's x.
+STATE = ("V", "alpha", "theta", "q", "h")
+#: Longitudinal modes, slowest last in the eigenvalues' order of magnitude.
+MODES = ("short_period", "phugoid")
+#: FGLinearization's names and units of the states in :data:`STATE`, and the factor to SI.
+_JSBSIM_STATE = (("Vt", "ft/s", units.FT_TO_M), ("Alpha", "rad", 1.0), ("Theta", "rad", 1.0),
+                 ("Q", "rad/s", 1.0), ("Alt", "ft", units.FT_TO_M))
+_TRIMS = ("reduced_g_paper", "reduced_g_eff", "jsbsim")
+_INERT_ENGINE = ('<?xml version="1.0"?>\n'
+                 '<electric_engine name="inert"> <power unit="WATTS"> 0 </power> </electric_engine>\n')
+_INERT_THRUSTER = '<?xml version="1.0"?>\n<direct name="inert"/>\n'
+_PROPULSION = """  <propulsion>
+    <!-- mfv_jsb.modes: inert engine so that FGLinearization has an engine 0 (0 W, no thrust). -->
+    <engine file="inert_engine">
+      <thruster file="inert_thruster">
+        <location unit="M"> <x>0.0</x> <y>0.0</y> <z>0.0</z> </location>
+      </thruster>
+    </engine>
+  </propulsion>
+
+"""
+
+
+# ----------------------------------------------------------------------------- linearisations
+
+def _inert_engine_root(folder: Path, aircraft_xml: str) -> Path:
+    """Write a JSBSim root under ``folder``: the aircraft with one inert engine added."""
+    marker = "  <external_reactions>"
+    if marker not in aircraft_xml or "<propulsion" in aircraft_xml:
+        raise ValueError("aircraft XML: expected <external_reactions> and no <propulsion> section")
+    (folder / "aircraft" / "mfv").mkdir(parents=True)
+    (folder / "engine").mkdir()
+    (folder / "aircraft" / "mfv" / "mfv.xml").write_text(
+        aircraft_xml.replace(marker, _PROPULSION + marker, 1))
+    (folder / "engine" / "inert_engine.xml").write_text(_INERT_ENGINE)
+    (folder / "engine" / "inert_thruster.xml").write_text(_INERT_THRUSTER)
+    return folder
+
+
+def _longitudinal_block(lin: jsbsim.FGLinearization) -> np.ndarray:
+    """FGLinearization's A restricted to :data:`STATE`, converted to SI (ft -> m).
+
+    Raises
+    ------
+    ValueError
+        If JSBSim's state names or units are not the expected ones.
+    """
+    names, units_ = list(lin.x_names), list(lin.x_units)
+    idx, scale = [], []
+    for name, unit, to_si in _JSBSIM_STATE:
+        if name not in names or units_[names.index(name)] != unit:
+            raise ValueError(f"FGLinearization: expected state {name} [{unit}], got "
+                             f"{list(zip(names, units_))}")
+        idx.append(names.index(name))
+        scale.append(to_si)
+    s = np.array(scale)
+    A = np.asarray(lin.system_matrix)[np.ix_(idx, idx)]
+    return s[:, None] * A / s[None, :]
+
+
+def jsbsim_linearisation(trim: Trim, root: Path | None = None) -> tuple[np.ndarray, float]:
+    """JSBSim's own linearisation (``FGLinearization``) at a condition, and its effective gravity.
+
+    Parameters
+    ----------
+    trim
+        The condition (state and inputs), normally JSBSim's own trim.
+    root
+        JSBSim root holding the aircraft; default: the installed project's.
+
+    Returns
+    -------
+    A : numpy.ndarray
+        5x5 Jacobian of (V', alpha', theta', q', h') in x = (V, alpha, theta, q, h), SI.
+    g_eff : float
+        :meth:`mfv_jsb.plants.jsbsim.JSBSimPlant.effective_gravity` at the condition (m/s^2).
+    """
+    xml = paths.aircraft_file(root).read_text()
+    with tempfile.TemporaryDirectory(prefix="mfv-lin-") as tmp:
+        plant = jsb.JSBSimPlant(root=_inert_engine_root(Path(tmp), xml))
+        plant.set_condition(trim)
+        g_eff = plant.effective_gravity()
+        A = _longitudinal_block(jsbsim.FGLinearization(plant.fdm))
+        del plant
+    return A, g_eff
+
+
+def reduced_linearisation(model: ReducedModel, V: float, h: float, xi: float) -> tuple[Trim, np.ndarray]:
+    """The reduced model's trim at (V, h, xi) and its 5x5 A matrix there (SI)."""
+    t = model.trim(V, h, xi)
+    return t, model.linearise(t)[0]
+
+
+def longitudinal_modes(A: np.ndarray) -> dict[str, dict[str, float]]:
+    """Short-period and phugoid natural frequency (rad/s) and damping ratio of A's (V, alpha, theta, q) block.
+
+    Parameters
+    ----------
+    A
+        At least 4x4, states ordered (V, alpha, theta, q, ...).
+
+    Raises
+    ------
+    ValueError
+        If the block has not two oscillatory pairs (the modes cannot be named then).
+    """
+    ev = np.linalg.eigvals(np.asarray(A)[:4, :4])
+    upper = sorted((e for e in ev if e.imag > 0.0), key=abs)
+    if len(upper) != 2:
+        raise ValueError(f"expected two oscillatory longitudinal modes, eigenvalues {ev}")
+    phugoid, short = upper
+    return {name: {"omega_rad_s": float(abs(e)), "zeta": float(-e.real / abs(e))}
+            for name, e in (("short_period", short), ("phugoid", phugoid))}
+
+
+# ----------------------------------------------------------------------------- operating points
+
+def _difference(a: dict[str, float], b: dict[str, float]) -> dict[str, float]:
+    return {k: a[k] - b[k] for k in a}
+
+
+def _relative(a: dict[str, dict[str, float]], b: dict[str, dict[str, float]]) -> dict[str, dict[str, float]]:
+    """a / b - 1 per mode and quantity."""
+    return {m: {k: a[m][k] / b[m][k] - 1.0 for k in a[m]} for m in a}
+
+
+def operating_point(xi: float, V: float = 50.0, h: float = 3000.0, aero: AeroData | None = None,
+                    root: Path | None = None) -> dict:
+    """Trims and longitudinal modes of both plants at one xi (see :func:`operating_points`).
+
+    ``aero`` is the reduced model's data (default: read from the XML JSBSim flies); pass a
+    modified one to see what a reduced model that drifted from the XML gives.
+    """
+    aero = aero or load_aircraft(paths.aircraft_file(root))
+    t_jsb = jsb.trim(V, h, xi, root=root)
+    A_jsb, g_eff = jsbsim_linearisation(t_jsb, root)
+    t_paper = ReducedModel(aero).trim(V, h, xi)
+    t_red, A_red = reduced_linearisation(ReducedModel(aero, g=g_eff), V, h, xi)
+    trims = dict(zip(_TRIMS, (t.as_dict() for t in (t_paper, t_red, t_jsb))))
+    m_red, m_jsb = longitudinal_modes(A_red), longitudinal_modes(A_jsb)
+    return {
+        "xi": float(xi), "V": float(V), "h": float(h), "g_paper": G_PAPER, "g_eff": g_eff,
+        "trim": trims,
+        "trim_diff": {f"{k}_minus_jsbsim": _difference(trims[k], trims["jsbsim"]) for k in _TRIMS[:2]},
+        "modes": {"reduced": m_red, "jsbsim": m_jsb},
+        "modes_rel_diff": _relative(m_jsb, m_red),
+        "A": {"state": list(STATE), "reduced": A_red.tolist(), "jsbsim": A_jsb.tolist()},
+    }
+
+
+def operating_points(xis: Sequence[float] = DEFAULT_XIS, V: float = 50.0, h: float = 3000.0,
+                     aero: AeroData | None = None, root: Path | None = None) -> list[dict]:
+    """Per xi, the trims and longitudinal modes of both plants.
+
+    Parameters
+    ----------
+    xis
+        Span deformations.
+    V, h
+        Speed (m/s) and altitude (m) of the level trims.
+    aero
+        Data of the reduced model (default: the XML's).
+    root
+        JSBSim root (default: the installed project's).
+
+    Returns
+    -------
+    list of dict
+        One dict per xi with keys ``xi, V, h, g_paper, g_eff``; ``trim`` (``reduced_g_paper``,
+        ``reduced_g_eff``, ``jsbsim``: ``alpha_deg, theta_deg, elevator_deg, throttle``);
+        ``trim_diff`` (each reduced trim minus JSBSim's); ``modes`` (``reduced``, ``jsbsim``:
+        ``short_period``/``phugoid`` -> ``omega_rad_s``, ``zeta``; the reduced model linearised
+        at its matched-gravity trim, JSBSim by ``FGLinearization`` at its own trim);
+        ``modes_rel_diff`` (JSBSim / reduced - 1); ``A`` (both 5x5 matrices, SI, state order
+        :data:`STATE`). Plain floats and lists: ready for JSON.
+
+    Raises
+    ------
+    mfv_jsb.model.TrimError
+        If a plant has no trim at a condition.
+    """
+    aero = aero or load_aircraft(paths.aircraft_file(root))
+    return [operating_point(xi, V, h, aero, root) for xi in xis]
+
+
+# ----------------------------------------------------------------------------- reports
+
+def _row(cells: Sequence[str]) -> str:
+    return "| " + " | ".join(cells) + " |"
+
+
+def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
+    return [_row(header), _row(["---:"] * len(header)), *(_row(r) for r in rows)]
+
+
+def _trim_row(p: dict) -> list[str]:
+    cells = [f"{p['xi']:.2f}"]
+    for key, fmt in (("alpha_deg", ".4f"), ("elevator_deg", ".4f"), ("throttle", ".5f")):
+        cells.append(format(p["trim"]["jsbsim"][key], fmt))
+        cells.extend(format(p["trim_diff"][f"{k}_minus_jsbsim"][key], "+.2e") for k in _TRIMS[:2])
+    return cells
+
+
+def _modes_row(p: dict) -> list[str]:
+    cells = [f"{p['xi']:.2f}"]
+    for mode in MODES:
+        for q in ("omega_rad_s", "zeta"):
+            cells.extend(format(p["modes"][plant][mode][q], ".5f") for plant in ("reduced", "jsbsim"))
+            cells.append(format(p["modes_rel_diff"][mode][q], "+.1e"))
+    return cells
+
+
+def modes_table(points: Sequence[dict]) -> str:
+    """Markdown: the trims (JSBSim's and the reduced model's differences) and the modes of both plants."""
+    V, h = points[0]["V"], points[0]["h"]
+    g_eff = ", ".join(f"{p['g_eff']:.5f}" for p in points)
+    trim_head = ["xi"] + [f"{q} {c}" for q in ("alpha [deg]", "elevator [deg]", "throttle")
+                          for c in ("JSBSim", "Δ red. g=9.8", "Δ red. g_eff")]
+    mode_head = ["xi"] + [f"{m} {q} {c}" for m in ("SP", "PH") for q in ("ω [rad/s]", "ζ")
+                          for c in ("red.", "JSBSim", "rel.")]
+    lines = [
+        f"## Trims at V = {V:g} m/s, h = {h:g} m (level flight; theta = alpha)",
+        "",
+        f"Reduced model with the paper's g = {G_PAPER} and with JSBSim's effective gravity "
+        f"g_eff = {g_eff} m/s^2 (per xi); Δ = reduced minus JSBSim.",
+        "",
+        *_table(trim_head, [_trim_row(p) for p in points]),
+        "",
+        "## Longitudinal modes (eigenvalues of the (V, alpha, theta, q) block)",
+        "",
+        "Reduced model linearised at its g_eff trim (central differences); JSBSim by its own "
+        "FGLinearization at its own trim. SP short period, PH phugoid; rel. = JSBSim / reduced - 1.",
+        "",
+        *_table(mode_head, [_modes_row(p) for p in points]),
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def modes_json(points: Sequence[dict]) -> dict:
+    """The operating points as one JSON-ready document (with the maximum relative mode differences)."""
+    worst = {m: {q: max(abs(p["modes_rel_diff"][m][q]) for p in points) for q in ("omega_rad_s", "zeta")}
+             for m in MODES}
+    return {"V": points[0]["V"], "h": points[0]["h"], "xis": [p["xi"] for p in points],
+            "max_abs_modes_rel_diff": worst, "points": list(points)}
+
+
+def _mode_series(points: Sequence[dict], plant: str, mode: str, q: str) -> list[float]:
+    return [p["modes"][plant][mode][q] for p in points]
+
+
+def modes_figure(points: Sequence[dict], path: Path | str) -> Path:
+    """PNG: short-period and phugoid frequency and damping vs xi for both plants (atomic write)."""
+    fig = Figure(figsize=(9.0, 6.5), layout="constrained")
+    FigureCanvasAgg(fig)
+    xi = [p["xi"] for p in points]
+    axes = fig.subplots(2, 2, sharex=True)
+    labels = {"omega_rad_s": "ω_n [rad/s]", "zeta": "ζ"}
+    for col, mode in enumerate(MODES):
+        for row, q in enumerate(("omega_rad_s", "zeta")):
+            ax = axes[row][col]
+            ax.plot(xi, _mode_series(points, "reduced", mode, q), "o-", label="reduced (Eq. 1, g_eff)")
+            ax.plot(xi, _mode_series(points, "jsbsim", mode, q), "x--", label="JSBSim FGLinearization")
+            ax.set_title(f"{mode.replace('_', ' ')}: {labels[q]}")
+            ax.set_ylabel(labels[q])
+            ax.grid(True, alpha=0.3)
+    for ax in axes[1]:
+        ax.set_xlabel("span deformation ξ")
+    axes[0][0].legend(fontsize="small")
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=120)
+    return atomic_write_bytes(path, buf.getvalue())
+
+
+def modes_main(out_dir: Path, xis: Sequence[float] = DEFAULT_XIS, V: float = 50.0,
+               h: float = 3000.0) -> int:
+    """Compute the operating points, write ``modes.md``, ``modes.json``, ``modes.png``, print the table.
+
+    Returns
+    -------
+    int
+        Exit status: 0, or 1 if a plant has no trim (the reason is printed).
+    """
+    try:
+        points = operating_points(xis, V, h)
+    except TrimError as exc:
+        print(f"modes: {exc}")
+        return 1
+    out_dir = Path(out_dir)
+    table = modes_table(points)
+    atomic_write_text(out_dir / "modes.md", table)
+    atomic_write_text(out_dir / "modes.json", json.dumps(modes_json(points), indent=2) + "\n")
+    modes_figure(points, out_dir / "modes.png")
+    print(table, end="")
+    return 0
