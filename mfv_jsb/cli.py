@@ -1,4 +1,4 @@
-"""The ``mfv-jsb`` command."""
+"""The ``mfv-jsb`` command: run, validate, list, trim, modes."""
 
 from __future__ import annotations
 
@@ -7,8 +7,67 @@ import json
 import logging
 import math
 import sys
+from pathlib import Path
 
 from mfv_jsb.model import TrimError
+from mfv_jsb.scenario import ScenarioError
+
+#: The main job's embedded default: the paper's controller comparison (Scenario 2) on JSBSim.
+DEFAULT_SCENARIO = "scenario2.yaml"
+
+
+def _scenario_path(name: str | None) -> Path:
+    """A scenario file as given, or by name from the project's scenarios/ folder."""
+    if name is None:
+        name = DEFAULT_SCENARIO
+    p = Path(name)
+    if p.exists() or p.parent != Path("."):
+        return p
+    from mfv_jsb.paths import project_root
+    shipped = project_root() / "scenarios" / p.name
+    return shipped if shipped.exists() else p
+
+
+def _load(args: argparse.Namespace, plant: str | None = None):
+    from mfv_jsb.scenario import load_study
+    return load_study(_scenario_path(args.file), plant_override=plant)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from mfv_jsb.study import fly_study, terminal_progress
+
+    plants = ("jsbsim", "reduced") if args.plant == "both" else (args.plant,)
+    studies = [_load(args, p) for p in plants]      # validate everything before writing
+    code = 0
+    for plant, study in zip(plants, studies):
+        out = Path(args.out) / plant if args.plant == "both" else Path(args.out)
+        outcome = fly_study(study, out, progress=terminal_progress())
+        for r in outcome.results:
+            m = outcome.metrics[r.spec.name]
+            print(f"{study.name}/{r.spec.name} [{r.spec.plant}]: {r.status}; "
+                  f"max|e1| {m['max_abs_e1_deg']:.3g} deg, max|e2| {m['max_abs_e2']:.3g} m/s")
+        print(f"summary: {outcome.study_dir / 'summary.md'}")
+        code = code or (0 if outcome.all_ok else 1)
+    return code
+
+
+def _validate(args: argparse.Namespace) -> int:
+    study = _load(args)
+    print(f"{args.file}: ok, study {study.name!r} with {len(study.runs)} run(s): "
+          + ", ".join(f"{r.name} ({r.controller}, {r.plant})" for r in study.runs))
+    return 0
+
+
+def _list(args: argparse.Namespace) -> int:
+    from mfv_jsb.paths import project_root
+    from mfv_jsb.scenario import list_presets
+    print("presets:")
+    for ctrl, names in list_presets().items():
+        print(f"  {ctrl}: {', '.join(names)}")
+    print("scenarios:")
+    for p in sorted((project_root() / "scenarios").glob("*.yaml")):
+        print(f"  {p.name}")
+    return 0
 
 
 def _trim(args: argparse.Namespace) -> int:
@@ -25,10 +84,31 @@ def _trim(args: argparse.Namespace) -> int:
     return 0
 
 
+def _modes(args: argparse.Namespace) -> int:
+    from mfv_jsb.modes import modes_main
+    return modes_main(Path(args.out), tuple(args.xi), args.V, args.h)
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="mfv-jsb", description=__doc__)
     p.add_argument("-v", "--verbose", action="store_true", help="show JSBSim's log messages")
     sub = p.add_subparsers(dest="command", required=True)
+
+    r = sub.add_parser("run", help="fly every run of a scenario file and write results and figures")
+    r.add_argument("file", nargs="?", default=None,
+                   help=f"scenario YAML (default: the shipped {DEFAULT_SCENARIO})")
+    r.add_argument("--plant", choices=("jsbsim", "reduced", "both"), default=None,
+                   help="override every run's plant (both: fly each run on both plants)")
+    r.add_argument("--out", default="runs", help="output folder (default runs/)")
+    r.set_defaults(func=_run)
+
+    v = sub.add_parser("validate", help="check a scenario file without flying it")
+    v.add_argument("file")
+    v.set_defaults(func=_validate)
+
+    ls = sub.add_parser("list", help="list controller presets and shipped scenarios")
+    ls.set_defaults(func=_list)
+
     t = sub.add_parser("trim", help="trim the vehicle and print alpha, theta, elevator, throttle as JSON")
     t.add_argument("--plant", choices=("reduced", "jsbsim"), default="reduced")
     t.add_argument("--V", type=float, default=50.0, help="airspeed, m/s (default 50)")
@@ -36,16 +116,26 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument("--xi", type=float, default=0.0, help="span deformation in [0, 1] (default 0)")
     t.add_argument("--gamma-deg", type=float, default=0.0, help="flight-path angle, deg (default 0)")
     t.set_defaults(func=_trim)
+
+    m = sub.add_parser("modes", help="trims, linearisations and modes of both plants across xi")
+    m.add_argument("--xi", type=float, nargs="+", default=[0.0, 0.25, 0.5, 0.75, 1.0])
+    m.add_argument("--V", type=float, default=50.0, help="airspeed, m/s (default 50)")
+    m.add_argument("--h", type=float, default=3000.0, help="altitude, m (default 3000)")
+    m.add_argument("--out", default="runs/modes", help="output folder (default runs/modes)")
+    m.set_defaults(func=_modes)
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the exit code (0 done, 2 bad input)."""
+    """Entry point; returns the exit code (0 done, 1 a run ended early, 2 bad input)."""
     args = _parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
     try:
         return args.func(args)
+    except ScenarioError as exc:
+        print(f"mfv-jsb {args.command}: {exc}", file=sys.stderr)
+        return 2
     except (TrimError, ValueError) as exc:
         print(f"mfv-jsb {args.command}: {exc}", file=sys.stderr)
         return 2

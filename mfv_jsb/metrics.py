@@ -6,7 +6,9 @@ its ``status`` says how it ended); a statistic with no finite sample is None.
 RMS and envelope fractions are per sample: the loop logs at a fixed step.
 
 Recovery after a fault event (design choice, [choice]): for an event at t_f, with
-the window W = [t_f, next later event) (or to the end of the run) and, per channel k
+the window W = [t_f, min(next later event, t_f + 10 s)) (or to the end of the run; the
+10 s horizon keeps later reference manoeuvres, such as the end of the climb at 60 s, out
+of a fault's recovery) and, per channel k
 (e1 in deg, e2 in m/s),
 
     L_k   = max |e_k| over the pre-event window [t_f - pre_s, t_f)   (0 if empty)
@@ -35,6 +37,7 @@ __all__ = [
     "H_ERR_LATE_T_S",
     "RECOVERY_PRE_S",
     "RECOVERY_TOL_FRAC",
+    "RECOVERY_WINDOW_S",
     "SCENARIO1_ROWS",
     "SCENARIO2_ROWS",
     "compute_metrics",
@@ -46,6 +49,7 @@ __all__ = [
 H_ERR_LATE_T_S = 70.0  # max_abs_h_err_after_70s: 10 s after the paper's climb ends
 RECOVERY_PRE_S = 5.0
 RECOVERY_TOL_FRAC = 0.05
+RECOVERY_WINDOW_S = 10.0
 _CHANNELS = (("e1", "e1_deg", "mu1_deg"), ("e2", "e2", "mu2"))
 _REQUIRED = ("t", "e1_deg", "e2", "mu1_deg", "mu2", "de_deg", "throttle",
              "alpha_deg", "q_dps", "h", "h_d")
@@ -140,6 +144,7 @@ def compute_metrics(
     wall_s: float,
     recovery_pre_s: float = RECOVERY_PRE_S,
     recovery_tol_frac: float = RECOVERY_TOL_FRAC,
+    recovery_window_s: float = RECOVERY_WINDOW_S,
 ) -> dict:
     """Metrics of one run, with exactly the keys of the metrics.json contract.
 
@@ -159,7 +164,7 @@ def compute_metrics(
         Control steps run; default ``len(t) - 1`` (one logged sample per step plus t = 0).
     wall_s : float
         Wall-clock time of the run [s].
-    recovery_pre_s, recovery_tol_frac : float
+    recovery_pre_s, recovery_tol_frac, recovery_window_s : float
         Parameters of the recovery criterion (module docstring).
 
     Returns
@@ -192,6 +197,7 @@ def compute_metrics(
     for ev in ordered:
         t_f = float(ev[0])
         t_next = min((float(o[0]) for o in ordered if o[0] > t_f), default=math.inf)
+        t_next = min(t_next, t_f + recovery_window_s)
         win = (t >= t_f) & (t < t_next)
         recovery.append({
             "t": t_f,

@@ -1,0 +1,115 @@
+"""Flying a study: every run of a scenario file, its metrics, files, figures and summary."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, TextIO
+
+from mfv_jsb import report
+from mfv_jsb.faults import fault_events
+from mfv_jsb.metrics import compute_metrics
+from mfv_jsb.scenario import Study, resolved
+from mfv_jsb.simulate import RunResult, run
+
+
+@dataclass(frozen=True)
+class StudyOutcome:
+    """What a flown study left: its folder, results and metrics per run."""
+
+    study_dir: Path
+    results: tuple[RunResult, ...]
+    metrics: dict[str, dict[str, Any]]
+
+    @property
+    def all_ok(self) -> bool:
+        """True when every run flew its whole duration."""
+        return all(r.ok for r in self.results)
+
+
+def metrics_of(result: RunResult) -> dict[str, Any]:
+    """The metrics.json content of one run (bands and fault events from its spec)."""
+    env1, env2 = result.spec.envelopes
+    faults = [e for e in fault_events(result.spec.faults) if e.t <= result.spec.duration_s]
+    return compute_metrics(
+        result.series, status=result.status,
+        bands={"e1": (env1.delta_lo, env1.delta_hi), "e2": (env2.delta_lo, env2.delta_hi)},
+        events=faults, steps=result.steps, wall_s=result.wall_s)
+
+
+def _ranking(metrics: dict[str, dict[str, Any]], key: str) -> list[str]:
+    vals = {name: m[key] for name, m in metrics.items() if m.get(key) is not None}
+    return sorted(vals, key=vals.get)
+
+
+def comparison_notes(results: tuple[RunResult, ...], metrics: dict[str, dict[str, Any]]) -> list[str]:
+    """Plain-language findings: failed runs, and the controller ordering against the paper's."""
+    notes = [f"Run {r.spec.name} ended early: {r.status} ({r.message})." for r in results if not r.ok]
+    for r in results:
+        hits = [f"{e.detail.split()[0]} at {e.t:.2f} s" for e in r.events if e.kind == "limit"]
+        if hits:
+            notes.append(f"Run {r.spec.name}: actuator limits reached ({', '.join(hits)}); "
+                         "errors grow while an actuator saturates.")
+    by_ctrl = {r.spec.controller: r.spec.name for r in results}
+    if {"smc_ppc", "smc", "smc_rl"} <= set(by_ctrl) and len(by_ctrl) == len(results):
+        named = {c: metrics[n] for c, n in by_ctrl.items()}
+        for key, what in (("max_abs_e1_deg", "max |e1|"), ("max_abs_e2", "max |e2|")):
+            order = _ranking(named, key)
+            text = " < ".join(f"{c} ({named[c][key]:.3g})" for c in order)
+            agrees = order[:1] == ["smc_ppc"]
+            notes.append(f"Ordering by {what}: {text}. The paper reports SMC+PPC best"
+                         f"{'; this study agrees.' if agrees else '; this study CONTRADICTS it.'}")
+        if named["smc_rl"]["max_abs_e1_deg"] is not None and named["smc"]["max_abs_e1_deg"] is not None:
+            better = named["smc_rl"]["max_abs_e1_deg"] < named["smc"]["max_abs_e1_deg"]
+            notes.append("The paper reports SMC-RL slightly better than SMC; here SMC-RL is "
+                         + ("better (by max |e1|)." if better else "WORSE (by max |e1|)."))
+    return notes
+
+
+def fly_study(study: Study, out_dir: Path,
+              progress: Callable[[int, int, RunResult], None] | None = None) -> StudyOutcome:
+    """Fly every run of ``study``, write its files under ``out_dir/<study>`` and return them.
+
+    Parameters
+    ----------
+    study
+        A validated study (:func:`mfv_jsb.scenario.load_study`).
+    out_dir
+        Output root (``runs/`` by default on the command line).
+    progress
+        Called after each run with (index, count, result).
+    """
+    study_dir = Path(out_dir) / study.name
+    res = resolved(study)
+    shared = {k: v for k, v in res.items() if k != "runs"}
+    results, metrics = [], {}
+    for i, (spec, run_res) in enumerate(zip(study.runs, res["runs"])):
+        result = run(spec)
+        m = metrics_of(result)
+        report.write_run(study_dir / spec.name, result, m, {**shared, "run": run_res},
+                         seed=study.seed)
+        results.append(result)
+        metrics[spec.name] = m
+        if progress:
+            progress(i + 1, len(study.runs), result)
+    results_t = tuple(results)
+    report.write_study(study_dir, study.name, results_t, metrics,
+                       notes=comparison_notes(results_t, metrics))
+    return StudyOutcome(study_dir, results_t, metrics)
+
+
+def terminal_progress(stream: TextIO = sys.stderr) -> Callable[[int, int, RunResult], None] | None:
+    """A one-line-per-run progress bar when ``stream`` is a terminal, else None (quiet when piped)."""
+    if not stream.isatty():
+        return None
+
+    def show(i: int, n: int, r: RunResult) -> None:
+        bar = "#" * round(20 * i / n)
+        stream.write(f"\r[{bar:<20}] {i}/{n} {r.spec.name}: {r.status} ({r.wall_s:.1f} s)\033[K")
+        if i == n:
+            stream.write("\n")
+        stream.flush()
+
+    return show

@@ -1,0 +1,142 @@
+"""The mfv-jsb command end to end: the paper's two studies on JSBSim, their files, bad input."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from matplotlib.image import imread
+
+ROOT = Path(__file__).resolve().parent.parent
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def mfv(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "mfv_jsb.cli", *args], capture_output=True,
+                          text=True, timeout=600, cwd=cwd)
+
+
+@pytest.fixture(scope="module", params=["scenario1", "scenario2"])
+def study(request, tmp_path_factory):
+    out = tmp_path_factory.mktemp("runs")
+    proc = mfv("run", str(ROOT / "scenarios" / f"{request.param}.yaml"), "--out", str(out))
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    d = out / request.param
+    runs = {p.name: json.loads((p / "metrics.json").read_text())
+            for p in sorted(d.iterdir()) if (p / "metrics.json").exists()}
+    return request.param, d, runs, proc
+
+
+def test_every_run_ok_with_its_files(study):
+    name, d, runs, _ = study
+    assert len(runs) == (5 if name == "scenario1" else 3)
+    for run, m in runs.items():
+        assert m["status"] == "ok", run
+        for f in ("timeseries.csv", "metrics.json", "scenario.resolved.yaml", "events.json"):
+            assert (d / run / f).stat().st_size > 0
+        header = (d / run / "timeseries.csv").read_text().splitlines()[0].split(",")
+        assert header[:20] == ["t", "V", "alpha_deg", "theta_deg", "q_dps", "h", "xi", "V_d", "h_d",
+                               "theta_d_deg", "e1_deg", "e2", "mu1_deg", "mu2", "s1", "s2",
+                               "de_cmd_deg", "de_deg", "throttle_cmd", "throttle"]
+        resolved = (d / run / "scenario.resolved.yaml").read_text()
+        assert "jsbsim_version" in resolved and "package_version" in resolved and "seed" in resolved
+
+
+def test_inputs_within_limits_and_altitude_tracked(study):
+    _, _, runs, _ = study
+    for run, m in runs.items():
+        assert -20.0 <= m["de_min_deg"] and m["de_max_deg"] <= 20.0, run
+        assert 0.0 <= m["throttle_min"] and m["throttle_max"] <= 1.0, run
+        # After 70 s (10 s after the climb ends) altitude is held: measured 1.45 m for SMC+PPC
+        # and 5.6 m for the baselines, whose guidance gain k_p is 4x smaller (Table 5).
+        bound = 3.0 if run.startswith("case") or run == "smc_ppc" else 10.0
+        assert m["max_abs_h_err_after_70s"] < bound, (run, m["max_abs_h_err_after_70s"])
+
+
+def test_smc_ppc_inside_the_guaranteed_band(study):
+    _, _, runs, _ = study
+    ppc = {k: v for k, v in runs.items() if k.startswith("case") or k == "smc_ppc"}
+    assert ppc
+    for run, m in ppc.items():
+        assert m["envelope"]["e1"]["guaranteed"] == 1.0, run
+        assert m["envelope"]["e2"]["guaranteed"] == 1.0, run
+        assert m["envelope"]["e1"]["plotted"] == 1.0, run   # e1 also stays inside +-mu1
+
+
+def test_scenario2_ordering_as_it_comes_out(study):
+    """The controller comparison on this model, recorded as measured (summary says so).
+
+    Pitch: SMC+PPC best (0.146 deg) as in the paper, but SMC-RL (2.87) is worse than SMC (2.21),
+    against the paper. Speed: SMC+PPC is the worst (0.150 m/s vs 0.015 for SMC): with delta = 100
+    its velocity law is weak against the 0.44 throttle bias at 50 s, and it leaves +-mu2.
+    """
+    name, d, runs, _ = study
+    if name != "scenario2":
+        pytest.skip("scenario 2 only")
+    e1 = {k: runs[k]["max_abs_e1_deg"] for k in ("smc", "smc_rl", "smc_ppc")}
+    e2 = {k: runs[k]["max_abs_e2"] for k in ("smc", "smc_rl", "smc_ppc")}
+    assert e1["smc_ppc"] < e1["smc"] < e1["smc_rl"]
+    assert e2["smc"] < e2["smc_rl"] < e2["smc_ppc"]
+    text = (d / "summary.md").read_text()
+    assert "this study agrees" in text and "CONTRADICTS" in text
+    assert "SMC-RL is WORSE" in text
+
+
+def test_summary_tables_and_figures(study):
+    name, d, _, _ = study
+    md = (d / "summary.md").read_text()
+    data = json.loads((d / "summary.json").read_text())
+    assert "Paper reports / this study" in md and data
+    expected = range(3, 10) if name == "scenario1" else range(10, 16)
+    figs = sorted((d / "figures").glob("*.png"))
+    numbers = {int(p.name[3:5]) for p in figs if p.name.startswith("fig")}
+    assert numbers == set(expected)
+    for p in figs:
+        assert p.read_bytes()[:8] == PNG_MAGIC, p
+        img = imread(p)
+        assert img.std() > 0.02 and len(np.unique(img.reshape(-1, img.shape[-1]), axis=0)) > 20, p
+
+
+def test_piped_output_has_no_progress_bar(study):
+    _, _, _, proc = study
+    assert "\r" not in proc.stderr and "[#" not in proc.stderr
+
+
+BAD = [
+    ("unknown key", "study: {name: x}\nrunz: []\n", "runz"),
+    ("wrong type", "study: {name: x}\nruns:\n  - {name: a, controller: smc_ppc, time: {duration_s: abc}}\n",
+     "duration_s"),
+    ("lambda out of range", "study: {name: x}\nruns:\n  - name: a\n    controller: smc_ppc\n"
+     "    faults: {elevator: {lambda: 1.5}}\n", "lambda"),
+    ("yaml syntax", "study: {name: x\nruns: [\n", "line"),
+]
+
+
+@pytest.mark.parametrize("label, text, field", BAD, ids=[b[0] for b in BAD])
+def test_bad_input_exit_2_one_line_nothing_written(tmp_path, label, text, field):
+    f = tmp_path / "bad.yaml"
+    f.write_text(text)
+    out = tmp_path / "out"
+    proc = mfv("run", str(f), "--out", str(out))
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in proc.stderr
+    assert "bad.yaml" in lines[0] and field in lines[0]
+    assert not out.exists()
+
+
+def test_missing_file_and_validate(tmp_path):
+    proc = mfv("run", str(tmp_path / "nope.yaml"), "--out", str(tmp_path / "o"))
+    assert proc.returncode == 2 and "nope.yaml" in proc.stderr
+    assert not (tmp_path / "o").exists()
+    ok = mfv("validate", str(ROOT / "scenarios" / "example.yaml"))
+    assert ok.returncode == 0, ok.stderr
+
+
+def test_list_shows_presets_and_scenarios():
+    proc = mfv("list")
+    assert proc.returncode == 0
+    assert "paper-scenario1" in proc.stdout and "strict" in proc.stdout
+    assert "scenario2.yaml" in proc.stdout

@@ -1,0 +1,282 @@
+"""Scenario files -> Study: the shipped files, the resolved round trip and the error messages."""
+
+import math
+from pathlib import Path
+
+import pytest
+import yaml
+
+from mfv_jsb.control import preset
+from mfv_jsb.faults import paper_case
+from mfv_jsb.scenario import ScenarioError, Study, list_presets, load_study, parse_study, resolved
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+SHIPPED = sorted(SCENARIOS.glob("*.yaml"))
+
+
+def write(tmp_path: Path, text: str, name: str = "study.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.name)
+def test_shipped_files_load_and_round_trip(path):
+    study = load_study(path)
+    assert isinstance(study, Study) and study.runs and study.source == path
+    data = resolved(study)
+    text = yaml.safe_dump(data, sort_keys=False)
+    again = parse_study(yaml.safe_load(text), "resolved")
+    assert again == study
+    assert resolved(again) == data
+
+
+def test_shipped_files_present():
+    assert {p.name for p in SHIPPED} >= {"scenario1.yaml", "scenario2.yaml", "example.yaml"}
+
+
+def test_scenario1_is_table4_cases_with_smc_ppc_on_jsbsim():
+    study = load_study(SCENARIOS / "scenario1.yaml")
+    assert [r.name for r in study.runs] == [f"case{n}" for n in range(1, 6)]
+    for n, run in enumerate(study.runs, start=1):
+        assert run.plant == "jsbsim" and run.controller == "smc_ppc"
+        assert run.params == preset("smc_ppc", "paper-scenario1")
+        assert run.faults == paper_case(n)
+        assert run.envelopes == (run.params.attitude, run.params.velocity)
+
+
+def test_scenario2_compares_three_controllers_under_case2():
+    study = load_study(SCENARIOS / "scenario2.yaml")
+    ppc = preset("smc_ppc", "paper-scenario2")
+    assert [r.controller for r in study.runs] == ["smc", "smc_rl", "smc_ppc"]
+    for run in study.runs:
+        assert run.params == preset(run.controller, "paper-scenario2")
+        assert run.faults == paper_case(2)
+        assert run.envelopes == (ppc.attitude, ppc.velocity)
+
+
+@pytest.mark.parametrize("plant", ["reduced", "jsbsim"])
+def test_plant_override_replaces_every_run(plant):
+    study = load_study(SCENARIOS / "example.yaml", plant_override=plant)
+    assert {r.plant for r in study.runs} == {plant}
+
+
+def test_plant_override_must_be_a_plant():
+    with pytest.raises(ScenarioError, match="unknown plant 'both'"):
+        load_study(SCENARIOS / "scenario1.yaml", plant_override="both")
+
+
+def test_defaults_merge_and_overrides(tmp_path):
+    text = """\
+study: {name: merge}
+defaults:
+  controller: smc_ppc
+  time: {duration_s: 20.0, dt_plant_s: 0.005}
+  limits: {de_min_deg: -17.3}
+  gains: {guidance: {theta_e_deg: 1.7}}
+runs:
+  - name: a
+    time: {dt_control_s: 0.02}
+    gains: {c1: 9.0}
+  - name: b
+    controller: smc
+    envelope: paper-scenario1
+    faults: {elevator: {lambda: 0.5, t_loe_s: .inf}}
+    references: {speed: {dV: 5.0, t_start_s: 20, t_end_s: 30}}
+    morphing: {kind: retraction}
+"""
+    a, b = load_study(write(tmp_path, text)).runs
+    assert (a.duration_s, a.dt_plant_s, a.dt_control_s) == (20.0, 0.005, 0.02)
+    assert a.params.c1 == 9.0 and a.params.k1 == preset("smc_ppc", "paper-scenario2").k1
+    assert a.params.guidance.theta_e == math.radians(1.7)
+    assert a.limits.de_min_rad == math.radians(-17.3) and a.limits.de_max_rad == math.radians(20.0)
+    assert b.controller == "smc" and b.params.c1 == preset("smc", "paper-scenario2").c1
+    assert b.envelopes[0].mu_inf == 0.86
+    assert b.faults.elevator.lambda_ == 0.5 and b.faults.elevator.t_loe == math.inf
+    assert b.faults.throttle.lambda_ == 1.0
+    assert (b.morphing.xi_start, b.morphing.xi_end) == (1.0, 0.0)
+    assert b.speed.dV == 5.0
+    study = load_study(write(tmp_path, text))
+    assert parse_study(yaml.safe_load(yaml.safe_dump(resolved(study)))) == study
+
+
+def test_exponent_without_dot_is_a_number_and_anchors_work(tmp_path):
+    text = """\
+study: {name: anchors}
+defaults: &base
+  controller: smc_ppc
+  gains: {guidance: {k_i: 2e-5}}
+runs:
+  - name: a
+  - <<: *base
+    name: b
+    controller: smc
+    envelope: paper-scenario2
+"""
+    a, b = load_study(write(tmp_path, text)).runs
+    assert a.params.guidance.k_i == 2e-5 and b.params.guidance.k_i == 2e-5
+
+
+def test_parse_study_from_plain_data_names_the_field_without_a_line():
+    data = {"study": {"name": "x"}, "runs": [{"name": "a", "controller": "smc_ppc", "log_every": 0}]}
+    with pytest.raises(ScenarioError) as info:
+        parse_study(data, "memory")
+    assert str(info.value) == "memory: runs[0].log_every: must be >= 1, got 0"
+    assert info.value.line is None and info.value.path == "runs[0].log_every"
+
+
+def test_list_presets():
+    presets = list_presets()
+    assert set(presets) == {"smc_ppc", "smc", "smc_rl"}
+    assert {"paper-scenario1", "paper-scenario2"} <= set(presets["smc_ppc"])
+    assert all("paper-scenario2" in names for names in presets.values())
+
+
+HEAD = "study: {name: t}\nruns:\n  - name: a\n"  # lines 1-3; a run's settings start at line 4
+
+
+def run(*lines: str) -> str:
+    """A one-run study whose run has ``lines`` (4-space indent) from line 4 on."""
+    return HEAD + "".join(f"    {line}\n" for line in lines)
+
+
+BAD = [
+    # id, text, field path, line, fragment
+    ("unknown-top-key", "stduy: {name: t}\nruns: [{name: a, controller: smc_ppc}]\n",
+     "stduy", 1, "did you mean 'study'?"),
+    ("unknown-run-key", run("contoller: smc_ppc"), "runs[0].contoller", 4, "did you mean 'controller'?"),
+    ("string-for-number", run("controller: smc_ppc", "time: {duration_s: long}"),
+     "runs[0].time.duration_s", 5, "expected a number, got the string 'long'"),
+    ("list-for-mapping", run("controller: smc_ppc", "limits: [1, 2]"),
+     "runs[0].limits", 5, "expected a mapping, got a list"),
+    ("lambda-above-1", run("controller: smc_ppc", "faults:", "  elevator: {lambda: 1.2}"),
+     "runs[0].faults.elevator.lambda", 6, "must be in [0, 1], got 1.2"),
+    ("lambda-negative", run("controller: smc_ppc", "faults:", "  throttle:", "    lambda: -0.1"),
+     "runs[0].faults.throttle.lambda", 7, "must be in [0, 1]"),
+    ("mu-inf-not-below-mu0", run("controller: smc", "envelope:",
+                                 "  attitude: {mu0_deg: 1.0, mu_inf_deg: 1.0, kappa: 0.1,",
+                                 "             delta_lo: 1, delta_hi: 1}",
+                                 "  velocity: {mu0: 0.5, mu_inf: 0.1, kappa: 0.4, delta_lo: 1, delta_hi: 1}"),
+     "runs[0].envelope.attitude.mu_inf_deg", 6, "must be < mu0_deg"),
+    ("gains-envelope-mu-inf", run("controller: smc_ppc", "gains:", "  velocity:", "    mu_inf: 0.9"),
+     "runs[0].gains.velocity.mu_inf", 7, "must be < mu0"),
+    ("zero-duration", run("controller: smc_ppc", "time: {duration_s: 0}"),
+     "runs[0].time.duration_s", 5, "must be > 0, got 0"),
+    ("negative-dt", run("controller: smc_ppc", "time:", "  dt_plant_s: -0.01"),
+     "runs[0].time.dt_plant_s", 6, "must be > 0"),
+    ("dt-control-not-multiple", run("controller: smc_ppc", "time:", "  dt_plant_s: 0.01",
+                                    "  dt_control_s: 0.015"),
+     "runs[0].time.dt_control_s", 7, "integer multiple of dt_plant_s"),
+    ("duration-below-dt", run("controller: smc_ppc", "time: {duration_s: 0.001}"),
+     "runs[0].time.duration_s", 5, "must be >= dt_control_s"),
+    ("unknown-controller", run("controller: smcppc"), "runs[0].controller", 4,
+     "unknown controller 'smcppc'; did you mean 'smc_ppc'?"),
+    ("unknown-preset", run("controller: smc", "preset: paper-scenario1"), "runs[0].preset", 5,
+     "unknown preset 'paper-scenario1' for controller 'smc'; did you mean 'paper-scenario2'?"),
+    ("unknown-plant", run("controller: smc_ppc", "plant: xplane"), "runs[0].plant", 5,
+     "unknown plant 'xplane'"),
+    ("unknown-fault-case", run("controller: smc_ppc", "faults: {case: 7}"), "runs[0].faults.case", 5,
+     "unknown fault case 7"),
+    ("case-with-actuator", run("controller: smc_ppc", "faults:", "  case: 2", "  elevator: {lambda: 0.5}"),
+     "runs[0].faults.elevator", 7, "only t_loe_s and t_bias_s"),
+    ("unknown-morphing-kind", run("controller: smc_ppc", "morphing: {kind: spiral}"),
+     "runs[0].morphing.kind", 5, "unknown morphing kind 'spiral'"),
+    ("xi-above-1", run("controller: smc_ppc", "morphing:", "  xi_end: 1.5"),
+     "runs[0].morphing.xi_end", 6, "must be in [0, 1]"),
+    ("morphing-backwards", run("controller: smc_ppc", "morphing: {t_start_s: 50, t_end_s: 20}"),
+     "runs[0].morphing.t_end_s", 5, "must be > t_start_s"),
+    ("yaml-syntax", "study: {name: t}\nruns: [{name: a\n", "(YAML syntax)", 3, "expected ',' or '}'"),
+    ("yaml-duplicate-key", run("controller: smc_ppc", "controller: smc"), "(YAML syntax)", 5,
+     "duplicate key 'controller'"),
+    ("empty-file", "", "(top level)", None, "the file is empty"),
+    ("not-a-mapping", "- a\n- b\n", "(top level)", None, "expected a mapping, got a list"),
+    ("runs-missing", "study: {name: t}\n", "runs", None, "required field missing"),
+    ("runs-empty", "study: {name: t}\nruns: []\n", "runs", 2, "non-empty list of runs, got an empty list"),
+    ("run-not-a-mapping", "study: {name: t}\nruns:\n  - a\n", "runs[0]", 3, "expected a mapping"),
+    ("duplicate-run-names", run("controller: smc_ppc") + "  - name: a\n    controller: smc_ppc\n",
+     "runs[1].name", 5, "duplicate run name 'a' (also runs[0].name)"),
+    ("bad-run-name", "study: {name: t}\nruns:\n  - name: a/b\n    controller: smc\n", "runs[0].name", 3,
+     "must be a name"),
+    ("run-name-missing", "study: {name: t}\nruns:\n  - controller: smc_ppc\n", "runs[0].name", 3,
+     "required field missing"),
+    ("controller-missing", run("preset: paper-scenario2"), "runs[0].controller", 3, "required field missing"),
+    ("negative-gain", run("controller: smc_ppc", "gains: {k1: -1.0}"), "runs[0].gains.k1", 5,
+     "must be > 0, got -1.0"),
+    ("unknown-gain", run("controller: smc_ppc", "gains:", "  kk1: 3"), "runs[0].gains.kk1", 6,
+     "did you mean 'k1'?"),
+    ("gain-of-other-controller", run("controller: smc", "envelope: paper-scenario2", "gains: {eta1: 0.1}"),
+     "runs[0].gains.eta1", 6, "unknown key"),
+    ("unknown-guidance-key", run("controller: smc_ppc", "gains: {guidance: {kp: 0.1}}"),
+     "runs[0].gains.guidance.kp", 5, "did you mean 'k_p'?"),
+    ("bad-bias-shape", run("controller: smc_ppc", "faults:", "  elevator:", "    bias: {shape: square}"),
+     "runs[0].faults.elevator.bias.shape", 7, "unknown bias shape 'square'"),
+    ("limits-unordered", run("controller: smc_ppc", "limits:", "  de_min_deg: 10", "  de_max_deg: 5"),
+     "runs[0].limits.de_max_deg", 7, "must be > de_min_deg"),
+    ("throttle-limits-unordered", run("controller: smc_ppc", "limits: {throttle_min: 1, throttle_max: 1}"),
+     "runs[0].limits.throttle_max", 5, "must be > throttle_min"),
+    ("unknown-breach-rule", run("controller: smc_ppc", "breach_rule: ignore"), "runs[0].breach_rule", 5,
+     "unknown breach rule 'ignore'"),
+    ("log-every-zero", run("controller: smc_ppc", "log_every: 0"), "runs[0].log_every", 5,
+     "must be >= 1, got 0"),
+    ("log-every-float", run("controller: smc_ppc", "log_every: 2.5"), "runs[0].log_every", 5,
+     "expected an integer"),
+    ("bool-for-number", run("controller: smc_ppc", "disturbance: {scale: yes}"),
+     "runs[0].disturbance.scale", 5, "expected a number, got the boolean true"),
+    ("unknown-disturbance-kind", run("controller: smc_ppc", "disturbance: {kind: gusts}"),
+     "runs[0].disturbance.kind", 5, "unknown disturbance kind 'gusts'"),
+    ("baseline-without-envelope", run("controller: smc_rl"), "runs[0].envelope", 3,
+     "required for controller 'smc_rl'"),
+    ("unknown-envelope-preset", run("controller: smc", "envelope: paper"), "runs[0].envelope", 5,
+     "unknown envelope preset 'paper' (the envelopes of an smc_ppc preset); valid: paper-scenario1"),
+    ("ppc-envelope-differs", run("controller: smc_ppc", "preset: paper-scenario1",
+                                 "envelope: paper-scenario2"),
+     "runs[0].envelope", 6, "differs from the smc_ppc controller's own envelopes"),
+    ("error-in-defaults", "study: {name: t}\ndefaults:\n  controller: smc_ppc\n  time:\n    duration_s: -5\n"
+                          "runs:\n  - name: a\n", "defaults.time.duration_s", 5, "must be > 0"),
+    ("name-in-defaults", "study: {name: t}\ndefaults: {name: x}\nruns: [{name: a, controller: smc}]\n",
+     "defaults.name", 2, "cannot be a default"),
+    ("seed-negative", "study: {name: t}\nseed: -1\nruns: [{name: a, controller: smc_ppc}]\n", "seed", 2,
+     "must be >= 0"),
+    ("study-name-missing", "study: {description: x}\nruns: [{name: a, controller: smc_ppc}]\n",
+     "study.name", 1, "required field missing"),
+    ("speed-limits-unordered", run("controller: smc_ppc", "speed_limits: {V_min: 60, V_max: 40}"),
+     "runs[0].speed_limits.V_max", 5, "must be > V_min"),
+    ("infinite-gain", run("controller: smc_ppc", "gains: {c2: .inf}"), "runs[0].gains.c2", 5,
+     "must be a finite number"),
+]
+
+
+@pytest.mark.parametrize("text, field, line, fragment", [case[1:] for case in BAD],
+                         ids=[case[0] for case in BAD])
+def test_bad_input_is_one_line_naming_file_field_and_line(tmp_path, text, field, line, fragment):
+    path = write(tmp_path, text)
+    with pytest.raises(ScenarioError) as info:
+        load_study(path)
+    message = str(info.value)
+    assert message.startswith(f"{path}: {field}: "), message
+    assert fragment in message, message
+    if line is None:
+        assert "(line" not in message, message
+    else:
+        assert message.endswith(f"(line {line})"), message
+        assert info.value.line == line
+    assert "\n" not in message and "Traceback" not in message and "File \"" not in message
+    assert info.value.__suppress_context__ or info.value.__cause__ is None
+
+
+def test_missing_file(tmp_path):
+    path = tmp_path / "nope.yaml"
+    with pytest.raises(ScenarioError) as info:
+        load_study(path)
+    assert str(info.value) == f"{path}: (file): no such file"
+
+
+def test_bad_cases_are_many_and_distinct():
+    assert len(BAD) >= 22 and len({case[0] for case in BAD}) == len(BAD)
+
+
+def test_choice_of_wrong_type_names_the_options(tmp_path):
+    path = write(tmp_path, run("controller: [smc]"))
+    with pytest.raises(ScenarioError, match=r"runs\[0\]\.controller: expected a controller, got a list; "
+                                            r"valid: smc_ppc, smc, smc_rl \(line 4\)"):
+        load_study(path)
