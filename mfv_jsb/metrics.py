@@ -50,9 +50,16 @@ H_ERR_LATE_T_S = 70.0  # max_abs_h_err_after_70s: 10 s after the paper's climb e
 RECOVERY_PRE_S = 5.0
 RECOVERY_TOL_FRAC = 0.05
 RECOVERY_WINDOW_S = 10.0
+TREND_PRE_S = 1.0
+#: Tolerances of :func:`trend_response` [choice]: small against the signals' fault transients.
+THETA_D_TOL_DEG = 0.01
+ALPHA_TOL_DEG = 0.05
+Q_TOL_DPS = 0.1
+#: Window around the end of the climb and morphing (60 s) for the paper's extremes "near 60 s".
+NEAR_60S = (55.0, 65.0)
 _CHANNELS = (("e1", "e1_deg", "mu1_deg"), ("e2", "e2", "mu2"))
 _REQUIRED = ("t", "e1_deg", "e2", "mu1_deg", "mu2", "de_deg", "throttle",
-             "alpha_deg", "q_dps", "h", "h_d")
+             "alpha_deg", "q_dps", "h", "h_d", "theta_d_deg")
 
 
 def _column(series: Mapping[str, Any], name: str) -> np.ndarray:
@@ -134,6 +141,37 @@ def recovery_after(
     return float(t[win[last + 1]] - t_event)
 
 
+def trend_response(t: np.ndarray, x: np.ndarray, t_event: float, tol: float, *,
+                   pre_s: float = TREND_PRE_S, window_s: float = RECOVERY_WINDOW_S
+                   ) -> tuple[float | None, float | None]:
+    """When a signal leaves, and when it returns to, its pre-event trend after an event.
+
+    [choice] The trend is the straight line fitted to ``x`` over [t_event - pre_s, t_event)
+    and extrapolated; the deviation is ``x - trend``. Returns (first time after the event with
+    |deviation| > tol, time after which |deviation| <= tol to the end of the window), in
+    seconds after ``t_event``; (None, 0.0) if it never left; (s, None) if it had not returned
+    by the end of the window. Used for the paper's "theta_d adapts after 0.33 s" and "alpha
+    recovers within 1 s, q within 0.5 s".
+    """
+    pre = (t >= t_event - pre_s) & (t < t_event)
+    win = np.flatnonzero((t >= t_event) & (t < t_event + window_s))
+    if pre.sum() < 2 or win.size == 0:
+        return None, None
+    slope, icpt = np.polyfit(t[pre], x[pre], 1)
+    out = ~(np.abs(x[win] - (slope * t[win] + icpt)) <= tol)
+    if not out.any():
+        return None, 0.0
+    first, last = np.flatnonzero(out)[[0, -1]]
+    left = float(t[win[first]] - t_event)
+    back = None if last == win.size - 1 else float(t[win[last + 1]] - t_event)
+    return left, back
+
+
+def _window_range(t: np.ndarray, x: np.ndarray, lo: float, hi: float) -> list[float] | None:
+    sel = x[(t >= lo) & (t <= hi) & np.isfinite(x)]
+    return [float(sel.min()), float(sel.max())] if sel.size else None
+
+
 def compute_metrics(
     series: Mapping[str, Any],
     *,
@@ -208,6 +246,9 @@ def compute_metrics(
                                          pre_s=recovery_pre_s, tol_frac=recovery_tol_frac),
             "peak_abs_e1_deg": _finite_stat(np.max, np.abs(errors[0][win])),
             "peak_abs_e2": _finite_stat(np.max, np.abs(errors[1][win])),
+            "theta_d_adapt_s": trend_response(t, col["theta_d_deg"], t_f, THETA_D_TOL_DEG)[0],
+            "alpha_recovery_s": trend_response(t, col["alpha_deg"], t_f, ALPHA_TOL_DEG)[1],
+            "q_recovery_s": trend_response(t, col["q_dps"], t_f, Q_TOL_DPS)[1],
         })
 
     return {
@@ -229,6 +270,8 @@ def compute_metrics(
         "q_max_dps": _finite_stat(np.max, col["q_dps"]),
         "max_abs_h_err": _finite_stat(np.max, h_err),
         "max_abs_h_err_after_70s": _finite_stat(np.max, h_err[t >= H_ERR_LATE_T_S]),
+        "alpha_range_near_60s_deg": _window_range(t, col["alpha_deg"], *NEAR_60S),
+        "q_range_near_60s_dps": _window_range(t, col["q_dps"], *NEAR_60S),
         "recovery": recovery,
         "steps": int(t.size - 1 if steps is None else steps),
         "wall_s": float(wall_s),
@@ -243,8 +286,11 @@ RowDef = tuple[str, str, Callable[[Runs], float | None]]
 
 
 def _get(metrics: Mapping[str, Any], path: str) -> Any:
+    """``a.b.0``: key a, key b, item 0 (None passes through)."""
     for key in path.split("."):
-        metrics = metrics[key]
+        if metrics is None:
+            return None
+        metrics = metrics[int(key)] if key.isdigit() else metrics[key]
     return metrics
 
 
@@ -275,6 +321,11 @@ def _recoveries(metrics: Mapping[str, Any]) -> list:
     return [r["recovery_s"] for r in metrics["recovery"]]
 
 
+def _over_events(key: str, fn: Callable[[Sequence[float]], float]) -> Callable[[Runs], float | None]:
+    """fn over one key of every fault event's recovery entry of every run (None if any is)."""
+    return lambda runs: _reduce([r[key] for m in runs.values() for r in m["recovery"]], fn)
+
+
 def _longest_recovery(runs: Runs) -> float | None:
     values = [v for m in runs.values() for v in _recoveries(m)]
     return _reduce(values, max)
@@ -301,6 +352,11 @@ SCENARIO1_ROWS: tuple[RowDef, ...] = (
     ("min throttle [-]", ">= 0.20 (20 %)", _over_runs("throttle_min", min)),
     ("max throttle [-]", "<= 1.00 (100 %)", _over_runs("throttle_max", max)),
     ("longest recovery after a fault [s]", "about 2", _longest_recovery),
+    ("largest |e1| after a fault [deg]", "pitch dips, then recovers",
+     _over_events("peak_abs_e1_deg", max)),
+    ("theta_d leaves its trend after a fault, latest [s]", "0.33", _over_events("theta_d_adapt_s", max)),
+    ("alpha back on its trend after a fault, longest [s]", "within 1", _over_events("alpha_recovery_s", max)),
+    ("q back on its trend after a fault, longest [s]", "within 0.5", _over_events("q_recovery_s", max)),
 )
 
 SCENARIO2_ROWS: tuple[RowDef, ...] = (
@@ -314,6 +370,14 @@ SCENARIO2_ROWS: tuple[RowDef, ...] = (
      _of_run("smc_rl", "envelope.e1.plotted", "envelope.e2.plotted")),
     ("SMC+PPC max alpha [deg]", "3.59 (near 10 s)", _of_run("smc_ppc", "alpha_max_deg")),
     ("SMC+PPC max q [deg/s]", "10.14 (near 10 s)", _of_run("smc_ppc", "q_max_dps")),
+    ("SMC+PPC alpha near 60 s, min [deg]", "extreme 1.57 (sign lost)",
+     _of_run("smc_ppc", "alpha_range_near_60s_deg.0")),
+    ("SMC+PPC alpha near 60 s, max [deg]", "extreme 1.57 (sign lost)",
+     _of_run("smc_ppc", "alpha_range_near_60s_deg.1")),
+    ("SMC+PPC q near 60 s, min [deg/s]", "extreme 4.14 (sign lost)",
+     _of_run("smc_ppc", "q_range_near_60s_dps.0")),
+    ("SMC+PPC q near 60 s, max [deg/s]", "extreme 4.14 (sign lost)",
+     _of_run("smc_ppc", "q_range_near_60s_dps.1")),
     ("max |e1| SMC-RL / SMC", "< 1 (SMC-RL slightly better)", _ratio("max_abs_e1_deg", "smc_rl", "smc")),
     ("max |e2| SMC-RL / SMC", "< 1 (SMC-RL slightly better)", _ratio("max_abs_e2", "smc_rl", "smc")),
     ("SMC+PPC recovery faster than SMC, least [%]", "65.2 (range 65.2-73.1)", _recovery_gain(min)),

@@ -6,6 +6,7 @@ import pytest
 
 from mfv_jsb.faults import fault_events, paper_case
 from mfv_jsb.metrics import (
+    trend_response,
     SCENARIO1_ROWS,
     SCENARIO2_ROWS,
     compute_metrics,
@@ -17,7 +18,8 @@ from mfv_jsb.metrics import (
 KEYS = {
     "status", "max_abs_e1_deg", "max_abs_e2", "rms_e1_deg", "rms_e2", "envelope", "de_min_deg", "de_max_deg",
     "throttle_min", "throttle_max", "alpha_min_deg", "alpha_max_deg", "q_min_dps", "q_max_dps", "max_abs_h_err",
-    "max_abs_h_err_after_70s", "recovery", "steps", "wall_s",
+    "max_abs_h_err_after_70s", "alpha_range_near_60s_deg", "q_range_near_60s_dps", "recovery",
+    "steps", "wall_s",
 }
 BANDS = {"e1": (100.0, 99.95), "e2": (100.0, 100.1)}
 DT = 0.01
@@ -177,7 +179,9 @@ def _metrics(e1_max, e2_max, inside=1.0, rec=(2.0, 1.0)):
         "envelope": {"e1": {"plotted": inside, "guaranteed": 1.0}, "e2": {"plotted": 1.0, "guaranteed": 1.0}},
         "de_min_deg": -12.0, "de_max_deg": 3.0, "throttle_min": 0.3, "throttle_max": 0.9,
         "alpha_max_deg": 3.2, "q_max_dps": 9.0,
-        "recovery": [{"recovery_s": r} for r in rec],
+        "alpha_range_near_60s_deg": [0.4, 1.6], "q_range_near_60s_dps": [-4.0, 1.0],
+        "recovery": [{"recovery_s": r, "peak_abs_e1_deg": 0.2, "theta_d_adapt_s": 0.3,
+                      "alpha_recovery_s": 0.9, "q_recovery_s": 0.4} for r in rec],
     }
 
 
@@ -192,8 +196,10 @@ def test_paper_comparison_scenario1():
     assert by["longest recovery after a fault [s]"] == 3.5
     assert rows[0]["paper"] == "< 0.44"
     json.dumps(rows, allow_nan=False)
+    assert by["theta_d leaves its trend after a fault, latest [s]"] == 0.3
     runs["case3"]["recovery"][1]["recovery_s"] = None  # never recovered -> undefined
-    assert paper_comparison("scenario1", runs)[-1]["this_study"] is None
+    by = {r["quantity"]: r["this_study"] for r in paper_comparison("scenario1", runs)}
+    assert by["longest recovery after a fault [s]"] is None
 
 
 def test_paper_comparison_scenario2_roles_and_gain():
@@ -208,9 +214,23 @@ def test_paper_comparison_scenario2_roles_and_gain():
     assert by["SMC+PPC max |e1| [deg]"] == 0.3
     assert by["SMC fraction inside +-mu (worse channel)"] == 0.7
     assert by["max |e1| SMC-RL / SMC"] == pytest.approx(0.75)
+    assert by["SMC+PPC q near 60 s, min [deg/s]"] == -4.0
+    assert by["SMC+PPC alpha near 60 s, max [deg]"] == 1.6
     assert by["SMC+PPC recovery faster than SMC, least [%]"] == pytest.approx(100 * (1 - 1.0 / 3.0))
     assert by["SMC+PPC recovery faster than SMC, most [%]"] == pytest.approx(100 * (1 - 0.6 / 2.0))
     with pytest.raises(ValueError, match="smc_ppc"):
         paper_comparison("scenario2", runs)
     with pytest.raises(ValueError, match="study_kind"):
         paper_comparison("scenario3", runs)
+
+
+def test_trend_response_known_answer():
+    # A ramp with a bump of 0.2 between 30.5 s and 31.2 s after an event at 30 s.
+    t = np.arange(0.0, 60.0, DT)
+    x = 0.1 * t + np.where((t >= 30.5) & (t < 31.2), 0.2, 0.0)
+    left, back = trend_response(t, x, 30.0, 0.05)
+    assert left == pytest.approx(0.5, abs=DT)
+    assert back == pytest.approx(1.2, abs=DT)
+    assert trend_response(t, 0.1 * t, 30.0, 0.05) == (None, 0.0)      # never leaves its trend
+    stuck = 0.1 * t + np.where(t >= 30.5, 0.2, 0.0)
+    assert trend_response(t, stuck, 30.0, 0.05)[1] is None             # not back in the window
