@@ -120,3 +120,31 @@ def test_cli_trim_infeasible_is_exit_2():
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 2
     assert "throttle" in out.stderr and "Traceback" not in out.stderr
+
+
+def test_holds_wings_level_and_lateral_modes_are_benign():
+    """Symmetric flight stays symmetric; a 5 deg bank and 2 deg sideslip do not grow.
+
+    Measured with the Navion's lateral derivatives at 50 m/s: the Dutch roll damps out within
+    ~10 s; the spiral mode is nearly neutral at xi = 0 (bank 4.56 -> 4.61 deg over 50 s, time
+    to double ~3400 s) and stable at xi = 1 (4.19 -> 2.90 deg). In the closed-loop missions the
+    bank stays below 1e-4 rad (docs/plant-differences.md).
+    """
+    for xi, growth in ((0.0, 1.05), (1.0, 0.8)):
+        tr = J.trim(50.0, 3000.0, xi)
+        p = JSBSimPlant()
+        p.reset(tr)
+        for _ in range(1000):
+            p.step(tr.delta_e, tr.throttle, xi, 0.0, 0.0)
+        # Rounding in the rotating-Earth frames leaves ~1e-9 rad after 10 s.
+        assert abs(p.props.get("attitude/phi-rad")) < 1e-7
+        assert abs(p.props.get("aero/beta-rad")) < 1e-7
+        p.props.set("ic/phi-rad", math.radians(5.0))
+        p.props.set("ic/beta-rad", math.radians(2.0))
+        p.fdm.run_ic()
+        phi = []
+        for _ in range(6000):
+            p.step(tr.delta_e, tr.throttle, xi, 0.0, 0.0)
+            phi.append(p.props.get("attitude/phi-deg"))
+        assert abs(phi[-1]) < growth * abs(phi[999]), (xi, phi[999], phi[-1])
+        assert abs(p.props.get("aero/beta-deg")) < 0.5     # the Dutch roll has damped out
