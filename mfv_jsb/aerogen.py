@@ -323,51 +323,44 @@ def render_xml(t: TableSet, inp: AeroInputs = INPUTS) -> str:
         return _table_2d(f"aero/coefficient/{name}", data, t.alpha_rad, t.xi, p6)
 
     lbf_per_N = units.LBF_PER_N
-    lift = [
-        _term("aero/force/L_basic", "Lift, C_L(alpha, xi)", QS, grid("CL_basic", t.CL)),
-        _term("aero/force/L_de", "Lift due to elevator, C_L_de(xi)", QS + [ELEVATOR], xi_tab("CL_de")),
-        _term("aero/force/L_q", "Lift due to pitch rate, C_L_q(xi)",
-              QS + ["aero/ci2vel", "velocities/q-aero-rad_sec"], xi_tab("CL_q")),
-        _term("aero/force/L_alphadot", "Lift due to alpha rate, C_L_alphadot(xi)",
-              QS + ["aero/ci2vel", "aero/alphadot-rad_sec"], xi_tab("CL_alphadot")),
-    ]
-    drag = [
-        _term("aero/force/D_basic", "Drag, C_D(alpha, xi)", QS, grid("CD_basic", t.CD)),
-        _term("aero/force/D_de", "Drag due to elevator, C_D_de(xi)", QS + [ELEVATOR], xi_tab("CD_de")),
-    ]
-    side = [
-        _term("aero/force/Y_beta", "Side force due to sideslip", QS + ["aero/beta-rad"],
-              _value(inp.CY_beta.value)),
-        _term("aero/force/Y_dr", "Side force due to rudder", QS + [RUDDER], _value(inp.CY_dr.value)),
-    ]
-    roll = [
-        _term("aero/moment/l_beta", "Roll due to sideslip", QSB + ["aero/beta-rad"],
-              _value(inp.Cl_beta.value)),
-        _term("aero/moment/l_p", "Roll damping", QSB + ["aero/bi2vel", "velocities/p-aero-rad_sec"],
-              _value(inp.Cl_p.value)),
-        _term("aero/moment/l_r", "Roll due to yaw rate", QSB + ["aero/bi2vel", "velocities/r-aero-rad_sec"],
-              _value(inp.Cl_r.value)),
-        _term("aero/moment/l_da", "Roll due to aileron", QSB + [AILERON], _value(inp.Cl_da.value)),
-        _term("aero/moment/l_dr", "Roll due to rudder", QSB + [RUDDER], _value(inp.Cl_dr.value)),
-    ]
-    pitch = [
-        _term("aero/moment/m_basic", "Pitch, C_m(alpha, xi)", QSC, grid("Cm_basic", t.Cm)),
-        _term("aero/moment/m_de", "Pitch due to elevator, C_m_de(xi)", QSC + [ELEVATOR], xi_tab("Cm_de")),
-        _term("aero/moment/m_q", "Pitch damping, C_m_q(xi)",
-              QSC + ["aero/ci2vel", "velocities/q-aero-rad_sec"], xi_tab("Cm_q")),
-        _term("aero/moment/m_alphadot", "Pitch due to alpha rate, C_m_alphadot(xi)",
-              QSC + ["aero/ci2vel", "aero/alphadot-rad_sec"], xi_tab("Cm_alphadot")),
-    ]
-    yaw = [
-        _term("aero/moment/n_beta", "Yaw due to sideslip", QSB + ["aero/beta-rad"],
-              _value(inp.Cn_beta.value)),
-        _term("aero/moment/n_p", "Yaw due to roll rate", QSB + ["aero/bi2vel", "velocities/p-aero-rad_sec"],
-              _value(inp.Cn_p.value)),
-        _term("aero/moment/n_r", "Yaw damping", QSB + ["aero/bi2vel", "velocities/r-aero-rad_sec"],
-              _value(inp.Cn_r.value)),
-        _term("aero/moment/n_da", "Yaw due to aileron", QSB + [AILERON], _value(inp.Cn_da.value)),
-        _term("aero/moment/n_dr", "Yaw due to rudder", QSB + [RUDDER], _value(inp.Cn_dr.value)),
-    ]
+    rate_q, rate_ad = ["aero/ci2vel", "velocities/q-aero-rad_sec"], ["aero/ci2vel", "aero/alphadot-rad_sec"]
+    rate_p, rate_r = ["aero/bi2vel", "velocities/p-aero-rad_sec"], ["aero/bi2vel", "velocities/r-aero-rad_sec"]
+
+    def longitudinal(kind: str, sym: str, coef: str, ref: list[str], what: str, data: np.ndarray,
+                     terms: tuple[str, ...]) -> list[str]:
+        """Basic table over (alpha, xi) plus the xi-scheduled linear terms named in ``terms``."""
+        extra = {"de": ([ELEVATOR], "elevator"), "q": (rate_q, "pitch rate"),
+                 "alphadot": (rate_ad, "alpha rate")}
+        out = [_term(f"aero/{kind}/{sym}_basic", f"{what}, {coef}(alpha, xi)", ref,
+                     grid(f"{coef}_basic", data))]
+        for term in terms:
+            factors, cause = extra[term]
+            out.append(_term(f"aero/{kind}/{sym}_{term}", f"{what} due to {cause}, {coef}_{term}(xi)",
+                             ref + factors, xi_tab(f"{coef}_{term}")))
+        return out
+
+    def constant(kind: str, ref: list[str], rows: tuple[tuple[str, str, list[str], float], ...]) -> list[str]:
+        """Navion lateral-directional terms, constant over xi."""
+        return [_term(f"aero/{kind}/{name}", desc, ref + factors, _value(v)) for name, desc, factors, v in rows]
+
+    lift = longitudinal("force", "L", "CL", QS, "Lift", t.CL, ("de", "q", "alphadot"))
+    drag = longitudinal("force", "D", "CD", QS, "Drag", t.CD, ("de",))
+    pitch = longitudinal("moment", "m", "Cm", QSC, "Pitch", t.Cm, ("de", "q", "alphadot"))
+    side = constant("force", QS, (
+        ("Y_beta", "Side force due to sideslip", ["aero/beta-rad"], inp.CY_beta.value),
+        ("Y_dr", "Side force due to rudder", [RUDDER], inp.CY_dr.value)))
+    roll = constant("moment", QSB, (
+        ("l_beta", "Roll due to sideslip", ["aero/beta-rad"], inp.Cl_beta.value),
+        ("l_p", "Roll damping", rate_p, inp.Cl_p.value),
+        ("l_r", "Roll due to yaw rate", rate_r, inp.Cl_r.value),
+        ("l_da", "Roll due to aileron", [AILERON], inp.Cl_da.value),
+        ("l_dr", "Roll due to rudder", [RUDDER], inp.Cl_dr.value)))
+    yaw = constant("moment", QSB, (
+        ("n_beta", "Yaw due to sideslip", ["aero/beta-rad"], inp.Cn_beta.value),
+        ("n_p", "Yaw due to roll rate", rate_p, inp.Cn_p.value),
+        ("n_r", "Yaw damping", rate_r, inp.Cn_r.value),
+        ("n_da", "Yaw due to aileron", [AILERON], inp.Cn_da.value),
+        ("n_dr", "Yaw due to rudder", [RUDDER], inp.Cn_dr.value)))
 
     def axis(name: str, terms: list[str]) -> str:
         return f'    <axis name="{name}">\n' + "\n".join(terms) + "\n    </axis>"

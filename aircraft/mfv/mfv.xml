@@ -114,7 +114,7 @@
   <aerodynamics>
     <axis name="DRAG">
       <function name="aero/force/D_basic">
-        <description>Drag, C_D(alpha, xi)</description>
+        <description>Drag, CD(alpha, xi)</description>
         <product>
           <property>aero/qbar-psf</property>
           <property>metrics/Sw-sqft</property>
@@ -189,7 +189,7 @@
         </product>
       </function>
       <function name="aero/force/D_de">
-        <description>Drag due to elevator, C_D_de(xi)</description>
+        <description>Drag due to elevator, CD_de(xi)</description>
         <product>
           <property>aero/qbar-psf</property>
           <property>metrics/Sw-sqft</property>
@@ -235,7 +235,7 @@
     </axis>
     <axis name="LIFT">
       <function name="aero/force/L_basic">
-        <description>Lift, C_L(alpha, xi)</description>
+        <description>Lift, CL(alpha, xi)</description>
         <product>
           <property>aero/qbar-psf</property>
           <property>metrics/Sw-sqft</property>
@@ -310,7 +310,7 @@
         </product>
       </function>
       <function name="aero/force/L_de">
-        <description>Lift due to elevator, C_L_de(xi)</description>
+        <description>Lift due to elevator, CL_de(xi)</description>
         <product>
           <property>aero/qbar-psf</property>
           <property>metrics/Sw-sqft</property>
@@ -334,7 +334,7 @@
         </product>
       </function>
       <function name="aero/force/L_q">
-        <description>Lift due to pitch rate, C_L_q(xi)</description>
+        <description>Lift due to pitch rate, CL_q(xi)</description>
         <product>
           <property>aero/qbar-psf</property>
           <property>metrics/Sw-sqft</property>
@@ -359,7 +359,7 @@
         </product>
       </function>
       <function name="aero/force/L_alphadot">
-        <description>Lift due to alpha rate, C_L_alphadot(xi)</description>
+        <description>Lift due to alpha rate, CL_alphadot(xi)</description>
         <product>
           <property>aero/qbar-psf</property>
           <property>metrics/Sw-sqft</property>
@@ -440,7 +440,7 @@
     </axis>
     <axis name="PITCH">
       <function name="aero/moment/m_basic">
-        <description>Pitch, C_m(alpha, xi)</description>
+        <description>Pitch, Cm(alpha, xi)</description>
         <product>
           <property>aero/qbar-psf</property>
           <property>metrics/Sw-sqft</property>
@@ -516,7 +516,7 @@
         </product>
       </function>
       <function name="aero/moment/m_de">
-        <description>Pitch due to elevator, C_m_de(xi)</description>
+        <description>Pitch due to elevator, Cm_de(xi)</description>
         <product>
           <property>aero/qbar-psf</property>
           <property>metrics/Sw-sqft</property>
@@ -541,7 +541,7 @@
         </product>
       </function>
       <function name="aero/moment/m_q">
-        <description>Pitch damping, C_m_q(xi)</description>
+        <description>Pitch due to pitch rate, Cm_q(xi)</description>
         <product>
           <property>aero/qbar-psf</property>
           <property>metrics/Sw-sqft</property>
@@ -567,7 +567,7 @@
         </product>
       </function>
       <function name="aero/moment/m_alphadot">
-        <description>Pitch due to alpha rate, C_m_alphadot(xi)</description>
+        <description>Pitch due to alpha rate, Cm_alphadot(xi)</description>
         <product>
           <property>aero/qbar-psf</property>
           <property>metrics/Sw-sqft</property>
