@@ -8,22 +8,26 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
-from bisect import bisect_right
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
+import numpy as np
+
 from mfv_jsb import paths, units
+from mfv_jsb.jit import kernel
 
 #: xi-scheduled linear terms, in the order :meth:`AeroData.coefficients` returns them.
 LINEAR_TERMS = ("CL_de", "CL_q", "CL_alphadot", "CD_de", "Cm_de", "Cm_q", "Cm_alphadot")
+_N_LINEAR = len(LINEAR_TERMS)
 
 
 @dataclass(frozen=True)
 class AeroData:
     """Mass, geometry and aerodynamic tables of the vehicle, in SI units.
 
-    Tables are stored as tuples of rows for fast pure-Python lookups; ``alpha_rad`` and ``xi``
-    are the breakpoints.
+    Tables are stored as tuples of rows; ``alpha_rad`` and ``xi`` are the breakpoints. The
+    kernels read them packed into one float64 array (:attr:`packed`, built once).
     """
 
     mass: float            # kg
@@ -45,40 +49,87 @@ class AeroData:
         """The tables' alpha span (rad); outside it JSBSim clamps, so runs stop there."""
         return self.alpha_rad[0], self.alpha_rad[-1]
 
+    @cached_property
+    def packed(self) -> np.ndarray:
+        """The tables as one flat float64 array for the kernels (layout: :func:`pack_tables`)."""
+        return pack_tables(self)
+
     def coefficients(self, alpha: float, xi: float) -> tuple[float, ...]:
         """(C_L, C_D, C_m) of the basic tables, then the LINEAR_TERMS, at (alpha, xi).
 
         Bilinear interpolation clamped at the edges, the same rule as JSBSim's FGTable.
         """
-        ia, fa = _locate(self.alpha_rad, alpha)
-        ix, fx = _locate(self.xi, xi)
-        out = [_bilinear(t, ia, fa, ix, fx) for t in (self.CL, self.CD, self.Cm)]
-        lo, hi = self.linear[ix], self.linear[ix + 1]
-        out.extend(a + fx * (b - a) for a, b in zip(lo, hi))
-        return tuple(out)
+        return coefficients_kernel(self.packed, float(alpha), float(xi))
 
     def linear_range_max(self, xi: float) -> float:
         """End of the linear lift range (rad) at deformation ``xi``."""
-        ix, fx = _locate(self.xi, xi)
-        return self.alpha_knee[ix] + fx * (self.alpha_knee[ix + 1] - self.alpha_knee[ix])
+        return linear_range_max_kernel(self.packed, float(xi))
 
 
-def _locate(grid: tuple[float, ...], x: float) -> tuple[int, float]:
-    """Lower index and fraction of ``x`` in ``grid``, clamped (JSBSim's table rule)."""
-    n = len(grid)
-    if x <= grid[0]:
+def pack_tables(data: AeroData) -> np.ndarray:
+    """``[n_alpha, n_xi, alpha..., xi..., CL, CD, Cm (row-major n_alpha x n_xi),
+    linear (n_xi x 7), alpha_knee (n_xi)]`` as float64."""
+    parts = [[len(data.alpha_rad), len(data.xi)], data.alpha_rad, data.xi]
+    parts += [v for t in (data.CL, data.CD, data.Cm) for v in t]
+    parts += list(data.linear) + [data.alpha_knee]
+    return np.array([v for part in parts for v in part], dtype=np.float64)
+
+
+@kernel
+def _locate(A: np.ndarray, start: int, n: int, x: float) -> tuple[int, float]:
+    """Lower index and fraction of ``x`` in the grid ``A[start:start + n]``, clamped (JSBSim's rule)."""
+    if x <= A[start]:
         return 0, 0.0
-    if x >= grid[-1]:
+    if x >= A[start + n - 1]:
         return n - 2, 1.0
-    i = bisect_right(grid, x) - 1
-    return i, (x - grid[i]) / (grid[i + 1] - grid[i])
+    lo, hi = 0, n
+    while lo < hi:                      # bisect_right
+        mid = (lo + hi) // 2
+        if x < A[start + mid]:
+            hi = mid
+        else:
+            lo = mid + 1
+    i = min(lo - 1, n - 2)              # a NaN x lands here: NaN fraction, index in range
+    x0 = A[start + i]
+    return i, (x - x0) / (A[start + i + 1] - x0)
 
 
-def _bilinear(t: tuple[tuple[float, ...], ...], ia: int, fa: float, ix: int, fx: float) -> float:
-    r0, r1 = t[ia], t[ia + 1]
-    a = r0[ix] + fx * (r0[ix + 1] - r0[ix])
-    b = r1[ix] + fx * (r1[ix + 1] - r1[ix])
+@kernel
+def _bilinear(A: np.ndarray, table: int, nx: int, ia: int, fa: float, ix: int, fx: float) -> float:
+    r0 = table + ia * nx
+    r1 = r0 + nx
+    a = A[r0 + ix] + fx * (A[r0 + ix + 1] - A[r0 + ix])
+    b = A[r1 + ix] + fx * (A[r1 + ix + 1] - A[r1 + ix])
     return a + fa * (b - a)
+
+
+@kernel
+def coefficients_kernel(A: np.ndarray, alpha: float, xi: float):
+    """(CL, CD, Cm, CL_de, CL_q, CL_ad, CD_de, Cm_de, Cm_q, Cm_ad) at (alpha, xi) from packed tables."""
+    na, nx = int(A[0]), int(A[1])
+    ia, fa = _locate(A, 2, na, alpha)
+    ix, fx = _locate(A, 2 + na, nx, xi)
+    tab = 2 + na + nx
+    CL = _bilinear(A, tab, nx, ia, fa, ix, fx)
+    CD = _bilinear(A, tab + na * nx, nx, ia, fa, ix, fx)
+    Cm = _bilinear(A, tab + 2 * na * nx, nx, ia, fa, ix, fx)
+    lo = tab + 3 * na * nx + ix * _N_LINEAR
+    hi = lo + _N_LINEAR
+    f = fx
+    return (CL, CD, Cm,
+            A[lo] + f * (A[hi] - A[lo]), A[lo + 1] + f * (A[hi + 1] - A[lo + 1]),
+            A[lo + 2] + f * (A[hi + 2] - A[lo + 2]), A[lo + 3] + f * (A[hi + 3] - A[lo + 3]),
+            A[lo + 4] + f * (A[hi + 4] - A[lo + 4]), A[lo + 5] + f * (A[hi + 5] - A[lo + 5]),
+            A[lo + 6] + f * (A[hi + 6] - A[lo + 6]))
+
+
+@kernel
+def linear_range_max_kernel(A: np.ndarray, xi: float) -> float:
+    """End of the linear lift range (rad) at ``xi`` from packed tables."""
+    na, nx = int(A[0]), int(A[1])
+    ix, fx = _locate(A, 2 + na, nx, xi)
+    knee = 2 + na + nx + 3 * na * nx + nx * _N_LINEAR
+    return A[knee + ix] + fx * (A[knee + ix + 1] - A[knee + ix])
 
 
 # ----------------------------------------------------------------------------- parsing

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 
 from mfv_jsb import units
+from mfv_jsb.jit import kernel
 
 _FT = units.FT_TO_M
 _R_STAR = 8.31432 * units.KG_TO_SLUG / (1.8 * _FT * _FT)   # JSBSim Rstar, English units
@@ -40,6 +41,30 @@ def _pressure_breakpoints() -> tuple[float, ...]:
 
 _P_BREAK = _pressure_breakpoints()
 _SLUGFT3_TO_KGM3 = 1.0 / units.KGM3_TO_SLUGFT3
+# Flat tuples (numba freezes them as constants).
+_H_B = tuple(h for h, _ in _LAYERS)
+_T_B = tuple(t for _, t in _LAYERS)
+_N_LAYERS = len(_LAPSE)
+
+
+@kernel
+def density_kernel(h_m: float) -> float:
+    """Air density (kg/m^3) at geometric altitude ``h_m``; NaN above the table."""
+    h_ft = h_m / _FT
+    H = h_ft * EARTH_RADIUS_FT / (EARTH_RADIUS_FT + h_ft)   # geopotential altitude
+    b = 0
+    while b < _N_LAYERS - 1 and H >= _H_B[b + 1]:
+        b += 1
+    if H > _H_B[_N_LAYERS]:
+        return math.nan
+    h_b, t_b = _H_B[b], _T_B[b]
+    lapse, dh = _LAPSE[b], H - h_b
+    T = t_b + lapse * dh
+    if lapse != 0.0:
+        p = _P_BREAK[b] * (t_b / T) ** (G0 / (R_DRY * lapse))
+    else:
+        p = _P_BREAK[b] * math.exp(-G0 * dh / (R_DRY * t_b))
+    return p / (R_DRY * T) * _SLUGFT3_TO_KGM3
 
 
 def density(h_m: float) -> float:
@@ -50,18 +75,7 @@ def density(h_m: float) -> float:
     ValueError
         Above the table (about 91 km), where JSBSim switches to other models.
     """
-    h_ft = h_m / _FT
-    H = h_ft * EARTH_RADIUS_FT / (EARTH_RADIUS_FT + h_ft)   # geopotential altitude
-    b = 0
-    while b < len(_LAPSE) - 1 and H >= _LAYERS[b + 1][0]:
-        b += 1
-    if H > _LAYERS[-1][0]:
+    rho = density_kernel(float(h_m))
+    if math.isnan(rho) and not math.isnan(h_m):
         raise ValueError(f"altitude {h_m} m is above the standard-atmosphere table")
-    h_b, t_b = _LAYERS[b]
-    lapse, dh = _LAPSE[b], H - h_b
-    T = t_b + lapse * dh
-    if lapse != 0.0:
-        p = _P_BREAK[b] * (t_b / T) ** (G0 / (R_DRY * lapse))
-    else:
-        p = _P_BREAK[b] * math.exp(-G0 * dh / (R_DRY * t_b))
-    return p / (R_DRY * T) * _SLUGFT3_TO_KGM3
+    return rho

@@ -13,6 +13,10 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
+import numpy as np
+
+from mfv_jsb.jit import block, kernel
+
 __all__ = ["Disturbance", "disturbance", "max_abs"]
 
 _KINDS = ("paper", "none")
@@ -61,6 +65,30 @@ class Disturbance:
                 raise ValueError(f"Disturbance.{name} must be >= 0, got {getattr(self, name)!r}")
 
 
+#: A disturbance's parameter block (enabled: 0 for kind "none", else 1).
+FIELDS = ("enabled", "scale", "d1_amplitude", "d1_decay_per_s", "d1_omega_rad_s",
+          "d2_amplitude", "d2_decay_per_s", "d2_omega_rad_s")
+ENABLED, SCALE, A1, DECAY1, OMEGA1, A2, DECAY2, OMEGA2 = range(len(FIELDS))
+
+
+def pack(dist: Disturbance) -> tuple[float, ...]:
+    """The FIELDS block of a disturbance."""
+    d = dist
+    return block(FIELDS, (d.kind != "none", d.scale, d.d1_amplitude, d.d1_decay_per_s,
+                          d.d1_omega_rad_s, d.d2_amplitude, d.d2_decay_per_s, d.d2_omega_rad_s))
+
+
+@kernel
+def disturbance_kernel(p: np.ndarray, o: int, t: float) -> tuple[float, float]:
+    """(d1, d2) at t from the FIELDS block at ``p[o:]``."""
+    if p[o + ENABLED] == 0.0:
+        return 0.0, 0.0
+    s = p[o + SCALE]
+    d1 = s * p[o + A1] * math.exp(-p[o + DECAY1] * t) * math.cos(p[o + OMEGA1] * t)
+    d2 = s * p[o + A2] * math.exp(-p[o + DECAY2] * t) * math.sin(p[o + OMEGA2] * t)
+    return d1, d2
+
+
 def disturbance(dist: Disturbance, t: float) -> tuple[float, float]:
     """Disturbances at time t [s] (paper section 5).
 
@@ -71,12 +99,7 @@ def disturbance(dist: Disturbance, t: float) -> tuple[float, float]:
     d2 : float
         On V' [m/s^2].
     """
-    if dist.kind == "none":
-        return 0.0, 0.0
-    s = dist.scale
-    d1 = s * dist.d1_amplitude * math.exp(-dist.d1_decay_per_s * t) * math.cos(dist.d1_omega_rad_s * t)
-    d2 = s * dist.d2_amplitude * math.exp(-dist.d2_decay_per_s * t) * math.sin(dist.d2_omega_rad_s * t)
-    return d1, d2
+    return disturbance_kernel(np.array(pack(dist)), 0, float(t))
 
 
 def _sup_damped_sin(decay: float, omega: float) -> float:

@@ -25,6 +25,10 @@ import math
 from dataclasses import dataclass, field
 from typing import Literal, NamedTuple
 
+import numpy as np
+
+from mfv_jsb.jit import block, kernel
+
 __all__ = [
     "ACTUATORS",
     "ActuatorFault",
@@ -91,11 +95,8 @@ class Bias:
 
     def value(self, t: float) -> float:
         """Bias ``u*(t)`` at absolute time t [s]."""
-        if self.shape == "cos":
-            return self.amplitude * math.cos(self.omega_rad_s * t + self.phase_rad)
-        if self.shape == "sin":
-            return self.amplitude * math.sin(self.omega_rad_s * t + self.phase_rad)
-        return self.amplitude
+        return bias_kernel(float(_SHAPES.index(self.shape)), self.amplitude, self.omega_rad_s,
+                           self.phase_rad, float(t))
 
     def describe(self, unit: str = "") -> str:
         """Human-readable formula, e.g. ``"0.05 cos(0.01 t) rad"``."""
@@ -157,7 +158,15 @@ class ActuatorFault:
 
     def apply(self, t: float, v: float) -> float:
         """Faulty actuator output ``u = lambda v + r u*(t)`` (Eq. 7), before limits."""
-        return self.lambda_at(t) * v + self.bias_at(t)
+        return actuator_kernel(np.array(self.pack()), 0, float(t), float(v))
+
+    def pack(self) -> tuple[float, ...]:
+        """The ACTUATOR_FIELDS block of this fault."""
+        b = self.bias
+        shape, amp, omega, phase = ((_SHAPES.index(b.shape), b.amplitude, b.omega_rad_s, b.phase_rad)
+                                    if b is not None else (0, 0.0, 0.0, 0.0))
+        return block(ACTUATOR_FIELDS, (self.lambda_, self.t_loe, b is not None, shape, amp, omega,
+                                       phase, self.t_bias))
 
     def kind_at(self, t: float) -> str:
         """Table 1 class of this actuator at time t."""
@@ -203,6 +212,44 @@ class FaultEvent(NamedTuple):
     description: str
 
 
+#: One actuator's fault block; shape indexes ("cos", "sin", "const"), has_bias is 0 or 1.
+ACTUATOR_FIELDS = ("lambda", "t_loe", "has_bias", "shape", "amplitude", "omega", "phase", "t_bias")
+LAMBDA, T_LOE, HAS_BIAS, SHAPE, AMPLITUDE, OMEGA, PHASE, T_BIAS = range(len(ACTUATOR_FIELDS))
+#: The block of a fault set and its limits, as :func:`apply_faults_kernel` reads it.
+FIELDS = tuple(f"elevator.{n}" for n in ACTUATOR_FIELDS) + \
+    tuple(f"throttle.{n}" for n in ACTUATOR_FIELDS) + \
+    ("de_min_rad", "de_max_rad", "throttle_min", "throttle_max")
+ELEVATOR, THROTTLE = 0, len(ACTUATOR_FIELDS)
+DE_MIN, DE_MAX, THR_MIN, THR_MAX = range(2 * len(ACTUATOR_FIELDS), len(FIELDS))
+
+
+def pack(faults: FaultSet, limits: ActuatorLimits) -> tuple[float, ...]:
+    """The FIELDS block of a fault set and actuator limits."""
+    return block(FIELDS, (*faults.elevator.pack(), *faults.throttle.pack(), limits.de_min_rad,
+                          limits.de_max_rad, limits.throttle_min, limits.throttle_max))
+
+
+@kernel
+def bias_kernel(shape: float, amplitude: float, omega: float, phase: float, t: float) -> float:
+    """``u*(t)``: amplitude cos(omega t + phase) (shape 0), sin (1) or the constant (2)."""
+    if shape == 0.0:
+        return amplitude * math.cos(omega * t + phase)
+    if shape == 1.0:
+        return amplitude * math.sin(omega * t + phase)
+    return amplitude
+
+
+@kernel
+def actuator_kernel(p: np.ndarray, o: int, t: float, v: float) -> float:
+    """``u = lambda v + r u*(t)`` (Eq. 7) for the ACTUATOR_FIELDS block at ``p[o:]``."""
+    lam = p[o + LAMBDA] if t >= p[o + T_LOE] else 1.0
+    bias = 0.0
+    if p[o + HAS_BIAS] != 0.0 and t >= p[o + T_BIAS]:
+        bias = bias_kernel(p[o + SHAPE], p[o + AMPLITUDE], p[o + OMEGA], p[o + PHASE], t)
+    return lam * v + bias
+
+
+@kernel
 def _clip(u: float, lo: float, hi: float) -> tuple[float, bool]:
     # NaN passes through unflagged, so the loop's non-finite check sees it.
     if u > hi:
@@ -210,6 +257,14 @@ def _clip(u: float, lo: float, hi: float) -> tuple[float, bool]:
     if u < lo:
         return lo, True
     return u, False
+
+
+@kernel
+def apply_faults_kernel(p: np.ndarray, o: int, t: float, v_e: float, v_t: float):
+    """:func:`apply_faults` on the FIELDS block at ``p[o:]``."""
+    u_e, sat_e = _clip(actuator_kernel(p, o + ELEVATOR, t, v_e), p[o + DE_MIN], p[o + DE_MAX])
+    u_t, sat_t = _clip(actuator_kernel(p, o + THROTTLE, t, v_t), p[o + THR_MIN], p[o + THR_MAX])
+    return u_e, u_t, sat_e, sat_t
 
 
 def apply_faults(
@@ -232,9 +287,7 @@ def apply_faults(
     sat_e, sat_t : bool
         True when the limit clipped that channel at this step (exactly at a limit: False).
     """
-    u_e, sat_e = _clip(faults.elevator.apply(t, v_e), limits.de_min_rad, limits.de_max_rad)
-    u_t, sat_t = _clip(faults.throttle.apply(t, v_t), limits.throttle_min, limits.throttle_max)
-    return u_e, u_t, sat_e, sat_t
+    return apply_faults_kernel(np.array(pack(faults, limits)), 0, float(t), float(v_e), float(v_t))
 
 
 def classify(lambda_: float, r: int) -> str:

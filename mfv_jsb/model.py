@@ -9,13 +9,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from collections.abc import Mapping
 from typing import NamedTuple
 
 import numpy as np
 from scipy.optimize import brentq
 
-from mfv_jsb.aero import AeroData
-from mfv_jsb.atmosphere import density
+from mfv_jsb.aero import AeroData, coefficients_kernel
+from mfv_jsb.atmosphere import density, density_kernel
+from mfv_jsb.jit import block, kernel
 
 #: Gravity of the paper's model (Table 3). JSBSim uses its own WGS84 gravity; see
 #: :meth:`mfv_jsb.plants.jsbsim.JSBSimPlant.effective_gravity` to match it.
@@ -60,6 +62,84 @@ class TrimError(ValueError):
     """No trim exists at the requested condition (the message says why)."""
 
 
+#: The model's parameter block (offsets from the block start); the k_* are multiplicative
+#: uncertainty factors on the tables (1 = nominal), for the plant of a Monte Carlo run.
+MODEL_FIELDS = ("mass", "g", "thrust_max", "S_w", "c_I", "half_c",
+                "k_CL", "k_CD", "k_Cm", "k_CL_de", "k_CD_de", "k_Cm_de")
+(M_MASS, M_G, M_THRUST, M_S, M_C_I, M_HALF_C,
+ K_CL, K_CD, K_CM, K_CL_DE, K_CD_DE, K_CM_DE) = range(len(MODEL_FIELDS))
+#: Names of the uncertainty factors a model accepts (``scales``), in block order.
+SCALE_NAMES = ("CL", "CD", "Cm", "CL_de", "CD_de", "Cm_de")
+
+
+def model_block(aero: AeroData, g: float = G_PAPER, scales: Mapping[str, float] | None = None
+                ) -> tuple[float, ...]:
+    """The MODEL_FIELDS values of the model with tables ``aero``, gravity ``g`` and ``scales``."""
+    scales = dict(scales or {})
+    unknown = set(scales) - set(SCALE_NAMES)
+    if unknown:
+        raise ValueError(f"unknown model scale(s) {sorted(unknown)}; valid: {', '.join(SCALE_NAMES)}")
+    k = [scales.get(name, 1.0) for name in SCALE_NAMES]
+    return block(MODEL_FIELDS, (aero.mass, g, aero.thrust_max, aero.S_w, aero.c_A / aero.Iyy,
+                                0.5 * aero.c_A, *k))
+
+
+@kernel
+def scaled_coefficients(A: np.ndarray, p: np.ndarray, o: int, alpha: float, xi: float):
+    """The tables' coefficients at (alpha, xi) with the model's uncertainty factors applied."""
+    CL, CD, Cm, CL_de, CL_q, CL_ad, CD_de, Cm_de, Cm_q, Cm_ad = coefficients_kernel(A, alpha, xi)
+    return (CL * p[o + K_CL], CD * p[o + K_CD], Cm * p[o + K_CM], CL_de * p[o + K_CL_DE], CL_q,
+            CL_ad, CD_de * p[o + K_CD_DE], Cm_de * p[o + K_CM_DE], Cm_q, Cm_ad)
+
+
+@kernel
+def terms_kernel(A: np.ndarray, p: np.ndarray, o: int, V: float, alpha: float, theta: float,
+                 q: float, h: float, xi: float, throttle: float):
+    """Everything Eq. 1 needs that does not multiply delta_e, for the model block ``p[o:]``.
+
+    Returns (QS, Vdot0, dVdot_dde, alphadot0, dalphadot_dde, qdot0, dqdot_dde).
+    """
+    CL, CD, Cm, CL_de, CL_q, CL_ad, CD_de, Cm_de, Cm_q, Cm_ad = scaled_coefficients(A, p, o, alpha, xi)
+    m, g = p[o + M_MASS], p[o + M_G]
+    QS = 0.5 * density_kernel(h) * V * V * p[o + M_S]
+    ci2v = p[o + M_HALF_C] / V
+    T = p[o + M_THRUST] * throttle
+    sa, ca = math.sin(alpha), math.cos(alpha)
+    gamma = theta - alpha
+    # Eq. 1, V' (no disturbance); delta_e acts through C_D_de.
+    Vdot0 = (T * ca - QS * CD) / m - g * math.sin(gamma)
+    dVdot = -QS * CD_de / m
+    # Eq. 1, alpha'; C_L's alpha-rate term makes it implicit, solved exactly.
+    den = 1.0 + QS * CL_ad * ci2v / (m * V)
+    adot0 = (q - (T * sa + QS * (CL + CL_q * ci2v * q)) / (m * V) + g * math.cos(gamma) / V) / den
+    dadot = -QS * CL_de / (m * V) / den
+    # Eq. 1, q' = M_y / I_y.
+    k = QS * p[o + M_C_I]
+    qdot0 = k * (Cm + ci2v * (Cm_q * q + Cm_ad * adot0))
+    dqdot = k * (Cm_de + ci2v * Cm_ad * dadot)
+    return QS, Vdot0, dVdot, adot0, dadot, qdot0, dqdot
+
+
+@kernel
+def derivatives_kernel(A: np.ndarray, p: np.ndarray, o: int, V: float, alpha: float, theta: float,
+                       q: float, h: float, delta_e: float, throttle: float, xi: float,
+                       d1: float, d2: float):
+    """(V', alpha', theta', q', h') of Eq. 1 with the disturbances of Eqs. 10-13."""
+    _, Vd0, dVd, ad0, dad, qd0, dqd = terms_kernel(A, p, o, V, alpha, theta, q, h, xi, throttle)
+    return (Vd0 + dVd * delta_e + d2, ad0 + dad * delta_e, q, qd0 + dqd * delta_e + d1,
+            V * math.sin(theta - alpha))
+
+
+@kernel
+def subsystems_kernel(A: np.ndarray, p: np.ndarray, o: int, V: float, alpha: float, theta: float,
+                      q: float, h: float, xi: float, delta_e: float, throttle: float):
+    """(f1, g1, f2, g2) of Eqs. 10-13 (see :meth:`ReducedModel.subsystems`)."""
+    _, Vd0, dVd, _, _, qd0, dqd = terms_kernel(A, p, o, V, alpha, theta, q, h, xi, throttle)
+    g2 = p[o + M_THRUST] * math.cos(alpha) / p[o + M_MASS]
+    f2 = Vd0 - g2 * throttle + dVd * delta_e
+    return qd0, dqd, f2, g2
+
+
 class ReducedModel:
     """Paper Eq. 1 with the aircraft's tables.
 
@@ -70,6 +150,9 @@ class ReducedModel:
     g
         Gravity (m/s^2). The paper's 9.8 by default; pass JSBSim's effective local gravity to
         compare the two plants term by term.
+    scales
+        Multiplicative factors on the tables, by :data:`SCALE_NAMES` (default all 1): model
+        uncertainty for a plant, never for the controller's design model.
 
     Notes
     -----
@@ -78,14 +161,15 @@ class ReducedModel:
     pitch-rate and alpha-rate terms, so that the model and JSBSim integrate the same forces.
     """
 
-    def __init__(self, aero: AeroData, g: float = G_PAPER) -> None:
+    def __init__(self, aero: AeroData, g: float = G_PAPER,
+                 scales: Mapping[str, float] | None = None) -> None:
         self.aero = aero
         self.g = g
+        #: The MODEL_FIELDS block the kernels read.
+        self.params = np.array(model_block(aero, g, scales))
         self._m = aero.mass
         self._T = aero.thrust_max
         self._S = aero.S_w
-        self._c_I = aero.c_A / aero.Iyy
-        self._half_c = 0.5 * aero.c_A
 
     # ------------------------------------------------------------------ Eq. 1
 
@@ -95,25 +179,12 @@ class ReducedModel:
 
         Returns (QS, Vdot0, dVdot_dde, alphadot0, dalphadot_dde, qdot0, dqdot_dde).
         """
-        CL, CD, Cm, CL_de, CL_q, CL_ad, CD_de, Cm_de, Cm_q, Cm_ad = self.aero.coefficients(alpha, xi)
-        m, g = self._m, self.g
-        QS = 0.5 * density(h) * V * V * self._S
-        ci2v = self._half_c / V
-        T = self._T * throttle
-        sa, ca = math.sin(alpha), math.cos(alpha)
-        gamma = theta - alpha
-        # Eq. 1, V' (no disturbance); delta_e acts through C_D_de.
-        Vdot0 = (T * ca - QS * CD) / m - g * math.sin(gamma)
-        dVdot = -QS * CD_de / m
-        # Eq. 1, alpha'; C_L's alpha-rate term makes it implicit, solved exactly.
-        den = 1.0 + QS * CL_ad * ci2v / (m * V)
-        adot0 = (q - (T * sa + QS * (CL + CL_q * ci2v * q)) / (m * V) + g * math.cos(gamma) / V) / den
-        dadot = -QS * CL_de / (m * V) / den
-        # Eq. 1, q' = M_y / I_y.
-        k = QS * self._c_I
-        qdot0 = k * (Cm + ci2v * (Cm_q * q + Cm_ad * adot0))
-        dqdot = k * (Cm_de + ci2v * Cm_ad * dadot)
-        return QS, Vdot0, dVdot, adot0, dadot, qdot0, dqdot
+        return terms_kernel(self.aero.packed, self.params, 0, float(V), float(alpha),
+                            float(theta), float(q), float(h), float(xi), float(throttle))
+
+    def coefficients(self, alpha: float, xi: float) -> tuple[float, ...]:
+        """The tables' coefficients at (alpha, xi) with this model's ``scales`` applied."""
+        return scaled_coefficients(self.aero.packed, self.params, 0, float(alpha), float(xi))
 
     def derivatives(self, x: tuple[float, ...], u: tuple[float, float], xi: float,
                     d: tuple[float, float] = (0.0, 0.0)) -> tuple[float, float, float, float, float]:
@@ -130,11 +201,9 @@ class ReducedModel:
         d
             Disturbances (d1 on theta'' [rad/s^2], d2 on V' [m/s^2]), paper Eqs. 10-13.
         """
-        V, alpha, theta, q, h = x
-        de, dt = u
-        _, Vd0, dVd, ad0, dad, qd0, dqd = self._terms(V, alpha, theta, q, h, xi, dt)
-        return (Vd0 + dVd * de + d[1], ad0 + dad * de, q, qd0 + dqd * de + d[0],
-                V * math.sin(theta - alpha))
+        V, alpha, theta, q, h = (float(v) for v in x)
+        return derivatives_kernel(self.aero.packed, self.params, 0, V, alpha, theta, q, h,
+                                  float(u[0]), float(u[1]), float(xi), float(d[0]), float(d[1]))
 
     def subsystems(self, x: tuple[float, ...], xi: float, delta_e: float, throttle: float) -> Subsystems:
         """f1, g1, f2, g2 of paper Eqs. 10-13 at state ``x`` (SI).
@@ -145,11 +214,9 @@ class ReducedModel:
         inputs of the previous control step for these cross terms (paper Remark 1 computes
         the attitude law first).
         """
-        V, alpha, theta, q, h = x
-        _, Vd0, dVd, _, _, qd0, dqd = self._terms(V, alpha, theta, q, h, xi, throttle)
-        g2 = self._T * math.cos(alpha) / self._m
-        f2 = Vd0 - g2 * throttle + dVd * delta_e
-        return Subsystems(qd0, dqd, f2, g2)
+        V, alpha, theta, q, h = (float(v) for v in x)
+        return Subsystems(*subsystems_kernel(self.aero.packed, self.params, 0, V, alpha, theta,
+                                             q, h, float(xi), float(delta_e), float(throttle)))
 
     # ------------------------------------------------------------------ trim
 
@@ -173,13 +240,13 @@ class ReducedModel:
         QS = 0.5 * density(h) * V * V * self._S
 
         def inputs(alpha: float) -> tuple[float, float]:
-            CL, CD, Cm, CL_de, _, _, CD_de, Cm_de, _, _ = a.coefficients(alpha, xi)
+            CL, CD, Cm, CL_de, _, _, CD_de, Cm_de, _, _ = self.coefficients(alpha, xi)
             de = -Cm / Cm_de
             thrust = (QS * (CD + CD_de * de) + m * g * math.sin(gamma)) / math.cos(alpha)
             return de, thrust
 
         def residual(alpha: float) -> float:
-            CL, _, _, CL_de, *_ = a.coefficients(alpha, xi)
+            CL, _, _, CL_de, *_ = self.coefficients(alpha, xi)
             de, thrust = inputs(alpha)
             return thrust * math.sin(alpha) + QS * (CL + CL_de * de) - m * g * math.cos(gamma)
 

@@ -21,6 +21,10 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
+import numpy as np
+
+from mfv_jsb.jit import block, kernel
+
 __all__ = ["MorphingSchedule", "linear_ramp", "xi_at", "xi_rate_at"]
 
 _KINDS = ("linear", "smooth", "hold", "retraction")
@@ -28,6 +32,7 @@ _KINDS = ("linear", "smooth", "hold", "retraction")
 _DEFAULT_XI = {"linear": (0.0, 1.0), "smooth": (0.0, 1.0), "retraction": (1.0, 0.0), "hold": (0.0, None)}
 
 
+@kernel
 def linear_ramp(t: float, t_start: float, t_end: float) -> tuple[float, float]:
     """Fraction p of a ramp and its rate dp/dt at time t.
 
@@ -92,23 +97,44 @@ class MorphingSchedule:
                 )
 
 
-def _fraction(schedule: MorphingSchedule, t: float) -> tuple[float, float]:
-    if schedule.kind == "hold":
+#: A schedule's parameter block; kind indexes ("linear", "smooth", "hold", "retraction").
+FIELDS = ("kind", "t_start", "t_end", "xi_start", "xi_end")
+KIND, T_START, T_END, XI_START, XI_END = range(len(FIELDS))
+_SMOOTH, _HOLD = float(_KINDS.index("smooth")), float(_KINDS.index("hold"))
+
+
+def pack(schedule: MorphingSchedule) -> tuple[float, ...]:
+    """The FIELDS block of a schedule."""
+    s = schedule
+    return block(FIELDS, (_KINDS.index(s.kind), s.t_start, s.t_end, s.xi_start, s.xi_end))
+
+
+@kernel
+def fraction_kernel(p: np.ndarray, o: int, t: float) -> tuple[float, float]:
+    """Fraction of the way from xi_start to xi_end, and its rate, at t (FIELDS block at ``p[o:]``)."""
+    kind = p[o + KIND]
+    if kind == _HOLD:
         return 0.0, 0.0
-    p, dp = linear_ramp(t, schedule.t_start, schedule.t_end)
-    if schedule.kind == "smooth":
+    f, df = linear_ramp(t, p[o + T_START], p[o + T_END])
+    if kind == _SMOOTH:
         # [choice] smoothstep: C1, xi' = 0 at both ends.
-        return p * p * (3.0 - 2.0 * p), 6.0 * p * (1.0 - p) * dp
-    return p, dp
+        return f * f * (3.0 - 2.0 * f), 6.0 * f * (1.0 - f) * df
+    return f, df
+
+
+@kernel
+def xi_kernel(p: np.ndarray, o: int, t: float) -> float:
+    """xi(t) of the FIELDS block at ``p[o:]``."""
+    f, _ = fraction_kernel(p, o, t)
+    return p[o + XI_START] + (p[o + XI_END] - p[o + XI_START]) * f
 
 
 def xi_at(schedule: MorphingSchedule, t: float) -> float:
     """Morphing parameter xi at time t [s]."""
-    p, _ = _fraction(schedule, t)
-    return schedule.xi_start + (schedule.xi_end - schedule.xi_start) * p
+    return xi_kernel(np.array(pack(schedule)), 0, float(t))
 
 
 def xi_rate_at(schedule: MorphingSchedule, t: float) -> float:
     """xi' [1/s] at time t (on the ramp's (t_start, t_end], see the module note)."""
-    _, dp = _fraction(schedule, t)
-    return (schedule.xi_end - schedule.xi_start) * dp
+    _, df = fraction_kernel(np.array(pack(schedule)), 0, float(t))
+    return (schedule.xi_end - schedule.xi_start) * df

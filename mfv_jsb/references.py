@@ -14,6 +14,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
+from mfv_jsb.jit import block, kernel
 from mfv_jsb.morphing import linear_ramp
 
 __all__ = ["AltitudeProfile", "SpeedReference", "altitude_at", "speed_at"]
@@ -75,16 +78,41 @@ class AltitudeProfile:
         _check_times("AltitudeProfile climb", self.t_climb_start, self.t_climb_end)
 
 
+#: The references' parameter block: speed (V0, dV, ramp) then altitude profile.
+FIELDS = ("V0", "dV", "t_start", "t_end", "h0", "t_climb_start", "t_climb_end", "climb_rate")
+V0, DV, T_START, T_END, H0, T_CLIMB_START, T_CLIMB_END, CLIMB_RATE = range(len(FIELDS))
+
+
+def pack(speed: SpeedReference, altitude: AltitudeProfile) -> tuple[float, ...]:
+    """The FIELDS block of a speed reference and an altitude profile."""
+    a = altitude
+    return block(FIELDS, (speed.V0, speed.dV, speed.t_start, speed.t_end,
+                          a.h0, a.t_climb_start, a.t_climb_end, a.climb_rate))
+
+
+@kernel
+def speed_kernel(p: np.ndarray, o: int, t: float) -> tuple[float, float]:
+    """(V_d, V_d') at t from the FIELDS block at ``p[o:]``."""
+    f, df = linear_ramp(t, p[o + T_START], p[o + T_END])
+    return p[o + V0] + p[o + DV] * f, p[o + DV] * df
+
+
+@kernel
+def altitude_kernel(p: np.ndarray, o: int, t: float) -> tuple[float, float]:
+    """(h_d, h_d') at t from the FIELDS block at ``p[o:]`` (paper section 5)."""
+    t0, t1 = p[o + T_CLIMB_START], p[o + T_CLIMB_END]
+    if not math.isfinite(t0):
+        return p[o + H0], 0.0
+    f, df = linear_ramp(t, t0, t1)
+    total = p[o + CLIMB_RATE] * (t1 - t0)
+    return p[o + H0] + total * f, total * df
+
+
 def speed_at(ref: SpeedReference, t: float) -> tuple[float, float]:
     """``(V_d [m/s], V_d' [m/s^2])`` at time t [s]."""
-    p, dp = linear_ramp(t, ref.t_start, ref.t_end)
-    return ref.V0 + ref.dV * p, ref.dV * dp
+    return speed_kernel(np.array(pack(ref, AltitudeProfile())), 0, float(t))
 
 
 def altitude_at(profile: AltitudeProfile, t: float) -> tuple[float, float]:
     """``(h_d [m], h_d' [m/s])`` at time t [s] (paper section 5)."""
-    if not math.isfinite(profile.t_climb_start):
-        return profile.h0, 0.0
-    p, dp = linear_ramp(t, profile.t_climb_start, profile.t_climb_end)
-    total = profile.climb_rate * (profile.t_climb_end - profile.t_climb_start)
-    return profile.h0 + total * p, total * dp
+    return altitude_kernel(np.array(pack(SpeedReference(), profile)), 0, float(t))

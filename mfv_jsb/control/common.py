@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import fields
 from typing import NamedTuple
 
+from mfv_jsb.jit import kernel
 from mfv_jsb.model import Subsystems  # paper Eqs. 10-13, defined with the model that computes them
 
 
@@ -69,6 +70,7 @@ class Command(NamedTuple):
     breached2: bool
 
 
+@kernel
 def sat(s: float, w: float) -> float:
     """Saturation with boundary layer ``w`` (paper Eq. 31): ``sign(s)`` if ``|s| > w``, else ``s/w``.
 

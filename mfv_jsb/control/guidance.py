@@ -26,7 +26,10 @@ import math
 from dataclasses import dataclass
 from functools import lru_cache
 
+import numpy as np
+
 from mfv_jsb.control.common import require_positive
+from mfv_jsb.jit import block, kernel
 
 
 @dataclass(frozen=True, slots=True)
@@ -108,6 +111,12 @@ def initial_guidance_state(params: AltitudeGuidance, theta0: float) -> GuidanceS
 
 @lru_cache(maxsize=64)
 def _zoh(wn: float, zeta: float, dt: float) -> tuple[float, float, float, float, float, float]:
+    """:func:`zoh_kernel`, cached per (wn, zeta, dt)."""
+    return zoh_kernel(float(wn), float(zeta), float(dt))
+
+
+@kernel
+def zoh_kernel(wn: float, zeta: float, dt: float) -> tuple[float, float, float, float, float, float]:
     """Exact ZOH discretisation of x' = A x + B u, A = [[0, 1], [-wn^2, -2 zeta wn]], B = [0, wn^2].
 
     Returns (p11, p12, p21, p22, g1, g2) with x[k+1] = Phi x[k] + Gamma u[k].
@@ -155,15 +164,39 @@ def guidance_step(
     new_state : GuidanceState
         State at t + dt.
     """
+    p = np.array(pack(params, dt))
+    theta_d, theta_d_dot, theta_d_ddot, integral, x1, x2 = guidance_kernel(
+        p, 0, state.integral, state.theta_c, state.theta_c_dot, float(h), float(h_d), float(dt))
+    return theta_d, theta_d_dot, theta_d_ddot, GuidanceState(integral, x1, x2)
+
+
+#: The guidance's parameter block: its parameters and the filter's ZOH transition at its step.
+FIELDS = ("k_p", "k_i", "theta_e", "wn", "zeta", "integral_limit",
+          "p11", "p12", "p21", "p22", "g1", "g2")
+K_P, K_I, THETA_E, WN, ZETA, LIMIT, P11, P12, P21, P22, G1, G2 = range(len(FIELDS))
+
+
+def pack(params: AltitudeGuidance, dt: float) -> tuple[float, ...]:
+    """The FIELDS block of ``params`` stepped every ``dt`` seconds."""
+    p = params
+    return block(FIELDS, (p.k_p, p.k_i, p.theta_e, p.wn, p.zeta, p.integral_limit,
+                          *_zoh(p.wn, p.zeta, dt)))
+
+
+@kernel
+def guidance_kernel(p: np.ndarray, o: int, integral: float, theta_c: float, theta_c_dot: float,
+                    h: float, h_d: float, dt: float):
+    """:func:`guidance_step` on the FIELDS block at ``p[o:]`` (its ZOH transition is for ``dt``).
+
+    Returns (theta_d, theta_d', theta_d'', integral, theta_c, theta_c') with the last three at t + dt.
+    """
     e_h = h - h_d
-    theta_raw = params.theta_e - params.k_p * e_h - params.k_i * state.integral  # Eq. 16
-    wn, zeta = params.wn, params.zeta
-    x1, x2 = state.theta_c, state.theta_c_dot
+    theta_raw = p[o + THETA_E] - p[o + K_P] * e_h - p[o + K_I] * integral  # Eq. 16
+    wn, zeta = p[o + WN], p[o + ZETA]
+    x1, x2 = theta_c, theta_c_dot
     theta_ddot = wn * wn * (theta_raw - x1) - 2.0 * zeta * wn * x2
-    p11, p12, p21, p22, g1, g2 = _zoh(wn, zeta, dt)
-    lim = params.integral_limit
-    integral = min(max(state.integral + e_h * dt, -lim), lim)  # left rectangle + anti-windup
-    new_state = GuidanceState(
-        integral, p11 * x1 + p12 * x2 + g1 * theta_raw, p21 * x1 + p22 * x2 + g2 * theta_raw
-    )
-    return x1, x2, theta_ddot, new_state
+    lim = p[o + LIMIT]
+    integral = min(max(integral + e_h * dt, -lim), lim)  # left rectangle + anti-windup
+    return (x1, x2, theta_ddot, integral,
+            p[o + P11] * x1 + p[o + P12] * x2 + p[o + G1] * theta_raw,
+            p[o + P21] * x1 + p[o + P22] * x2 + p[o + G2] * theta_raw)

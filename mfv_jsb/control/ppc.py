@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 from mfv_jsb.control.common import require_positive
+from mfv_jsb.jit import kernel
 
 #: [choice] Relative margin of the breach clamp: e is clamped into
 #: ``[-(1 - BREACH_MARGIN) delta_lo mu, (1 - BREACH_MARGIN) delta_hi mu]``. Any e outside that
@@ -104,8 +105,11 @@ class PerformanceEnvelope:
 
     def mu_derivs(self, t: float) -> tuple[float, float, float]:
         """(mu, mu', mu'') at t, with one exponential."""
-        a = (self.mu0 - self.mu_inf) * math.exp(-self.kappa * t)
-        return a + self.mu_inf, -self.kappa * a, self.kappa * self.kappa * a
+        return mu_derivs_kernel(self.mu0, self.mu_inf, self.kappa, float(t))
+
+    def pack(self) -> tuple[float, ...]:
+        """The ENVELOPE_FIELDS block of this envelope."""
+        return (self.mu0, self.mu_inf, self.kappa, self.delta_lo, self.delta_hi)
 
     def guaranteed_band(self, t: float) -> tuple[float, float]:
         """(lower, upper) = (-delta_lo mu(t), delta_hi mu(t)): what the transformation enforces."""
@@ -116,6 +120,18 @@ class PerformanceEnvelope:
         """(-mu(t), mu(t)): the band the paper's figures draw and judge against."""
         m = self.mu(t)
         return -m, m
+
+
+#: An envelope's parameter block (offsets from the block start).
+ENVELOPE_FIELDS = ("mu0", "mu_inf", "kappa", "delta_lo", "delta_hi")
+MU0, MU_INF, KAPPA, DELTA_LO, DELTA_HI = range(len(ENVELOPE_FIELDS))
+
+
+@kernel
+def mu_derivs_kernel(mu0: float, mu_inf: float, kappa: float, t: float) -> tuple[float, float, float]:
+    """(mu, mu', mu'') of Eq. 19 at t, with one exponential."""
+    a = (mu0 - mu_inf) * math.exp(-kappa * t)
+    return a + mu_inf, -kappa * a, kappa * kappa * a
 
 
 def S(eps: float, delta_lo: float, delta_hi: float) -> float:
@@ -152,6 +168,14 @@ def transform_mu(
     PpcTransform
         eps, eps', M1, M2, M3, breached, and the (possibly clamped) e.
     """
+    return PpcTransform(*transform_kernel(float(e), float(e_dot), float(mu), float(mu_dot),
+                                          float(mu_ddot), float(delta_lo), float(delta_hi)))
+
+
+@kernel
+def transform_kernel(e: float, e_dot: float, mu: float, mu_dot: float, mu_ddot: float,
+                     delta_lo: float, delta_hi: float):
+    """:func:`transform_mu` as a tuple (eps, eps', M1, M2, M3, breached, e)."""
     hi = (1.0 - BREACH_MARGIN) * delta_hi * mu
     lo = -(1.0 - BREACH_MARGIN) * delta_lo * mu
     breached = not (lo < e < hi)  # a NaN e also lands here and is reported as breached
@@ -166,7 +190,7 @@ def transform_mu(
     m1 = (delta_lo * mu_ddot * a - a_dot * a_dot) / (2.0 * a * a)  # Eq. 22
     m2 = -(delta_hi * mu_ddot * b - b_dot * b_dot) / (2.0 * b * b)
     m3 = 0.5 * (1.0 / a + 1.0 / b)
-    return PpcTransform(eps, eps_dot, m1, m2, m3, breached, e)
+    return eps, eps_dot, m1, m2, m3, breached, e
 
 
 def transform(env: PerformanceEnvelope, t: float, e: float, e_dot: float) -> PpcTransform:

@@ -15,8 +15,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from mfv_jsb.control.common import Command, Subsystems, Tracking, check_positive_floats, sat
 from mfv_jsb.control.guidance import AltitudeGuidance
+from mfv_jsb.jit import block, kernel
 
 
 def reaching_law_command(
@@ -53,13 +56,37 @@ def reaching_law_command(
     Command
         eps1 = eps2 = 0.0 and no breach flags: the baselines have no transformation.
     """
-    s1 = c1 * tr.e1 + tr.e1_dot
-    s2 = c2 * tr.e2
+    return Command(*reaching_law_kernel(
+        float(c1), float(c2), float(rho1), float(k1), float(rho2), float(k2), float(w1), float(w2),
+        *(float(v) for v in (*tr[1:], *sub))))
+
+
+#: The parameter block of a reaching-law controller (SMC and SMC-RL).
+FIELDS = ("c1", "c2", "rho1", "k1", "rho2", "k2", "w1", "w2")
+C1, C2, RHO1, K1, RHO2, K2, W1, W2 = range(len(FIELDS))
+
+
+@kernel
+def reaching_law_kernel(c1: float, c2: float, rho1: float, k1: float, rho2: float, k2: float,
+                        w1: float, w2: float, e1: float, e1_dot: float, theta_d_ddot: float,
+                        e2: float, V_d_dot: float, f1: float, g1: float, f2: float, g2: float):
+    """:func:`reaching_law_command` on floats: (delta_e, throttle, s1, s2, 0, 0, False, False)."""
+    s1 = c1 * e1 + e1_dot
+    s2 = c2 * e2
     s1_dot = -rho1 * sat(s1, w1) - k1 * s1
     s2_dot = -rho2 * sat(s2, w2) - k2 * s2
-    delta_e = (s1_dot - c1 * tr.e1_dot - sub.f1 + tr.theta_d_ddot) / sub.g1
-    throttle = (s2_dot / c2 - sub.f2 + tr.V_d_dot) / sub.g2
-    return Command(delta_e, throttle, s1, s2, 0.0, 0.0, False, False)
+    delta_e = (s1_dot - c1 * e1_dot - f1 + theta_d_ddot) / g1
+    throttle = (s2_dot / c2 - f2 + V_d_dot) / g2
+    return delta_e, throttle, s1, s2, 0.0, 0.0, False, False
+
+
+@kernel
+def law(p: np.ndarray, o: int, t: float, e1: float, e1_dot: float, theta_d_ddot: float,
+        e2: float, V_d_dot: float, f1: float, g1: float, f2: float, g2: float):
+    """The reaching law with the FIELDS block at ``p[o:]`` (``t`` unused: time-invariant)."""
+    return reaching_law_kernel(p[o + C1], p[o + C2], p[o + RHO1], p[o + K1], p[o + RHO2],
+                               p[o + K2], p[o + W1], p[o + W2], e1, e1_dot, theta_d_ddot, e2,
+                               V_d_dot, f1, g1, f2, g2)
 
 
 @dataclass(frozen=True, slots=True)
@@ -95,8 +122,13 @@ class SmcParams:
 
 def control(params: SmcParams, tr: Tracking, sub: Subsystems) -> Command:
     """SMC command: equivalent control plus ``s' = -k sat(s)`` (see module docstring)."""
+    return reaching_law_command(tr, sub, *pack(params))
+
+
+def pack(params: SmcParams) -> tuple[float, ...]:
+    """The FIELDS block of SMC: ``rho`` = the paper's k, no proportional term."""
     p = params
-    return reaching_law_command(tr, sub, p.c1, p.c2, p.k1, 0.0, p.k2, 0.0, p.w1, p.w2)
+    return block(FIELDS, (p.c1, p.c2, p.k1, 0.0, p.k2, 0.0, p.w1, p.w2))
 
 
 #: Presets. ``paper-scenario2``: Table 5 (c1 = 0.8, c2 = 10, k1 = 2.5, k2 = 10, w = 0.2,

@@ -25,9 +25,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
+import numpy as np
+
 from mfv_jsb.control.common import Command, Subsystems, Tracking, check_positive_floats, sat
 from mfv_jsb.control.guidance import AltitudeGuidance
-from mfv_jsb.control.ppc import PerformanceEnvelope, transform, transform_mu
+from mfv_jsb.control.ppc import (DELTA_HI, DELTA_LO, ENVELOPE_FIELDS, KAPPA, MU0, MU_INF,
+                                 PerformanceEnvelope, mu_derivs_kernel, transform_kernel)
+from mfv_jsb.jit import block, kernel
 
 _DEG = 180.0 / math.pi
 
@@ -71,6 +75,58 @@ class SmcPpcParams:
     __post_init__ = check_positive_floats
 
 
+#: The law's parameter block: the attitude and velocity envelopes, then the gains.
+FIELDS = tuple(f"attitude.{n}" for n in ENVELOPE_FIELDS) + \
+    tuple(f"velocity.{n}" for n in ENVELOPE_FIELDS) + \
+    ("c1", "c2", "k1", "k2", "eta1", "eta2", "w1", "w2")
+_ATT, _VEL = 0, len(ENVELOPE_FIELDS)
+C1, C2, K1, K2, ETA1, ETA2, W1, W2 = range(2 * len(ENVELOPE_FIELDS), len(FIELDS))
+
+
+def pack(params: SmcPpcParams) -> tuple[float, ...]:
+    """The FIELDS block of ``params`` (its guidance is packed separately)."""
+    p = params
+    return block(FIELDS, (*p.attitude.pack(), *p.velocity.pack(),
+                          p.c1, p.c2, p.k1, p.k2, p.eta1, p.eta2, p.w1, p.w2))
+
+
+@kernel
+def law(p: np.ndarray, o: int, t: float, e1: float, e1_dot: float, theta_d_ddot: float,
+        e2: float, V_d_dot: float, f1: float, g1: float, f2: float, g2: float):
+    """Eqs. 25 and 41 with the FIELDS block at ``p[o:]``; SI in, see :func:`control`.
+
+    Returns (delta_e, throttle, s1, s2, eps1, eps2, breached1, breached2).
+    """
+    a, v = o + _ATT, o + _VEL
+    c1, c2, k1, k2 = p[o + C1], p[o + C2], p[o + K1], p[o + K2]
+    # Attitude channel, degrees [choice].
+    mu, mu_dot, mu_ddot = mu_derivs_kernel(p[a + MU0], p[a + MU_INF], p[a + KAPPA], t)
+    eps1, eps1_dot, m1, m2, m3, breached1, _ = transform_kernel(
+        _DEG * e1, _DEG * e1_dot, mu, mu_dot, mu_ddot, p[a + DELTA_LO], p[a + DELTA_HI])
+    s1 = c1 * eps1 + eps1_dot  # Eq. 23
+    delta_e = (  # Eq. 25, sign -> sat (Eq. 31)
+        -m1 - m2
+        - m3 * (_DEG * f1 + p[o + ETA1] * sat(s1, p[o + W1]) - _DEG * theta_d_ddot)
+        - k1 * s1
+        - c1 * eps1_dot
+    ) / (m3 * _DEG * g1)
+
+    # Velocity channel, m/s. Eq. 41 needs eps2 but not eps2', so e2' is passed as 0.
+    d_lo, d_hi = p[v + DELTA_LO], p[v + DELTA_HI]
+    mu, mu_dot, mu_ddot = mu_derivs_kernel(p[v + MU0], p[v + MU_INF], p[v + KAPPA], t)
+    eps2, _, _, _, _, breached2, e2c = transform_kernel(e2, 0.0, mu, mu_dot, mu_ddot, d_lo, d_hi)
+    s2 = c2 * eps2  # Eq. 39; e2c is e2 clamped if breached
+    big_p = (d_lo * mu + e2c) * (d_hi * mu - e2c)
+    throttle = (  # Eq. 41, sign -> sat
+        -f2
+        - p[o + ETA2] * sat(s2, p[o + W2])
+        + V_d_dot
+        - 2.0 * k2 * s2 * big_p / (c2 * (d_lo + d_hi) * mu)
+        + mu_dot * e2c / mu
+    ) / g2
+    return delta_e, throttle, s1, s2, eps1, eps2, breached1, breached2
+
+
 def control(params: SmcPpcParams, tr: Tracking, sub: Subsystems) -> Command:
     """SMC+PPC command (Eqs. 25 and 41 with sat of Eq. 31).
 
@@ -78,43 +134,17 @@ def control(params: SmcPpcParams, tr: Tracking, sub: Subsystems) -> Command:
     ----------
     params : SmcPpcParams
     tr : Tracking
-        SI tracking signals; e1, e1', theta_d'' are converted to degrees here.
+        SI tracking signals; e1, e1', theta_d'' are converted to degrees in the law.
     sub : Subsystems
-        SI subsystem terms; f1, g1 are converted to degrees here.
+        SI subsystem terms; f1, g1 are converted to degrees in the law.
 
     Returns
     -------
     Command
         delta_e [rad], throttle [-], s1 (degree-based), s2, eps1, eps2 and breach flags.
     """
-    p = params
-    t = tr.t
-    # Attitude channel, degrees [choice].
-    x = transform(p.attitude, t, _DEG * tr.e1, _DEG * tr.e1_dot)
-    s1 = p.c1 * x.eps + x.eps_dot  # Eq. 23
-    m3 = x.M3
-    delta_e = (  # Eq. 25, sign -> sat (Eq. 31)
-        -x.M1 - x.M2
-        - m3 * (_DEG * sub.f1 + p.eta1 * sat(s1, p.w1) - _DEG * tr.theta_d_ddot)
-        - p.k1 * s1
-        - p.c1 * x.eps_dot
-    ) / (m3 * _DEG * sub.g1)
-
-    # Velocity channel, m/s. Eq. 41 needs eps2 but not eps2', so e2' is passed as 0.
-    v = p.velocity
-    mu, mu_dot, mu_ddot = v.mu_derivs(t)
-    y = transform_mu(tr.e2, 0.0, mu, mu_dot, mu_ddot, v.delta_lo, v.delta_hi)
-    s2 = p.c2 * y.eps  # Eq. 39
-    e2 = y.e  # clamped if breached
-    big_p = (v.delta_lo * mu + e2) * (v.delta_hi * mu - e2)
-    throttle = (  # Eq. 41, sign -> sat
-        -sub.f2
-        - p.eta2 * sat(s2, p.w2)
-        + tr.V_d_dot
-        - 2.0 * p.k2 * s2 * big_p / (p.c2 * (v.delta_lo + v.delta_hi) * mu)
-        + mu_dot * e2 / mu
-    ) / sub.g2
-    return Command(delta_e, throttle, s1, s2, x.eps, y.eps, x.breached, y.breached)
+    args = (float(v) for v in (*tr, *sub))
+    return Command(*law(np.array(pack(params)), 0, *args))
 
 
 _SCENARIO1 = SmcPpcParams(

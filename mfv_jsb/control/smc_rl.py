@@ -12,7 +12,8 @@ from dataclasses import dataclass
 
 from mfv_jsb.control.common import Command, Subsystems, Tracking, check_positive_floats
 from mfv_jsb.control.guidance import AltitudeGuidance
-from mfv_jsb.control.smc import reaching_law_command
+from mfv_jsb.control.smc import FIELDS, reaching_law_command
+from mfv_jsb.jit import block
 
 
 @dataclass(frozen=True, slots=True)
@@ -49,8 +50,13 @@ class SmcRlParams:
 
 def control(params: SmcRlParams, tr: Tracking, sub: Subsystems) -> Command:
     """SMC-RL command: equivalent control plus ``s' = -rho sat(s) - k s`` (rho = paper's epsilon)."""
+    return reaching_law_command(tr, sub, *pack(params))
+
+
+def pack(params: SmcRlParams) -> tuple[float, ...]:
+    """The :data:`mfv_jsb.control.smc.FIELDS` block of SMC-RL."""
     p = params
-    return reaching_law_command(tr, sub, p.c1, p.c2, p.rho1, p.k1, p.rho2, p.k2, p.w1, p.w2)
+    return block(FIELDS, (p.c1, p.c2, p.rho1, p.k1, p.rho2, p.k2, p.w1, p.w2))
 
 
 #: Presets. ``paper-scenario2``: Table 5 (epsilon_1 = 0.1, epsilon_2 = 0.06, c1 = 2, c2 = 8,

@@ -144,6 +144,10 @@ class JSBSimPlant:
                                     "attitude/theta-rad", "velocities/q-rad_sec",
                                     "position/h-sl-meters")]
         self._agl = p("position/h-agl-ft")
+        # Bound methods, looked up once: the closed loop calls these every step.
+        self._set = tuple(n.set_double_value for n in self._in)
+        self._get = tuple(n.get_double_value for n in self._out)
+        self._run = self.fdm.run
 
     # ------------------------------------------------------------------ set-up
 
@@ -195,22 +199,22 @@ class JSBSimPlant:
 
     def set_inputs(self, delta_e: float, throttle: float, xi: float, d1: float, d2: float) -> None:
         """Write the inputs (rad, -, -, rad/s^2, m/s^2) without stepping."""
-        e, t, x, a, b = self._in
-        e.set_double_value(delta_e)
-        t.set_double_value(throttle)
-        x.set_double_value(xi)
-        a.set_double_value(d1)
-        b.set_double_value(d2)
+        e, t, x, a, b = self._set
+        e(delta_e)
+        t(throttle)
+        x(xi)
+        a(d1)
+        b(d2)
 
     def step(self, delta_e: float, throttle: float, xi: float, d1: float, d2: float) -> None:
         """Hold the inputs for one plant step and advance JSBSim by ``dt``."""
         self.set_inputs(delta_e, throttle, xi, d1, d2)
-        self.fdm.run()
+        self._run()
 
     def state(self) -> tuple[float, float, float, float, float, float]:
         """(t [s], V [m/s], alpha [rad], theta [rad], q [rad/s], h [m])."""
-        t, vt, a, th, q, h = (n.get_double_value() for n in self._out)
-        return t, vt * units.FT_TO_M, a, th, q, h
+        t, vt, a, th, q, h = self._get
+        return t(), vt() * units.FT_TO_M, a(), th(), q(), h()
 
     def height_agl(self) -> float:
         """Height above the ground (m)."""

@@ -2,8 +2,34 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
+import numpy as np
+
 from mfv_jsb.aero import AeroData, load_aircraft
-from mfv_jsb.model import G_PAPER, ReducedModel, Trim
+from mfv_jsb.jit import kernel
+from mfv_jsb.model import G_PAPER, ReducedModel, Trim, derivatives_kernel
+
+
+@kernel
+def rk4_kernel(A: np.ndarray, p: np.ndarray, o: int, dt: float, V: float, alpha: float,
+               theta: float, q: float, h: float, delta_e: float, throttle: float, xi: float,
+               d1: float, d2: float):
+    """One classical RK4 step of Eq. 1 (model block ``p[o:]``) with the inputs held."""
+    f, hh = derivatives_kernel, 0.5 * dt
+    k1 = f(A, p, o, V, alpha, theta, q, h, delta_e, throttle, xi, d1, d2)
+    k2 = f(A, p, o, V + hh * k1[0], alpha + hh * k1[1], theta + hh * k1[2], q + hh * k1[3],
+           h + hh * k1[4], delta_e, throttle, xi, d1, d2)
+    k3 = f(A, p, o, V + hh * k2[0], alpha + hh * k2[1], theta + hh * k2[2], q + hh * k2[3],
+           h + hh * k2[4], delta_e, throttle, xi, d1, d2)
+    k4 = f(A, p, o, V + dt * k3[0], alpha + dt * k3[1], theta + dt * k3[2], q + dt * k3[3],
+           h + dt * k3[4], delta_e, throttle, xi, d1, d2)
+    w = dt / 6.0
+    return (V + w * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
+            alpha + w * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
+            theta + w * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
+            q + w * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]),
+            h + w * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4]))
 
 
 class ReducedPlant:
@@ -17,13 +43,16 @@ class ReducedPlant:
         Aircraft data; default: the installed project's XML.
     g
         Gravity of the plant (m/s^2), the paper's 9.8 by default.
+    scales
+        Uncertainty factors on the plant's tables (:data:`mfv_jsb.model.SCALE_NAMES`).
     """
 
     name = "reduced"
 
-    def __init__(self, dt: float = 0.01, aero: AeroData | None = None, g: float = G_PAPER) -> None:
+    def __init__(self, dt: float = 0.01, aero: AeroData | None = None, g: float = G_PAPER,
+                 scales: Mapping[str, float] | None = None) -> None:
         self.dt = dt
-        self.model = ReducedModel(aero or load_aircraft(), g=g)
+        self.model = ReducedModel(aero or load_aircraft(), g=g, scales=scales)
         self._t = 0.0
         self._x = (0.0, 0.0, 0.0, 0.0, 0.0)
 
@@ -33,15 +62,10 @@ class ReducedPlant:
 
     def step(self, delta_e: float, throttle: float, xi: float, d1: float, d2: float) -> None:
         """Advance one RK4 step with the inputs held."""
-        f, h, x = self.model.derivatives, self.dt, self._x
-        u, d = (delta_e, throttle), (d1, d2)
-        k1 = f(x, u, xi, d)
-        k2 = f(tuple(a + 0.5 * h * b for a, b in zip(x, k1)), u, xi, d)
-        k3 = f(tuple(a + 0.5 * h * b for a, b in zip(x, k2)), u, xi, d)
-        k4 = f(tuple(a + h * b for a, b in zip(x, k3)), u, xi, d)
-        self._x = tuple(a + h / 6.0 * (b + 2.0 * c + 2.0 * e + g)
-                        for a, b, c, e, g in zip(x, k1, k2, k3, k4))
-        self._t += h
+        m = self.model
+        self._x = rk4_kernel(m.aero.packed, m.params, 0, self.dt, *self._x, float(delta_e),
+                             float(throttle), float(xi), float(d1), float(d2))
+        self._t += self.dt
 
     def state(self) -> tuple[float, float, float, float, float, float]:
         """(t [s], V [m/s], alpha [rad], theta [rad], q [rad/s], h [m])."""

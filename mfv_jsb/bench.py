@@ -1,0 +1,209 @@
+"""Speed benchmarks, side by side in one process: ``mfv-jsb bench [--json]``.
+
+Not a test: it measures and prints, absolute figures and ratios. Repetitions are interleaved
+(A B C A B C ...) and medians reported, because shared machines are noisy.
+
+- ``bare_jsbsim_step_us``: ``FGFDMExec.run()`` on the mfv aircraft at trim, nothing else (the floor).
+- ``closed_jsbsim_step_us``: one closed-loop step on JSBSim with SMC+PPC, guidance, the paper's
+  fault case 2, disturbances, morphing and full logging, through :func:`mfv_jsb.simulate.run`:
+  (wall of a 140 s run - wall of a 0 s run) / control steps, so set-up and trim are excluded.
+- ``closed_reduced_step_us``: the same on the reduced plant.
+- ``batch_run_s_per_s``: simulated run-seconds per wall second of :func:`mfv_jsb.batch.run_batch`
+  for N runs of 140 s (packing and trim included).
+- ``study_wall_s``: scenario1 + scenario2 on JSBSim, files and figures included, through
+  :func:`mfv_jsb.study.fly_study` (left out, with the reason, if that API is missing).
+- ``batch_1000_peak_rss_mb``: peak resident memory of a fresh process flying a 1000-run batch.
+- ``compile_cold_s`` / ``compile_warm_s``: a fresh process's import + first reduced run, first
+  JSBSim run and first batch, with an empty kernel cache and then with the cache it left.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+DURATION_S = 140.0
+BATCH_SIZES = (1, 100, 1000)
+
+
+def _spec(plant: str, duration_s: float = DURATION_S):
+    from mfv_jsb.control import preset
+    from mfv_jsb.faults import paper_case
+    from mfv_jsb.simulate import RunSpec
+
+    p = preset("smc_ppc", "paper-scenario2")
+    return RunSpec(name=f"bench-{plant}", plant=plant, controller="smc_ppc", params=p,
+                   envelopes=(p.attitude, p.velocity), faults=paper_case(2), duration_s=duration_s)
+
+
+def bare_jsbsim_step(n: int = 14000) -> float:
+    """Seconds per ``FGFDMExec.run()`` at trim (the FDM built outside the timing)."""
+    from mfv_jsb.plants.jsbsim import JSBSimPlant, trim
+
+    plant = JSBSimPlant()
+    plant.reset(trim(50.0, 3000.0, 0.0))
+    step = plant.fdm.run
+    t0 = time.perf_counter()
+    for _ in range(n):
+        step()
+    return (time.perf_counter() - t0) / n
+
+
+def closed_loop_step(plant: str) -> float:
+    """Seconds per closed-loop control step on ``plant`` (set-up and trim subtracted)."""
+    from mfv_jsb.simulate import run
+
+    full, empty = run(_spec(plant)), run(_spec(plant, 0.0))
+    return (full.wall_s - empty.wall_s) / full.steps
+
+
+def batch_throughput(n_runs: int) -> float:
+    """Simulated run-seconds per wall second of a batch of ``n_runs`` runs of 140 s."""
+    from mfv_jsb.batch import run_batch
+
+    t0 = time.perf_counter()
+    run_batch([_spec("reduced")] * n_runs)
+    return n_runs * DURATION_S / (time.perf_counter() - t0)
+
+
+def study_wall() -> float | str:
+    """Wall seconds of scenario1 + scenario2 (figures included), or why it cannot be measured."""
+    try:
+        from mfv_jsb.scenario import load_study
+        from mfv_jsb.study import fly_study
+    except ImportError as exc:
+        return f"not measured: {exc}"
+    from mfv_jsb import paths
+
+    files = [paths.project_root() / "scenarios" / f"scenario{i}.yaml" for i in (1, 2)]
+    missing = [str(f) for f in files if not f.exists()]
+    if missing:
+        return f"not measured: missing {', '.join(missing)}"
+    with tempfile.TemporaryDirectory() as out:
+        t0 = time.perf_counter()
+        for f in files:
+            fly_study(load_study(f), Path(out))
+        return time.perf_counter() - t0
+
+
+_CHILD_BATCH = """
+import resource, sys
+from mfv_jsb.bench import _spec
+from mfv_jsb.batch import run_batch
+r = run_batch([_spec("reduced")] * 1000)
+assert r.ok.all()
+print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
+"""
+_CHILD_COMPILE = """
+import time
+t0 = time.perf_counter()
+from mfv_jsb.bench import _spec
+from mfv_jsb.batch import run_batch
+from mfv_jsb.simulate import run
+run(_spec("reduced", 1.0)); run(_spec("jsbsim", 1.0)); run_batch([_spec("reduced", 1.0)] * 2)
+print(time.perf_counter() - t0)
+"""
+
+
+def _child(code: str, env: dict[str, str] | None = None) -> float:
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         env={**os.environ, **(env or {})})
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def compile_times() -> tuple[float, float]:
+    """(cold, warm) start-up seconds of a fresh process: empty kernel cache, then the one it left."""
+    with tempfile.TemporaryDirectory() as cache:
+        env = {"MFV_JSB_CACHE_DIR": cache}
+        return _child(_CHILD_COMPILE, env), _child(_CHILD_COMPILE, env)
+
+
+def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bool = True) -> dict:
+    """Every figure of the module docstring, medians over interleaved repetitions."""
+    import numba
+
+    from mfv_jsb import jit
+
+    closed_loop_step("reduced"), closed_loop_step("jsbsim"), batch_throughput(2)   # warm up
+    steps: dict[str, list[float]] = {"bare": [], "jsbsim": [], "reduced": []}
+    for _ in range(reps):
+        steps["bare"].append(bare_jsbsim_step())
+        steps["jsbsim"].append(closed_loop_step("jsbsim"))
+        steps["reduced"].append(closed_loop_step("reduced"))
+    batch: dict[int, list[float]] = {n: [] for n in BATCH_SIZES}
+    for _ in range(batch_reps):
+        for n in BATCH_SIZES:
+            batch[n].append(batch_throughput(n))
+    med = {k: statistics.median(v) for k, v in steps.items()}
+    out: dict = {
+        "machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0],
+                    "numba": numba.__version__, "jit": jit.ENABLED,
+                    "numba_threads": numba.get_num_threads()},
+        "reps": reps,
+        "bare_jsbsim_step_us": med["bare"] * 1e6,
+        "closed_jsbsim_step_us": med["jsbsim"] * 1e6,
+        "closed_reduced_step_us": med["reduced"] * 1e6,
+        "ratio_closed_jsbsim_to_bare": med["jsbsim"] / med["bare"],
+        "ratio_closed_reduced_to_closed_jsbsim": med["reduced"] / med["jsbsim"],
+        "batch_run_s_per_s": {str(n): statistics.median(v) for n, v in batch.items()},
+        "batch_1000_wall_s": 1000 * DURATION_S / statistics.median(batch[1000]),
+        "ratio_batch_1000_to_1": statistics.median(batch[1000]) / statistics.median(batch[1]),
+    }
+    out["study_wall_s"] = study_wall() if study else "not measured: --no-study"
+    out["batch_1000_peak_rss_mb"] = _child(_CHILD_BATCH)
+    if compile_:
+        out["compile_cold_s"], out["compile_warm_s"] = compile_times()
+    return out
+
+
+def format_report(r: dict) -> str:
+    """The figures as aligned text."""
+    m = r["machine"]
+    lines = [f"mfv-jsb bench: {m['cpus']} cpus, python {m['python']}, numba {m['numba']} "
+             f"(jit {'on' if m['jit'] else 'OFF'}, {m['numba_threads']} threads), medians of {r['reps']}",
+             f"  bare JSBSim step           {r['bare_jsbsim_step_us']:8.2f} us   (the floor)",
+             f"  closed-loop JSBSim step    {r['closed_jsbsim_step_us']:8.2f} us   "
+             f"x{r['ratio_closed_jsbsim_to_bare']:.2f} bare",
+             f"  closed-loop reduced step   {r['closed_reduced_step_us']:8.2f} us   "
+             f"x{r['ratio_closed_reduced_to_closed_jsbsim']:.2f} closed-loop JSBSim"]
+    for n, v in r["batch_run_s_per_s"].items():
+        lines.append(f"  batch N = {n:>4}             {v:8.0f} run-s/s")
+    lines.append(f"  batch 1000 x 140 s         {r['batch_1000_wall_s']:8.2f} s    "
+                 f"(x{r['ratio_batch_1000_to_1']:.2f} the throughput of N = 1)")
+    study = r["study_wall_s"]
+    lines.append(f"  paper study (s1 + s2)      {study:8.2f} s" if isinstance(study, float)
+                 else f"  paper study                {study}")
+    lines.append(f"  batch 1000 peak memory     {r['batch_1000_peak_rss_mb']:8.0f} MB (process RSS)")
+    if "compile_cold_s" in r:
+        lines.append(f"  start-up cold / warm cache {r['compile_cold_s']:8.2f} s / "
+                     f"{r['compile_warm_s']:.2f} s")
+    return "\n".join(lines)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The ``bench`` command's options."""
+    p.add_argument("--json", action="store_true", help="print the figures as JSON")
+    p.add_argument("--reps", type=int, default=5, help="repetitions of the step timings (default 5)")
+    p.add_argument("--batch-reps", type=int, default=3, help="repetitions of the batches (default 3)")
+    p.add_argument("--no-study", action="store_true", help="skip the paper study's wall time")
+    p.add_argument("--no-compile", action="store_true", help="skip the cold/warm start-up timings")
+
+
+def bench_main(args: argparse.Namespace) -> int:
+    """Run the benchmarks and print them (text, or JSON with ``--json``)."""
+    r = measure(args.reps, args.batch_reps, study=not args.no_study, compile_=not args.no_compile)
+    print(json.dumps(r, indent=2) if args.json else format_report(r))
+    return 0
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(prog="python -m mfv_jsb.bench", description=__doc__)
+    add_arguments(parser)
+    sys.exit(bench_main(parser.parse_args()))
