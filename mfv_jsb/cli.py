@@ -1,4 +1,4 @@
-"""The ``mfv-jsb`` command: run, validate, list, trim, modes."""
+"""The ``mfv-jsb`` command: run, validate, list, trim, modes, timestep, bench."""
 
 from __future__ import annotations
 
@@ -38,17 +38,27 @@ def _run(args: argparse.Namespace) -> int:
 
     plants = ("jsbsim", "reduced") if args.plant == "both" else (args.plant,)
     studies = [_load(args, p) for p in plants]      # validate everything before writing
-    code = 0
+    code, outcomes = 0, []
     for plant, study in zip(plants, studies):
         out = Path(args.out) / plant if args.plant == "both" else Path(args.out)
         outcome = fly_study(study, out, progress=terminal_progress())
+        outcomes.append(outcome)
         for r in outcome.results:
             m = outcome.metrics[r.spec.name]
             print(f"{study.name}/{r.spec.name} [{r.spec.plant}]: {r.status}; "
                   f"max|e1| {m['max_abs_e1_deg']:.3g} deg, max|e2| {m['max_abs_e2']:.3g} m/s")
         print(f"summary: {outcome.study_dir / 'summary.md'}")
         code = code or (0 if outcome.all_ok else 1)
+    if args.plant == "both":
+        from mfv_jsb.compare import compare_main
+        compare_main(*outcomes, Path(args.out))
     return code
+
+
+def _timestep(args: argparse.Namespace) -> int:
+    from mfv_jsb.compare import timestep_main
+    from mfv_jsb.study import terminal_progress
+    return timestep_main(_load(args), Path(args.out), tuple(args.factors), progress=terminal_progress())
 
 
 def _validate(args: argparse.Namespace) -> int:
@@ -89,6 +99,11 @@ def _modes(args: argparse.Namespace) -> int:
     return modes_main(Path(args.out), tuple(args.xi), args.V, args.h)
 
 
+def _bench(args: argparse.Namespace) -> int:
+    from mfv_jsb.bench import bench_main
+    return bench_main(args)
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="mfv-jsb", description=__doc__)
     p.add_argument("-v", "--verbose", action="store_true", help="show JSBSim's log messages")
@@ -123,6 +138,21 @@ def _parser() -> argparse.ArgumentParser:
     m.add_argument("--h", type=float, default=3000.0, help="altitude, m (default 3000)")
     m.add_argument("--out", default="runs/modes", help="output folder (default runs/modes)")
     m.set_defaults(func=_modes)
+
+    ts = sub.add_parser("timestep", help="fly a scenario at dt, dt/2, dt/4 on both plants; "
+                        "max tracking errors against the step")
+    ts.add_argument("file", nargs="?", default=None,
+                    help=f"scenario YAML (default: the shipped {DEFAULT_SCENARIO})")
+    ts.add_argument("--factors", type=int, nargs="+", default=[1, 2, 4],
+                    help="divisors of dt_plant_s and dt_control_s (default 1 2 4)")
+    ts.add_argument("--out", default="runs", help="output folder (default runs/; files in OUT/timestep/<study>/)")
+    ts.set_defaults(func=_timestep)
+
+    from mfv_jsb.bench import add_arguments as bench_arguments
+    b = sub.add_parser("bench", help="measure speed side by side: JSBSim floor, closed loops, "
+                                     "batches, paper study, memory")
+    bench_arguments(b)
+    b.set_defaults(func=_bench)
     return p
 
 
