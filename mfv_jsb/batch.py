@@ -108,7 +108,8 @@ def pack_batch(specs: Sequence[sim.RunSpec], scales: Mapping[str, object] | None
     """(params (N, PARAM_SIZE), states (N, len(STATE_FIELDS))) of reduced-plant runs.
 
     ``scales`` maps :data:`mfv_jsb.model.SCALE_NAMES` to a number or an array (N,): the plant's
-    uncertainty factors per run (the controller's design model stays nominal). Each run starts
+    uncertainty factors per run (the controller's design model stays nominal), over the
+    specs' own ``plant_scales``. Each run starts
     trimmed on its own plant; identical (spec, scales) pairs are packed and trimmed once.
     """
     aero = aero or aero_mod.load_aircraft()
@@ -124,7 +125,7 @@ def pack_batch(specs: Sequence[sim.RunSpec], scales: Mapping[str, object] | None
     for i, spec in enumerate(specs):
         if spec.plant != "reduced":
             raise ValueError(f"run {spec.name!r}: a batch flies the reduced plant only")
-        run_scales = {name: float(v[i]) for name, v in k.items()}
+        run_scales = {**spec.scales, **{name: float(v[i]) for name, v in k.items()}}
         key = (spec, tuple(sorted(run_scales.items())))
         j = done.get(key)
         if j is None:

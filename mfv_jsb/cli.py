@@ -1,4 +1,4 @@
-"""The ``mfv-jsb`` command: run, validate, list, trim, modes, timestep, bench."""
+"""The ``mfv-jsb`` command: run, validate, list, trim, modes, timestep, bench, campaign, rerun."""
 
 from __future__ import annotations
 
@@ -74,9 +74,13 @@ def _list(args: argparse.Namespace) -> int:
     print("presets:")
     for ctrl, names in list_presets().items():
         print(f"  {ctrl}: {', '.join(names)}")
-    print("scenarios:")
-    for p in sorted((project_root() / "scenarios").glob("*.yaml")):
-        print(f"  {p.name}")
+    import yaml
+    files = sorted((project_root() / "scenarios").glob("*.yaml"))
+    campaigns = [p for p in files if "campaign" in (yaml.safe_load(p.read_text()) or {})]
+    for title, group in (("scenarios", [p for p in files if p not in campaigns]), ("campaigns", campaigns)):
+        print(f"{title}:")
+        for p in group:
+            print(f"  {p.name}")
     return 0
 
 
@@ -102,6 +106,42 @@ def _modes(args: argparse.Namespace) -> int:
 def _bench(args: argparse.Namespace) -> int:
     from mfv_jsb.bench import bench_main
     return bench_main(args)
+
+
+def _campaign(args: argparse.Namespace) -> int:
+    from mfv_jsb.campaign import campaign_progress, fly_campaign, read_results, columns
+    from mfv_jsb.campaign_spec import load_campaign
+    from mfv_jsb.campaign_summary import write_summary
+
+    campaign = load_campaign(_scenario_path(args.file), plant_override=args.plant)
+    try:
+        outcome = fly_campaign(campaign, Path(args.out), workers=args.workers, scheduler=args.scheduler,
+                               resume=args.resume, max_samples=args.max_samples, plant=args.plant,
+                               progress=campaign_progress())
+    except KeyboardInterrupt:
+        print(f"mfv-jsb campaign: interrupted; the rows written are kept in {Path(args.out) / campaign.name}: "
+              "continue with --resume", file=sys.stderr)
+        return 130
+    rows, _ = read_results(outcome.campaign_dir / "results.csv", columns(campaign))
+    write_summary(campaign, outcome.campaign_dir, rows)
+    failed = sum(r["status"] != "ok" for r in rows)
+    print(f"{campaign.name}: {outcome.done}/{outcome.total} samples, {len(rows)} rows "
+          f"({outcome.written} now, {failed} did not fly their whole duration)")
+    if not outcome.complete:
+        print(f"{outcome.total - outcome.done} samples to go: continue with --resume")
+    print(f"summary: {outcome.campaign_dir / 'summary.md'}")
+    return 0
+
+
+def _rerun(args: argparse.Namespace) -> int:
+    from mfv_jsb.campaign import rerun
+
+    out = rerun(Path(args.dir), args.sample, Path(args.out) if args.out else None)
+    for line in out.mismatches:
+        print(f"mismatch: {line}")
+    print(f"sample {args.sample}: {'matches' if out.matches else 'DIFFERS FROM'} the campaign rows; "
+          f"files in {out.rerun_dir}")
+    return 0 if out.matches else 1
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -147,6 +187,29 @@ def _parser() -> argparse.ArgumentParser:
                     help="divisors of dt_plant_s and dt_control_s (default 1 2 4)")
     ts.add_argument("--out", default="runs", help="output folder (default runs/; files in OUT/timestep/<study>/)")
     ts.set_defaults(func=_timestep)
+
+    c = sub.add_parser("campaign", help="fly a Monte Carlo campaign: dispersed faults and uncertainty, "
+                                        "results streamed to one CSV, summary and figures")
+    c.add_argument("file", help="campaign YAML (scenarios/campaign-*.yaml)")
+    c.add_argument("--plant", choices=("reduced", "jsbsim"), default=None,
+                   help="override every arm's plant (default: the campaign's, else the base scenario's)")
+    c.add_argument("--workers", type=int, default=None,
+                   help="local worker processes (default: the cores)")
+    c.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="a Dask distributed scheduler, e.g. tcp://host:8786 (pip install 'mfv-jsb[cluster]')")
+    c.add_argument("--out", default="runs", help="output folder (default runs/; files in OUT/<campaign>/)")
+    c.add_argument("--resume", action="store_true",
+                   help="complete an interrupted campaign without redoing finished samples")
+    c.add_argument("--max-samples", type=int, default=None, metavar="N",
+                   help="fly at most N of the missing samples now (--resume continues)")
+    c.set_defaults(func=_campaign)
+
+    rr = sub.add_parser("rerun", help="fly one sample of a campaign again in full detail "
+                                      "(time series, metrics, figures) and compare with its rows")
+    rr.add_argument("dir", help="the campaign folder (OUT/<campaign>)")
+    rr.add_argument("sample", type=int, help="sample index")
+    rr.add_argument("--out", default=None, help="output folder (default DIR/rerun; files in OUT/sample-N/)")
+    rr.set_defaults(func=_rerun)
 
     from mfv_jsb.bench import add_arguments as bench_arguments
     b = sub.add_parser("bench", help="measure speed side by side: JSBSim floor, closed loops, "

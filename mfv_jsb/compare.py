@@ -248,7 +248,7 @@ def _compare_md(doc: Mapping[str, Any]) -> str:
     names = list(runs)
     md = [f"# {doc['study']}: JSBSim vs reduced model (closed loop)", "",
           "Differences are JSBSim minus reduced, on a common time grid "
-          f"(`compare.json` has every number). Summaries: "
+          "(`compare.json` has every number). Summaries: "
           + ", ".join(f"[{p}]({path})" for p, path in doc["summaries"].items()) + ".", ""]
     for stat, what in (("max_abs", "Maximum"), ("rms", "RMS")):
         md += [f"## {what} |difference| of states and applied inputs", ""]

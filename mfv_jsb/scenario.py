@@ -52,7 +52,7 @@ from mfv_jsb.morphing import MorphingSchedule
 from mfv_jsb.references import AltitudeProfile, SpeedReference
 from mfv_jsb.simulate import RunSpec
 
-__all__ = ["ScenarioError", "Study", "list_presets", "load_study", "parse_study", "resolved",
+__all__ = ["ScenarioError", "Study", "list_presets", "load_study", "parse_study", "read_yaml", "resolved",
            "PLANTS", "FAULT_CASES", "DEFAULT_PRESET"]
 
 
@@ -738,6 +738,18 @@ def load_study(path: str | Path, plant_override: str | None = None) -> Study:
         one line naming the file, the field and, where the YAML gives one, the line.
     """
     path = Path(path)
+    return replace(parse_study(read_yaml(path), str(path), plant_override), source=path)
+
+
+def read_yaml(path: str | Path) -> Any:
+    """The data of a YAML file, with the line of every key and item (for error messages).
+
+    Raises
+    ------
+    ScenarioError
+        Missing or unreadable file, or a YAML syntax error (with its line).
+    """
+    path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -745,14 +757,13 @@ def load_study(path: str | Path, plant_override: str | None = None) -> Study:
     except (OSError, UnicodeDecodeError) as exc:
         raise ScenarioError(str(path), "(file)", f"cannot read: {exc}") from None
     try:
-        data = yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+        return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         problem = " ".join(p for p in (exc.context, exc.problem) if p)
         raise ScenarioError(str(path), "(YAML syntax)", problem, mark.line + 1 if mark else None) from None
     except yaml.YAMLError as exc:
         raise ScenarioError(str(path), "(YAML syntax)", str(exc)) from None
-    return replace(parse_study(data, str(path), plant_override), source=path)
 
 
 def _dump_run(spec: RunSpec) -> dict[str, Any]:

@@ -82,6 +82,13 @@ class RunSpec:
         What a funnel breach does: ``"stop"`` ends the run with status ``funnel_breach``;
         ``"saturate"`` keeps flying with the transform evaluated at the clamped error
         (:func:`mfv_jsb.control.ppc.transform`) and records the breach as an event.
+    plant_scales
+        Uncertainty factors of the plant's aerodynamic terms as ``(name, factor)`` pairs,
+        names from :data:`mfv_jsb.model.SCALE_NAMES` (default: none, the nominal aircraft).
+        Both plants honour them; the controller's design model stays nominal.
+    V0_offset, h0_offset
+        Offsets (m/s, m) of the initial trim from the references' initial speed and altitude
+        (default 0: the run starts on its references).
     """
 
     name: str
@@ -102,6 +109,19 @@ class RunSpec:
     log_every: int = 1
     V_min: float = 20.0
     V_max: float = 90.0
+    plant_scales: tuple[tuple[str, float], ...] = ()
+    V0_offset: float = 0.0
+    h0_offset: float = 0.0
+
+    def __post_init__(self) -> None:
+        unknown = [name for name, _ in self.plant_scales if name not in model_mod.SCALE_NAMES]
+        if unknown:
+            raise ValueError(f"unknown plant scale(s) {unknown}; valid: {', '.join(model_mod.SCALE_NAMES)}")
+
+    @property
+    def scales(self) -> dict[str, float]:
+        """The plant's uncertainty factors as a mapping (empty: nominal)."""
+        return dict(self.plant_scales)
 
 
 @dataclass(frozen=True)
@@ -127,21 +147,22 @@ def make_plant(spec: RunSpec, aero: aero_mod.AeroData):
     """The plant a spec asks for, at its plant step."""
     if spec.plant == "jsbsim":
         from mfv_jsb.plants.jsbsim import JSBSimPlant
-        return JSBSimPlant(dt=spec.dt_plant_s)
+        return JSBSimPlant(dt=spec.dt_plant_s, scales=spec.scales)
     if spec.plant == "reduced":
         from mfv_jsb.plants.reduced import ReducedPlant
-        return ReducedPlant(dt=spec.dt_plant_s, aero=aero)
+        return ReducedPlant(dt=spec.dt_plant_s, aero=aero, scales=spec.scales)
     raise ValueError(f"unknown plant {spec.plant!r}")
 
 
 def initial_trim(spec: RunSpec, plant, aero: aero_mod.AeroData) -> Trim:
-    """Level trim at the references' initial speed and altitude and xi(0) (paper Table 2 [choice])."""
-    V0, _ = speed_at(spec.speed, 0.0)
-    h0, _ = altitude_at(spec.altitude, 0.0)
+    """Level trim at the references' initial speed and altitude (plus the spec's offsets) and
+    xi(0) (paper Table 2 [choice])."""
+    V0 = speed_at(spec.speed, 0.0)[0] + spec.V0_offset
+    h0 = altitude_at(spec.altitude, 0.0)[0] + spec.h0_offset
     xi0 = xi_at(spec.morphing, 0.0)
     if spec.plant == "jsbsim":
         from mfv_jsb.plants.jsbsim import trim
-        return trim(V0, h0, xi0)
+        return trim(V0, h0, xi0, scales=spec.scales)
     return plant.model.trim(V0, h0, xi0)      # the plant's own model (gravity, uncertainty)
 
 

@@ -11,6 +11,7 @@ from typing import Any, TextIO
 from mfv_jsb import report
 from mfv_jsb.faults import fault_events
 from mfv_jsb.metrics import compute_metrics
+from mfv_jsb.progress import progress_bar
 from mfv_jsb.scenario import Study, resolved
 from mfv_jsb.simulate import RunResult, run
 
@@ -101,15 +102,8 @@ def fly_study(study: Study, out_dir: Path,
 
 
 def terminal_progress(stream: TextIO = sys.stderr) -> Callable[[int, int, RunResult], None] | None:
-    """A one-line-per-run progress bar when ``stream`` is a terminal, else None (quiet when piped)."""
-    if not stream.isatty():
+    """A progress bar over runs when ``stream`` is a terminal, else None (quiet when piped)."""
+    bar = progress_bar(stream)
+    if bar is None:
         return None
-
-    def show(i: int, n: int, r: RunResult) -> None:
-        bar = "#" * round(20 * i / n)
-        stream.write(f"\r[{bar:<20}] {i}/{n} {r.spec.name}: {r.status} ({r.wall_s:.1f} s)\033[K")
-        if i == n:
-            stream.write("\n")
-        stream.flush()
-
-    return show
+    return lambda i, n, r: bar(i, n, f"{r.spec.name}: {r.status} ({r.wall_s:.1f} s)")

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from mfv_jsb.model import ReducedModel, Trim
+from mfv_jsb.model import ReducedModel
 from mfv_jsb.plants import jsbsim as J
 from mfv_jsb.plants.jsbsim import JSBSimPlant, PropertyError
 
@@ -54,16 +54,7 @@ def test_forces_and_moments_agree(plant, matched_model):
     the vehicle flies north over the curved Earth, V / R = 50 / 6.36e6 = 7.9e-6 rad/s in alpha'
     (and ~5e-6 rad/s^2 in q' through C_m_alphadot); V' agrees to rounding.
     """
-    worst = [0.0, 0.0, 0.0]
-    for V, a_deg, xi, de_deg, thr, q in GRID:
-        a, de = math.radians(a_deg), math.radians(de_deg)
-        plant.set_condition(Trim(V, 3000.0, xi, 0.0, a, a, de, thr))
-        plant.props.set("ic/q-rad_sec", q)
-        plant.fdm.run_ic()
-        jv = J.longitudinal_rates(plant)
-        rv = matched_model.derivatives((V, a, a, q, 3000.0), (de, thr), xi)
-        for k, (j, r) in enumerate(zip(jv, (rv[0], rv[1], rv[3]))):
-            worst[k] = max(worst[k], abs(j - r))
+    worst = J.rate_differences(plant, matched_model, GRID)
     assert worst[0] < 1e-8, worst       # V', m/s^2
     assert worst[1] < 1.5e-5, worst     # alpha', rad/s
     assert worst[2] < 1e-5, worst       # q', rad/s^2

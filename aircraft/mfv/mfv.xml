@@ -41,6 +41,13 @@
     <property value="0.0">fcs/mfv/throttle</property>
     <property value="0.0">disturbance/d1-rad_sec2</property>
     <property value="0.0">disturbance/d2-mps2</property>
+    <!-- Uncertainty factors on the aerodynamic terms (1 = nominal), set by a Monte Carlo run. -->
+    <property value="1.0">uncertainty/CL-scale</property>
+    <property value="1.0">uncertainty/CD-scale</property>
+    <property value="1.0">uncertainty/Cm-scale</property>
+    <property value="1.0">uncertainty/CL_de-scale</property>
+    <property value="1.0">uncertainty/CD_de-scale</property>
+    <property value="1.0">uncertainty/Cm_de-scale</property>
     <channel name="morphing">
       <fcs_function name="morph/wingspan-m">
         <description>b(xi) = b0 (1 + 0.4 xi) (assumed telescoping panels)</description>
@@ -118,6 +125,7 @@
         <product>
           <property>aero/qbar-psf</property>
           <property>metrics/Sw-sqft</property>
+          <property>uncertainty/CD-scale</property>
           <table name="aero/coefficient/CD_basic">
             <independentVar lookup="row">aero/alpha-rad</independentVar>
             <independentVar lookup="column">morph/xi</independentVar>
@@ -194,6 +202,7 @@
           <property>aero/qbar-psf</property>
           <property>metrics/Sw-sqft</property>
           <property>fcs/mfv/elevator-rad</property>
+          <property>uncertainty/CD_de-scale</property>
           <table name="aero/coefficient/CD_de">
             <independentVar lookup="row">morph/xi</independentVar>
             <tableData>
@@ -239,6 +248,7 @@
         <product>
           <property>aero/qbar-psf</property>
           <property>metrics/Sw-sqft</property>
+          <property>uncertainty/CL-scale</property>
           <table name="aero/coefficient/CL_basic">
             <independentVar lookup="row">aero/alpha-rad</independentVar>
             <independentVar lookup="column">morph/xi</independentVar>
@@ -315,6 +325,7 @@
           <property>aero/qbar-psf</property>
           <property>metrics/Sw-sqft</property>
           <property>fcs/mfv/elevator-rad</property>
+          <property>uncertainty/CL_de-scale</property>
           <table name="aero/coefficient/CL_de">
             <independentVar lookup="row">morph/xi</independentVar>
             <tableData>
@@ -445,6 +456,7 @@
           <property>aero/qbar-psf</property>
           <property>metrics/Sw-sqft</property>
           <property>metrics/cbarw-ft</property>
+          <property>uncertainty/Cm-scale</property>
           <table name="aero/coefficient/Cm_basic">
             <independentVar lookup="row">aero/alpha-rad</independentVar>
             <independentVar lookup="column">morph/xi</independentVar>
@@ -522,6 +534,7 @@
           <property>metrics/Sw-sqft</property>
           <property>metrics/cbarw-ft</property>
           <property>fcs/mfv/elevator-rad</property>
+          <property>uncertainty/Cm_de-scale</property>
           <table name="aero/coefficient/Cm_de">
             <independentVar lookup="row">morph/xi</independentVar>
             <tableData>

@@ -11,7 +11,7 @@ from dataclasses import fields
 from typing import NamedTuple
 
 from mfv_jsb.jit import kernel
-from mfv_jsb.model import Subsystems  # paper Eqs. 10-13, defined with the model that computes them
+from mfv_jsb.model import Subsystems  # noqa: F401 - re-exported: paper Eqs. 10-13, defined with the model
 
 
 class Tracking(NamedTuple):

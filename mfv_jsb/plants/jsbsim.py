@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Mapping
 from pathlib import Path
 
 import jsbsim
@@ -123,15 +124,25 @@ class JSBSimPlant:
         Where the flight starts. [choice] The equator, heading north: the Coriolis
         acceleration of the relative velocity is then zero, so the remaining Earth effects are
         the centripetal terms of :meth:`effective_gravity`.
+    scales
+        Uncertainty factors on the aerodynamic terms by :data:`mfv_jsb.model.SCALE_NAMES`
+        (default all 1), written to the aircraft's ``uncertainty/*-scale`` properties
+        (:data:`mfv_jsb.aerogen.SCALE_PROPERTIES`) of every FDM this plant builds.
     """
 
     name = "jsbsim"
 
     def __init__(self, dt: float = 0.01, root: Path | None = None,
-                 latitude_deg: float = 0.0, heading_deg: float = 0.0) -> None:
+                 latitude_deg: float = 0.0, heading_deg: float = 0.0,
+                 scales: Mapping[str, float] | None = None) -> None:
         self.dt = dt
         self._root = root
         self._lat, self._psi = latitude_deg, heading_deg
+        self.scales = dict(scales or {})
+        unknown = set(self.scales) - set(aerogen.SCALE_PROPERTIES)
+        if unknown:
+            raise ValueError(f"unknown plant scale(s) {sorted(unknown)}; "
+                             f"valid: {', '.join(aerogen.SCALE_PROPERTIES)}")
         self._build()
 
     def _build(self) -> None:
@@ -144,6 +155,8 @@ class JSBSimPlant:
                                     "attitude/theta-rad", "velocities/q-rad_sec",
                                     "position/h-sl-meters")]
         self._agl = p("position/h-agl-ft")
+        for name, value in self.scales.items():
+            self.props.set(aerogen.SCALE_PROPERTIES[name], float(value))
         # Bound methods, looked up once: the closed loop calls these every step.
         self._set = tuple(n.set_double_value for n in self._in)
         self._get = tuple(n.get_double_value for n in self._out)
@@ -221,12 +234,14 @@ class JSBSimPlant:
         return self._agl.get_double_value() * units.FT_TO_M
 
 
-def trim(V: float, h: float, xi: float, gamma: float = 0.0, root: Path | None = None) -> Trim:
+def trim(V: float, h: float, xi: float, gamma: float = 0.0, root: Path | None = None,
+         scales: Mapping[str, float] | None = None) -> Trim:
     """Trim JSBSim itself: zero body accelerations u', w', q' at (V, h, xi, gamma).
 
     Solves for (alpha, delta_e, throttle) with JSBSim's own forces and moments (the stock
     ``do_simple_trim`` needs an engine and a pitch-trim path, which this aircraft does not
-    have), starting from the reduced model's trim at JSBSim's effective gravity.
+    have), starting from the reduced model's trim at JSBSim's effective gravity. ``scales``:
+    the plant's uncertainty factors (:class:`JSBSimPlant`), applied to both.
 
     Raises
     ------
@@ -236,11 +251,11 @@ def trim(V: float, h: float, xi: float, gamma: float = 0.0, root: Path | None = 
     from mfv_jsb.aero import load_aircraft
     from mfv_jsb.model import ELEVATOR_LIMIT, ReducedModel, TrimError
 
-    plant = JSBSimPlant(root=root)
+    plant = JSBSimPlant(root=root, scales=scales)
     data = load_aircraft(paths.aircraft_file(root))
-    guess = ReducedModel(data).trim(V, h, xi, gamma)
+    guess = ReducedModel(data, scales=scales).trim(V, h, xi, gamma)
     plant.reset(guess)
-    guess = ReducedModel(data, g=plant.effective_gravity()).trim(V, h, xi, gamma)
+    guess = ReducedModel(data, g=plant.effective_gravity(), scales=scales).trim(V, h, xi, gamma)
     get = plant.props.get
 
     def residual(z):
@@ -284,3 +299,28 @@ def longitudinal_rates(plant: JSBSimPlant) -> tuple[float, float, float]:
     uw2 = u * u + w * w
     return ((u * ud + w * wd) / math.sqrt(uw2) * units.FT_TO_M, (u * wd - w * ud) / uw2,
             g("accelerations/qdot-rad_sec2"))
+
+
+def rate_differences(plant: JSBSimPlant, model, states) -> list[float]:
+    """Largest |JSBSim - model| of (V', alpha', q') over ``states``.
+
+    Parameters
+    ----------
+    plant
+        A JSBSim plant; each state is set with :meth:`JSBSimPlant.set_condition` (wings level,
+        theta = alpha, i.e. level flight path) and evaluated by ``run_ic``.
+    model
+        A :class:`mfv_jsb.model.ReducedModel` (its gravity should match the plant's).
+    states
+        Iterable of (V [m/s], alpha [deg], xi, delta_e [deg], throttle, q [rad/s]).
+    """
+    worst = [0.0, 0.0, 0.0]
+    for V, a_deg, xi, de_deg, thr, q in states:
+        a, de = math.radians(a_deg), math.radians(de_deg)
+        plant.set_condition(Trim(V, 3000.0, xi, 0.0, a, a, de, thr))
+        plant.props.set("ic/q-rad_sec", q)
+        plant.fdm.run_ic()
+        rv = model.derivatives((V, a, a, q, 3000.0), (de, thr), xi)
+        for k, (j, r) in enumerate(zip(longitudinal_rates(plant), (rv[0], rv[1], rv[3]))):
+            worst[k] = max(worst[k], abs(j - r))
+    return worst

@@ -1,0 +1,407 @@
+"""Monte Carlo campaign files: a base study, dispersed parameters, samples, a master seed.
+
+A campaign file (``scenarios/campaign-*.yaml``)::
+
+    campaign:    {name, description}    # name: the output folder
+    base:        scenario2.yaml         # a scenario file, relative to this file; its runs are the arms
+    plant:       reduced                # optional: override every arm's plant
+    samples:     1000                   # int >= 1
+    seed:        1                      # master seed, int >= 0
+    chunk:       25                     # optional: samples per task (default: chosen by the runner)
+    dispersions:                        # parameter -> distribution; at least one
+      elevator.lambda: {uniform: {low: 0.6, high: 1.0}}
+      uncertainty.CL:  {normal: {mean: 1.0, std: 0.05, low: 0.8, high: 1.2}}   # low/high clip
+      elevator.bias.amplitude: {choice: {values: [0.0, 0.05]}}
+      disturbance.scale: 1.5            # a plain number: fixed for every sample
+
+Every sample applies its draws to every run of the base study (the arms, e.g. the three
+controllers), so the arms are compared on the same dispersed conditions. :data:`PARAMETERS`
+lists what can be dispersed, with units and valid ranges; a distribution whose support leaves
+a parameter's range is refused (a normal on a bounded parameter needs ``low``/``high``).
+
+Draws [choice]: the value of parameter ``name`` in sample ``i`` is drawn by
+``default_rng(SeedSequence(sample_seed(seed, i), spawn_key=(crc32(name),)))`` with
+``sample_seed(seed, i) = SeedSequence(seed, spawn_key=(i,)).generate_state(1, uint64)``: it
+depends on (master seed, sample index, parameter name) only, never on the order samples are
+flown in, how many workers fly them, or which other parameters are dispersed; the sample seed
+alone reproduces a sample's draws.
+
+Validation reuses :mod:`mfv_jsb.scenario`'s table-driven machinery: errors are
+:class:`~mfv_jsb.scenario.ScenarioError`, one line naming the file, the field and the line.
+"""
+
+from __future__ import annotations
+
+import math
+import zlib
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from mfv_jsb.faults import Bias
+from mfv_jsb.model import SCALE_NAMES
+from mfv_jsb.scenario import (AT_LEAST_ONE, NON_NEGATIVE, PLANTS, POSITIVE, REQUIRED, UNIT_INTERVAL,
+                              Choice, F, Integer, Number, Raw, Rule, ScenarioError, Section, Study, Sub,
+                              Text, _as_map, _Conv, _describe, _Invalid, _List, _Loc, _Map, _read,
+                              _ROOT, _suggest, _tree, load_study, read_yaml)
+from mfv_jsb.simulate import RunSpec
+
+__all__ = ["Campaign", "Fixed", "Normal", "Pick", "Uniform", "PARAMETERS", "apply_draws", "load_campaign",
+           "parse_campaign", "sample_seed"]
+
+
+# --------------------------------------------------------------------------- distributions
+
+@dataclass(frozen=True, slots=True)
+class Fixed:
+    """The same value for every sample."""
+
+    value: float
+
+    def draw(self, rng: np.random.Generator) -> float:
+        """The value (``rng`` unused)."""
+        return self.value
+
+    def support(self) -> tuple[float, float]:
+        """Smallest and largest value a draw can take."""
+        return self.value, self.value
+
+    def describe(self) -> str:
+        """E.g. ``fixed 0.5``."""
+        return f"fixed {self.value:g}"
+
+
+@dataclass(frozen=True, slots=True)
+class Uniform:
+    """Uniform on [low, high)."""
+
+    low: float
+    high: float
+
+    def draw(self, rng: np.random.Generator) -> float:
+        """One draw."""
+        return float(rng.uniform(self.low, self.high))
+
+    def support(self) -> tuple[float, float]:
+        """Smallest and largest value a draw can take."""
+        return self.low, self.high
+
+    def describe(self) -> str:
+        """E.g. ``uniform(0.6, 1)``."""
+        return f"uniform({self.low:g}, {self.high:g})"
+
+
+@dataclass(frozen=True, slots=True)
+class Normal:
+    """Normal(mean, std), clipped to [low, high] (default: not clipped)."""
+
+    mean: float
+    std: float
+    low: float = -math.inf
+    high: float = math.inf
+
+    def draw(self, rng: np.random.Generator) -> float:
+        """One draw, clipped."""
+        return float(min(max(rng.normal(self.mean, self.std), self.low), self.high))
+
+    def support(self) -> tuple[float, float]:
+        """Smallest and largest value a draw can take (the clip bounds)."""
+        return self.low, self.high
+
+    def describe(self) -> str:
+        """E.g. ``normal(1, 0.05) clipped to [0.8, 1.2]``."""
+        clip = f" clipped to [{self.low:g}, {self.high:g}]" if math.isfinite(self.low) or \
+            math.isfinite(self.high) else ""
+        return f"normal({self.mean:g}, {self.std:g}){clip}"
+
+
+@dataclass(frozen=True, slots=True)
+class Pick:
+    """One of ``values``, each equally likely."""
+
+    values: tuple[float, ...]
+
+    def draw(self, rng: np.random.Generator) -> float:
+        """One draw."""
+        return self.values[int(rng.integers(len(self.values)))]
+
+    def support(self) -> tuple[float, float]:
+        """Smallest and largest value a draw can take."""
+        return min(self.values), max(self.values)
+
+    def describe(self) -> str:
+        """E.g. ``choice of 0, 0.05``."""
+        return "choice of " + ", ".join(f"{v:g}" for v in self.values)
+
+
+Distribution = Fixed | Uniform | Normal | Pick
+
+
+class _Numbers(_Conv):
+    """A non-empty list of finite numbers."""
+
+    def read(self, value: Any, loc: _Loc, default: Any) -> tuple[float, ...]:
+        if not isinstance(value, _List) or not value:
+            got = "an empty list" if isinstance(value, _List) else _describe(value)
+            raise _Invalid(loc, f"expected a non-empty list of numbers, got {got}")
+        return tuple(Number().read(v, value.loc[i], None) for i, v in enumerate(value))
+
+
+_FINITE = Number()
+_DISTRIBUTIONS = {
+    "uniform": Section(Uniform, {"low": F(_FINITE), "high": F(_FINITE)},
+                       rules=(Rule("high", lambda v: v["high"] > v["low"], "must be > low"),)),
+    "normal": Section(Normal, {"mean": F(_FINITE), "std": F(Number(POSITIVE)),
+                               "low": F(Number(inf=True)), "high": F(Number(inf=True))},
+                      rules=(Rule("high", lambda v: v["high"] > v["low"], "must be > low"),),
+                      hint="low and high clip the draws"),
+    "choice": Section(Pick, {"values": F(_Numbers())}),
+}
+_FORMS = ("a number (fixed)", "{uniform: {low, high}}", "{normal: {mean, std, low, high}}",
+          "{choice: {values: [...]}}")
+
+
+@dataclass(frozen=True)
+class _Dist(_Conv):
+    """A distribution of one parameter, whose support must lie in the parameter's range."""
+
+    value: Number
+
+    def read(self, value: Any, loc: _Loc, default: Any) -> Distribution:
+        if not isinstance(value, _Map):
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise _Invalid(loc, f"expected {' or '.join(_FORMS)}, got {_describe(value)}")
+            return Fixed(self.value.read(value, loc, None))
+        if len(value) != 1:
+            raise _Invalid(loc, f"expected one distribution, got keys {', '.join(map(str, value))}; "
+                                f"forms: {'; '.join(_FORMS)}")
+        (kind,) = value
+        if kind not in _DISTRIBUTIONS:
+            raise _Invalid(value.loc[kind], f"unknown distribution{_suggest(kind, _DISTRIBUTIONS)}")
+        dist = _read(_DISTRIBUTIONS[kind], value[kind], value.loc[kind])
+        check = self.value.check
+        for end, x in zip(("lowest", "highest"), dist.support()):
+            if check and not check[0](x):
+                clip = "; clip it with low/high" if kind == "normal" else ""
+                raise _Invalid(value.loc[kind], f"its {end} value {x:g} is outside the parameter's "
+                                                f"range: {check[1]}{clip}")
+        return dist
+
+
+# --------------------------------------------------------------------------- parameters
+
+class Param(NamedTuple):
+    """A dispersible parameter: where it goes in a RunSpec, its range, its meaning."""
+
+    path: tuple[str, ...]
+    value: Number
+    doc: str
+
+
+def _actuator(name: str, unit: str) -> dict[str, Param]:
+    when = Number(NON_NEGATIVE, inf=True)
+    return {
+        f"{name}.lambda": Param(("faults", name, "lambda_"), Number(UNIT_INTERVAL),
+                                "remaining effectiveness after the LOE onset, [0, 1]"),
+        f"{name}.t_loe_s": Param(("faults", name, "t_loe"), when, "loss-of-effectiveness onset, s"),
+        f"{name}.t_bias_s": Param(("faults", name, "t_bias"), when, "bias onset, s"),
+        f"{name}.bias.amplitude": Param(("faults", name, "bias", "amplitude"), Number(),
+                                        f"bias amplitude, {unit}"),
+        f"{name}.bias.omega_rad_s": Param(("faults", name, "bias", "omega_rad_s"), Number(),
+                                          "bias angular frequency, rad/s"),
+    }
+
+
+#: Every dispersible parameter, in the order of the results columns.
+PARAMETERS: dict[str, Param] = {
+    **_actuator("elevator", "rad"), **_actuator("throttle", "throttle fraction"),
+    "disturbance.scale": Param(("disturbance", "scale"), Number(NON_NEGATIVE),
+                               "factor on the composite disturbances d1, d2"),
+    **{f"uncertainty.{k}": Param(("plant_scales", k), Number(POSITIVE),
+                                 f"factor on the plant's {k} term (both plants; design model nominal)")
+       for k in SCALE_NAMES},
+    "initial.dV": Param(("V0_offset",), Number(), "initial speed minus the reference's, m/s"),
+    "initial.dh": Param(("h0_offset",), Number(), "initial altitude minus the reference's, m"),
+}
+_MISSING_DEFAULTS = {"bias": Bias}   # a None sub-object a dispersion fills in
+
+
+def _with(obj: Any, path: tuple[str, ...], value: float) -> Any:
+    """``obj`` with the attribute at ``path`` set to ``value`` (frozen dataclasses rebuilt)."""
+    name, rest = path[0], path[1:]
+    if name == "plant_scales":
+        return replace(obj, plant_scales=tuple({**obj.scales, rest[0]: value}.items()))
+    if not rest:
+        return replace(obj, **{name: value})
+    child = getattr(obj, name)
+    if child is None:
+        child = _MISSING_DEFAULTS[name]()
+    return replace(obj, **{name: _with(child, rest, value)})
+
+
+# --------------------------------------------------------------------------- the campaign
+
+def sample_seed(seed: int, index: int) -> int:
+    """The seed of sample ``index`` of a campaign with master seed ``seed`` (module docstring)."""
+    return int(np.random.SeedSequence(seed, spawn_key=(index,)).generate_state(1, np.uint64)[0])
+
+
+@dataclass(frozen=True)
+class Campaign:
+    """A validated campaign.
+
+    Parameters
+    ----------
+    name, description : str
+    study : Study
+        The base study; its runs (plant override applied) are the arms.
+    samples : int
+    seed : int
+        Master seed.
+    dispersions : tuple of (parameter, distribution)
+        In :data:`PARAMETERS` order.
+    chunk : int or None
+        Samples per task; None lets the runner choose.
+    source, base : Path or None
+        The campaign file and the base scenario file.
+    """
+
+    name: str
+    description: str
+    study: Study
+    samples: int
+    seed: int
+    dispersions: tuple[tuple[str, Distribution], ...]
+    chunk: int | None = None
+    source: Path | None = field(default=None, compare=False)
+    base: Path | None = field(default=None, compare=False)
+
+    @property
+    def arms(self) -> tuple[str, ...]:
+        """Names of the base study's runs."""
+        return tuple(r.name for r in self.study.runs)
+
+    @property
+    def parameters(self) -> tuple[str, ...]:
+        """The dispersed parameters, in column order."""
+        return tuple(name for name, _ in self.dispersions)
+
+    def draws(self, index: int) -> dict[str, float]:
+        """Sample ``index``'s value of every dispersed parameter."""
+        s = sample_seed(self.seed, index)
+        return {name: dist.draw(np.random.default_rng(
+                    np.random.SeedSequence(s, spawn_key=(zlib.crc32(name.encode()),))))
+                for name, dist in self.dispersions}
+
+    def specs(self, index: int, draws: Mapping[str, float] | None = None) -> tuple[RunSpec, ...]:
+        """Every arm's RunSpec with sample ``index``'s draws applied.
+
+        Raises
+        ------
+        ValueError
+            A draw the run description refuses.
+        """
+        draws = self.draws(index) if draws is None else draws
+        return tuple(apply_draws(spec, draws) for spec in self.study.runs)
+
+
+def apply_draws(spec: RunSpec, draws: Mapping[str, float]) -> RunSpec:
+    """``spec`` with every drawn parameter (:data:`PARAMETERS` names) set.
+
+    Raises
+    ------
+    ValueError
+        A value the run description refuses.
+    """
+    for name, value in draws.items():
+        spec = _with(spec, PARAMETERS[name].path, value)
+    return spec
+
+
+def _dispersions(value: Any, loc: _Loc) -> tuple[tuple[str, Distribution], ...]:
+    node = _as_map(value, loc)
+    if not node:
+        raise _Invalid(loc, "expected at least one dispersed parameter; valid: " + ", ".join(PARAMETERS))
+    section = Section(dict, {name: F(_Dist(p.value), default=None) for name, p in PARAMETERS.items()},
+                      hint="see mfv_jsb.campaign_spec.PARAMETERS")
+    read = _read(section, node, loc)
+    return tuple((name, d) for name, d in read.items() if d is not None)
+
+
+class _Info(NamedTuple):
+    name: str
+    description: str = ""
+
+
+_TOP = Section(dict, {
+    "campaign": F(Sub(Section(_Info, {"name": F(Text(name=True)), "description": F(Text())})),
+                  default=REQUIRED),
+    "base": F(Raw(), default=REQUIRED),
+    "plant": F(Choice(PLANTS, "plant"), default=None),
+    "samples": F(Integer(AT_LEAST_ONE), default=REQUIRED),
+    "seed": F(Integer(NON_NEGATIVE), default=0),
+    "chunk": F(Integer(AT_LEAST_ONE), default=None),
+    "dispersions": F(Raw(), default=REQUIRED),
+})
+
+
+def parse_campaign(data: Any, source: str | Path, plant_override: str | None = None,
+                   base: str | Path | None = None) -> Campaign:
+    """Validate a parsed campaign mapping.
+
+    Parameters
+    ----------
+    data
+        The campaign as plain data (``yaml.safe_load`` output or :func:`mfv_jsb.scenario.read_yaml`'s).
+    source
+        The campaign file: names it in errors, and ``base`` is relative to its folder.
+    plant_override
+        Replaces every arm's plant (over the file's own ``plant``).
+    base
+        The base scenario file to use instead of the file's ``base`` (a campaign's stored copy).
+
+    Raises
+    ------
+    ScenarioError
+        Any bad field, or a bad base scenario (named by its own file).
+    """
+    source = Path(source)
+    try:
+        if plant_override is not None:
+            Choice(PLANTS, "plant").read(plant_override, _Loc("plant override", None), None)
+        if data is None:
+            raise _Invalid(_ROOT, "the file is empty; expected a mapping with keys " + ", ".join(_TOP.fields))
+        root = _tree(data, _ROOT)
+        top = _read(_TOP, root, _ROOT)
+        dispersions = _dispersions(*top["dispersions"])
+        base_value, base_loc = top["base"]
+        base_path = Path(base) if base is not None else \
+            source.parent / Text().read(base_value, base_loc, None)
+        if not base_path.is_file():
+            raise _Invalid(base_loc, f"no such scenario file {str(base_path)!r} (relative to the campaign file)")
+    except _Invalid as exc:
+        raise ScenarioError(str(source), exc.loc.path or "(top level)", exc.problem, exc.loc.line) from None
+    study = load_study(base_path, plant_override or top["plant"])
+    info = top["campaign"]
+    return Campaign(info.name, info.description, study, top["samples"], top["seed"], dispersions,
+                    top["chunk"], source, base_path)
+
+
+def load_campaign(path: str | Path, plant_override: str | None = None,
+                  base: str | Path | None = None) -> Campaign:
+    """Read and validate a campaign file (see :func:`parse_campaign`).
+
+    Raises
+    ------
+    ScenarioError
+        Missing file, YAML syntax, or any error of :func:`parse_campaign`.
+    """
+    return parse_campaign(read_yaml(path), path, plant_override, base)
+
+
+def parameter_table() -> list[tuple[str, str, str]]:
+    """(parameter, range, meaning) of every dispersible parameter, for documentation."""
+    return [(name, p.value.check[1] if p.value.check else "any", p.doc) for name, p in PARAMETERS.items()]

@@ -1,0 +1,232 @@
+"""A campaign's summary: envelope compliance per arm, error percentiles, worst samples, figures.
+
+``OUT/<campaign>/summary.md`` and ``summary.json`` (keys: ``campaign``, ``samples``,
+``samples_done``, ``seed``, ``plant``, ``dispersions``, ``arms.<arm>.{rows, statuses,
+compliance.<band>.<channel>.{k, n, rate, ci95}, percentiles.<metric>.<p>, worst.<metric>}``,
+``failures``, ``figures``) and ``figures/``: ``max_errors_hist.png`` (histograms of the maximum
+errors per arm) and ``vs_<parameter>.png`` (maximum errors against each dispersed parameter).
+
+Compliance of a row [choice]: the run flew its whole duration (status ``ok``) and its error
+stayed inside the band at every logged step: ``plotted`` = +-mu(t), the paper's envelope;
+``guaranteed`` = (-delta_lo mu, delta_hi mu), the PPC guarantee. Channel ``both`` asks it of
+e1 and e2 together. Rows with status ``error`` (the sample could not be set up, e.g. no trim
+exists) are left out of the denominators and counted apart. The interval is Wilson's score
+interval at 95 % (z = 1.96), which stays inside [0, 1] and is sound for rates near 0 or 1.
+Percentiles are over the rows that flew their whole duration.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib import colormaps
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from mfv_jsb.campaign import ERROR, KEYS
+from mfv_jsb.campaign_spec import Campaign, Fixed
+from mfv_jsb.report import _plain, atomic_write_bytes, atomic_write_text
+
+Z95 = 1.959963984540054
+PERCENTILES = (50, 90, 95, 99, 100)
+ERRORS = (("max_abs_e1_deg", "max abs(e1) [deg]"), ("max_abs_e2", "max abs(e2) [m/s]"))
+CHANNELS = {"both": ("e1", "e2"), "e1": ("e1",), "e2": ("e2",)}
+N_WORST = 5
+DPI = 110
+
+
+def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
+    """Wilson score interval of a rate k / n (``(nan, nan)`` for n = 0)."""
+    if n == 0:
+        return math.nan, math.nan
+    p = k / n
+    den = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / den
+    half = z / den * math.sqrt(p * (1.0 - p) / n + z * z / (4 * n * n))
+    # at k = 0 and k = n the bounds are exactly 0 and 1 (rounding would leave 1 - 1e-16)
+    return (0.0 if k == 0 else max(0.0, centre - half)), (1.0 if k == n else min(1.0, centre + half))
+
+
+def typed(row: Mapping[str, str]) -> dict[str, Any]:
+    """A results row with numbers as numbers (empty -> NaN)."""
+    out: dict[str, Any] = {}
+    for key, text in row.items():
+        if key in ("arm", "controller", "plant", "status", "message"):
+            out[key] = text
+        elif key in ("sample", "seed"):
+            out[key] = int(text)
+        else:
+            out[key] = float(text) if text else math.nan
+    return out
+
+
+def _compliant(row: Mapping[str, Any], band: str, channels: Sequence[str]) -> bool:
+    return row["status"] == "ok" and all(row[f"frac_{band}_{ch}"] == 1.0 for ch in channels)
+
+
+def _arm(rows: list[dict[str, Any]], parameters: Sequence[str]) -> dict[str, Any]:
+    statuses: dict[str, int] = {}
+    for r in rows:
+        statuses[r["status"]] = statuses.get(r["status"], 0) + 1
+    judged = [r for r in rows if r["status"] != ERROR]
+    compliance = {}
+    for band in ("plotted", "guaranteed"):
+        compliance[band] = {}
+        for name, chans in CHANNELS.items():
+            k, n = sum(_compliant(r, band, chans) for r in judged), len(judged)
+            compliance[band][name] = {"k": k, "n": n, "rate": k / n if n else math.nan,
+                                      "ci95": wilson(k, n)}
+    flown = [r for r in rows if r["status"] == "ok"]
+    percentiles = {m: {f"p{p}": float(np.percentile([r[m] for r in flown], p)) if flown else math.nan
+                       for p in PERCENTILES} for m, _ in ERRORS}
+    worst = {m: [{k: r[k] for k in ("sample", "seed", "status", m, *parameters)}
+                 for r in sorted((r for r in judged if math.isfinite(r[m])), key=lambda r: -r[m])[:N_WORST]]
+             for m, _ in ERRORS}
+    return {"rows": len(rows), "statuses": statuses, "compliance": compliance,
+            "percentiles": percentiles, "worst": worst}
+
+
+def summarize(campaign: Campaign, rows: Sequence[Mapping[str, str]]) -> dict[str, Any]:
+    """The summary.json content of a campaign's rows (see the module docstring)."""
+    typed_rows = sorted((typed(r) for r in rows), key=lambda r: (r["sample"], r["arm"]))
+    by_arm = {arm: [r for r in typed_rows if r["arm"] == arm] for arm in campaign.arms}
+    failures = [{k: r[k] for k in KEYS} for r in typed_rows if r["status"] != "ok"]
+    return {
+        "campaign": campaign.name, "description": campaign.description,
+        "samples": campaign.samples, "samples_done": len({r["sample"] for r in typed_rows}),
+        "seed": campaign.seed, "plant": sorted({r.plant for r in campaign.study.runs}),
+        "interval": "Wilson score, 95 % (z = 1.96)",
+        "dispersions": {name: d.describe() for name, d in campaign.dispersions},
+        "arms": {arm: _arm(rs, campaign.parameters) for arm, rs in by_arm.items()},
+        "failures": failures,
+    }
+
+
+def _pct(x: float) -> str:
+    return "—" if math.isnan(x) else f"{100 * x:.1f} %"
+
+
+def _rate(c: Mapping[str, Any]) -> str:
+    lo, hi = c["ci95"]
+    return f"{c['k']}/{c['n']} = {_pct(c['rate'])} [{_pct(lo)}, {_pct(hi)}]"
+
+
+def _g(x: Any) -> str:
+    return f"{x:.4g}" if isinstance(x, float) else str(x)
+
+
+def render(s: Mapping[str, Any], figures: Sequence[str]) -> str:
+    """summary.md from :func:`summarize`'s dict and the figure file names."""
+    lines = [f"# Campaign {s['campaign']}", "", s["description"] or "", "",
+             f"{s['samples_done']} of {s['samples']} samples, master seed {s['seed']}, plant "
+             f"{', '.join(s['plant'])}. Intervals: {s['interval']}.", "", "## Dispersions", "",
+             "| parameter | distribution |", "|---|---|",
+             *[f"| {k} | {v} |" for k, v in s["dispersions"].items()], "",
+             "## Envelope compliance per arm", "",
+             "Inside the band for the whole run (status ok and every logged step inside); rows "
+             "with status `error` are not counted.", "",
+             "| arm | rows | statuses | inside ±mu (e1 and e2) | e1 ±mu | e2 ±mu | inside guaranteed band (e1 and e2) |",
+             "|---|---|---|---|---|---|---|"]
+    for arm, a in s["arms"].items():
+        c = a["compliance"]
+        status = ", ".join(f"{k} {v}" for k, v in sorted(a["statuses"].items()))
+        lines.append(f"| {arm} | {a['rows']} | {status} | {_rate(c['plotted']['both'])} | "
+                     f"{_rate(c['plotted']['e1'])} | {_rate(c['plotted']['e2'])} | "
+                     f"{_rate(c['guaranteed']['both'])} |")
+    lines += ["", "## Maximum errors (runs that flew their whole duration)", "",
+              "| arm | metric | " + " | ".join(f"p{p}" if p < 100 else "max" for p in PERCENTILES) + " |",
+              "|---|---|" + "---|" * len(PERCENTILES)]
+    for arm, a in s["arms"].items():
+        for m, label in ERRORS:
+            lines.append(f"| {arm} | {label} | " + " | ".join(_g(v) for v in a["percentiles"][m].values()) + " |")
+    lines += ["", "## Worst samples", ""]
+    for arm, a in s["arms"].items():
+        for m, label in ERRORS:
+            worst = a["worst"][m]
+            if not worst:
+                continue
+            keys = list(worst[0])
+            lines += [f"{arm}, by {label}:", "", "| " + " | ".join(keys) + " |", "|" + "---|" * len(keys),
+                      *["| " + " | ".join(_g(w[k]) for k in keys) + " |" for w in worst], ""]
+    if s["failures"]:
+        lines += [f"## Runs that did not fly their whole duration ({len(s['failures'])})", "",
+                  "| sample | arm | status | message |", "|---|---|---|---|",
+                  *[f"| {f['sample']} | {f['arm']} | {f['status']} | {f['message']} |"
+                    for f in s["failures"][:20]], ""]
+        if len(s["failures"]) > 20:
+            lines += [f"... and {len(s['failures']) - 20} more in summary.json.", ""]
+    lines += ["## Figures", "", *[f"![{f}](figures/{f})" for f in figures], ""]
+    return "\n".join(lines)
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=DPI)
+    return atomic_write_bytes(path, buf.getvalue())
+
+
+def _panels(n: int, title: str) -> tuple[Figure, Any]:
+    fig = Figure(figsize=(10.0, 3.6), layout="constrained")
+    FigureCanvasAgg(fig)
+    fig.suptitle(title, fontsize=11)
+    return fig, fig.subplots(1, n, squeeze=False)[0]
+
+
+def figures(campaign: Campaign, rows: Sequence[Mapping[str, Any]], out: Path) -> list[Path]:
+    """Histograms of the maximum errors per arm; maximum errors against each dispersed parameter."""
+    palette = colormaps["tab10"].colors
+    colour = {arm: palette[i % len(palette)] for i, arm in enumerate(campaign.arms)}
+    flown = {arm: [r for r in rows if r["arm"] == arm and r["status"] == "ok"] for arm in campaign.arms}
+    fig, axes = _panels(len(ERRORS), f"{campaign.name}: maximum errors per arm (runs that flew)")
+    for ax, (m, label) in zip(axes, ERRORS):
+        values = np.array([r[m] for rs in flown.values() for r in rs])
+        values = values[np.isfinite(values) & (values > 0.0)]
+        bins = 10
+        if values.size and values.max() > 10.0 * values.min():   # [choice] arms decades apart: log axis
+            bins = np.geomspace(values.min(), values.max(), 41)
+            ax.set_xscale("log")
+        elif values.size:
+            bins = np.histogram_bin_edges(values, bins=40)
+        for arm, rs in flown.items():
+            ax.hist([r[m] for r in rs], bins=bins, histtype="step", color=colour[arm], label=arm)
+        ax.set_xlabel(label)
+        ax.set_ylabel("runs")
+    axes[0].legend(fontsize=8)
+    paths = [_save(fig, out / "max_errors_hist.png")]
+    for name, dist in campaign.dispersions:
+        if isinstance(dist, Fixed):
+            continue
+        fig, axes = _panels(len(ERRORS), f"{campaign.name}: maximum errors against {name} "
+                                         "(x: did not fly its whole duration)")
+        for ax, (m, label) in zip(axes, ERRORS):
+            for arm in campaign.arms:
+                rs = [r for r in rows if r["arm"] == arm and r["status"] != ERROR]
+                ok = [r for r in rs if r["status"] == "ok"]
+                bad = [r for r in rs if r["status"] != "ok"]
+                ax.scatter([r[name] for r in ok], [r[m] for r in ok], s=6, color=colour[arm], label=arm)
+                ax.scatter([r[name] for r in bad], [r[m] for r in bad], s=14, marker="x", color=colour[arm])
+            ax.set_xlabel(name)
+            ax.set_ylabel(label)
+        axes[0].legend(fontsize=8)
+        paths.append(_save(fig, out / f"vs_{name}.png"))
+    return paths
+
+
+def write_summary(campaign: Campaign, campaign_dir: Path, rows: Sequence[Mapping[str, str]]) -> list[Path]:
+    """Write summary.md, summary.json and figures/ of a campaign's rows; the paths written."""
+    d = Path(campaign_dir)
+    s = summarize(campaign, rows)
+    figs = figures(campaign, [typed(r) for r in rows], d / "figures")
+    s["figures"] = [p.name for p in figs]
+    return [atomic_write_text(d / "summary.json", json.dumps(_plain(s), indent=2, allow_nan=False) + "\n"),
+            atomic_write_text(d / "summary.md", render(s, s["figures"])), *figs]
+
+
+__all__ = ["PERCENTILES", "Z95", "figures", "render", "summarize", "typed", "wilson",
+           "write_summary"]

@@ -1,0 +1,351 @@
+"""Monte Carlo campaigns: the schema, reproducible draws, executors, resume, failures, rerun, summary,
+and the plant uncertainty factors honoured alike by JSBSim and the reduced model."""
+
+import csv
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mfv_jsb import campaign as C
+from mfv_jsb.batch import run_batch
+from mfv_jsb.campaign_spec import PARAMETERS, load_campaign, sample_seed
+from mfv_jsb.campaign_summary import wilson
+from mfv_jsb.control import preset
+from mfv_jsb.faults import paper_case
+from mfv_jsb.model import ReducedModel, SCALE_NAMES
+from mfv_jsb.plants import jsbsim as J
+from mfv_jsb.simulate import COLUMNS, RunSpec, run
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENARIO2 = ROOT / "scenarios" / "scenario2.yaml"
+
+BASE = """\
+study: {name: arms}
+defaults:
+  plant: reduced
+  preset: paper-scenario2
+  envelope: paper-scenario2
+  faults: {case: 2}
+  disturbance: {kind: paper}
+  time: {duration_s: 60.0}
+runs:
+  - {name: smc_ppc, controller: smc_ppc}
+  - {name: smc, controller: smc}
+"""
+
+SMALL = """\
+campaign: {name: small, description: two arms and five dispersions}
+base: base.yaml
+samples: 12
+seed: 11
+dispersions:
+  elevator.lambda: {uniform: {low: 0.5, high: 1.0}}
+  elevator.t_loe_s: {choice: {values: [20.0, 30.0]}}
+  throttle.bias.amplitude: {normal: {mean: 0.4, std: 0.05}}
+  uncertainty.Cm: {normal: {mean: 1.0, std: 0.05, low: 0.85, high: 1.15}}
+  initial.dh: {uniform: {low: -3.0, high: 3.0}}
+"""
+
+
+def mfv(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "mfv_jsb.cli", *args], capture_output=True,
+                          text=True, timeout=600, cwd=cwd)
+
+
+def write_campaign(folder: Path, text: str = SMALL, base: str = BASE, name: str = "c.yaml") -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "base.yaml").write_text(base)
+    path = folder / name
+    path.write_text(text)
+    return path
+
+
+def rows_of(campaign_dir: Path) -> list[dict[str, str]]:
+    with open(campaign_dir / "results.csv", newline="") as fh:
+        return sorted(csv.DictReader(fh), key=lambda r: (int(r["sample"]), r["arm"]))
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    """The small campaign flown by one local worker: the reference rows."""
+    d = tmp_path_factory.mktemp("small")
+    path = write_campaign(d)
+    proc = mfv("campaign", str(path), "--workers", "1", "--out", str(d / "out"))
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    return path, d / "out" / "small", rows_of(d / "out" / "small")
+
+
+# --------------------------------------------------------------------------- draws and schema
+
+def test_draws_depend_on_seed_index_and_name_only(tmp_path):
+    c = load_campaign(write_campaign(tmp_path))
+    more = SMALL.replace("dispersions:\n", "dispersions:\n  disturbance.scale: {uniform: {low: 0.5, high: 1.5}}\n")
+    c2 = load_campaign(write_campaign(tmp_path, more, name="c2.yaml"))
+    for i in (0, 5, 11):
+        a, b = c.draws(i), c2.draws(i)
+        assert {k: b[k] for k in a} == a          # another parameter leaves these draws alone
+        assert a == c.draws(i)                   # and a draw is a pure function
+    assert c.draws(0) != c.draws(1)
+    assert sample_seed(11, 3) == sample_seed(11, 3) != sample_seed(12, 3)
+    assert {c.draws(i)["elevator.t_loe_s"] for i in range(12)} <= {20.0, 30.0}
+    spec = c.specs(4)[0]
+    d = c.draws(4)
+    assert spec.faults.elevator.lambda_ == d["elevator.lambda"]
+    assert spec.faults.throttle.bias.amplitude == d["throttle.bias.amplitude"]
+    assert spec.scales == {"Cm": d["uncertainty.Cm"]} and spec.h0_offset == d["initial.dh"]
+    assert set(PARAMETERS) >= {f"uncertainty.{k}" for k in SCALE_NAMES}
+
+
+@pytest.mark.parametrize("name", ["campaign-scenario2.yaml", "campaign-example.yaml"])
+def test_shipped_campaigns_load(name):
+    c = load_campaign(ROOT / "scenarios" / name)
+    assert c.arms and c.dispersions and {r.plant for r in c.study.runs} == {"reduced"}
+    assert c.samples == (1000 if name == "campaign-scenario2.yaml" else 50)
+    out = mfv("list").stdout
+    assert "campaigns:\n" in out and f"  {name}" in out.split("campaigns:")[1]
+
+
+def test_wilson_interval_known_values():
+    lo, hi = wilson(5, 10)
+    assert (lo, hi) == pytest.approx((0.2366, 0.7634), abs=1e-4)
+    assert wilson(0, 10) == pytest.approx((0.0, 0.2775), abs=1e-4)
+    assert wilson(10, 10)[1] == 1.0 and all(math.isnan(x) for x in wilson(0, 0))
+
+
+BAD = [
+    ("dispersions:\n  elevator.lamda: 0.5\n", "dispersions.elevator.lamda", "did you mean 'elevator.lambda'"),
+    ("dispersions:\n  elevator.lambda: {uniform: {low: 0.9, high: 0.5}}\n", "high", "must be > low"),
+    ("dispersions:\n  elevator.lambda: {normal: {mean: 0.8, std: 0.1}}\n", "elevator.lambda",
+     "outside the parameter's range"),
+    ("dispersions:\n  uncertainty.CL: {gauss: {mean: 1, std: 0.1}}\n", "uncertainty.CL.gauss",
+     "unknown distribution"),
+    ("dispersions:\n  elevator.t_loe_s: {choice: {values: []}}\n", "values", "non-empty list"),
+    ("dispersions: {}\n", "dispersions", "at least one"),
+]
+
+
+@pytest.mark.parametrize("dispersions, field, problem", BAD)
+def test_bad_campaign_is_one_line_exit_2_nothing_written(tmp_path, dispersions, field, problem):
+    head = SMALL.split("dispersions:")[0]
+    path = write_campaign(tmp_path, head + dispersions)
+    proc = mfv("campaign", str(path), "--out", str(tmp_path / "out"))
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    assert str(path) in lines[0] and field in lines[0] and problem in lines[0], lines[0]
+    assert "(line " in lines[0]
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("edit, where, problem", [
+    (("samples: 12", "samples: 0"), "samples", "must be >= 1"),
+    (("base: base.yaml", "base: nowhere.yaml"), "base", "no such scenario file"),
+    (("seed: 11", "seed: -1"), "seed", "must be >= 0"),
+])
+def test_bad_top_level_fields(tmp_path, edit, where, problem):
+    path = write_campaign(tmp_path, SMALL.replace(*edit))
+    proc = mfv("campaign", str(path), "--out", str(tmp_path / "out"))
+    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+    assert f": {where}: " in proc.stderr and problem in proc.stderr, proc.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_bad_base_scenario_is_named_by_its_own_file(tmp_path):
+    path = write_campaign(tmp_path, base=BASE.replace("controller: smc}", "controller: smk}"))
+    proc = mfv("campaign", str(path), "--out", str(tmp_path / "out"))
+    assert proc.returncode == 2, proc.stderr
+    assert "base.yaml: runs[1].controller: unknown controller 'smk'" in proc.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_scheduler_without_the_extra_is_a_clear_error(monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)     # import distributed -> ImportError
+    with pytest.raises(C.CampaignError, match=r"mfv-jsb\[cluster\]"):
+        C.make_executor(None, "tcp://127.0.0.1:1")
+
+
+# --------------------------------------------------------------------------- executors
+
+@pytest.fixture(scope="module")
+def dask_address():
+    distributed = pytest.importorskip("distributed")
+    cluster = distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
+                                       dashboard_address=None)
+    yield cluster.scheduler_address
+    cluster.close()
+
+
+def test_same_rows_with_one_worker_two_workers_and_dask(small, tmp_path, dask_address):
+    path, _, reference = small
+    assert len(reference) == 12 * 2
+    assert len({(r["sample"], r["arm"]) for r in reference}) == 24
+    for name, extra in (("two", ["--workers", "2"]), ("dask", ["--scheduler", dask_address])):
+        proc = mfv("campaign", str(path), *extra, "--out", str(tmp_path / name))
+        assert proc.returncode == 0, proc.stdout + proc.stderr
+        assert rows_of(tmp_path / name / "small") == reference, name
+
+
+def test_existing_campaign_needs_resume_and_the_same_files(small, tmp_path):
+    path, d, _ = small
+    proc = mfv("campaign", str(path), "--out", str(d.parent))
+    assert proc.returncode == 2 and "--resume" in proc.stderr
+    other = write_campaign(tmp_path, SMALL.replace("seed: 11", "seed: 12"))
+    proc = mfv("campaign", str(other), "--out", str(d.parent), "--resume")
+    assert proc.returncode == 2 and "different campaign" in proc.stderr, proc.stderr
+    proc = mfv("campaign", str(path), "--out", str(d.parent), "--resume")   # complete: nothing to do
+    assert proc.returncode == 0 and "12/12 samples, 24 rows (0 now" in proc.stdout, proc.stdout
+
+
+def test_stopped_and_resumed_campaign_has_every_sample_once(small, tmp_path):
+    path, _, reference = small
+    out = tmp_path / "out"
+    proc = mfv("campaign", str(path), "--workers", "2", "--out", str(out), "--max-samples", "5")
+    assert proc.returncode == 0 and "7 samples to go" in proc.stdout, proc.stdout + proc.stderr
+    d = out / "small"
+    assert len(rows_of(d)) == 10
+    with open(d / "results.csv", "a") as fh:        # an interruption mid-row
+        fh.write("7,smc,smc,reduced,123,ok,flew 60 s,0.7")
+    proc = mfv("campaign", str(path), "--workers", "2", "--out", str(out), "--resume")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert rows_of(d) == reference
+    text = (d / "results.csv").read_text()
+    assert text.endswith("\n") and len(text.splitlines()) == 1 + 24
+
+
+def test_diverging_and_failing_samples_are_rows(tmp_path):
+    text = SMALL.split("dispersions:")[0].replace("samples: 12", "samples: 10") + (
+        "dispersions:\n"
+        "  elevator.lambda: {choice: {values: [1.0, 0.0]}}\n"   # 0: the elevator is lost at 20 s
+        "  elevator.t_loe_s: 20.0\n"
+        "  elevator.bias.amplitude: 0.2\n"                       # rad, from 50 s
+        "  uncertainty.CL: {choice: {values: [1.0, 1.0, 1.0, 0.3]}}\n")  # 0.3: no trim exists
+    path = write_campaign(tmp_path, text)
+    proc = mfv("campaign", str(path), "--workers", "2", "--out", str(tmp_path / "out"))
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    d = tmp_path / "out" / "small"
+    rows = rows_of(d)
+    assert len(rows) == 20
+    status = {(int(r["sample"]), r["arm"]): r for r in rows}
+    errors = [r for r in rows if r["status"] == "error"]
+    assert errors and all(r["uncertainty.CL"] == "0.3" and "TrimError" in r["message"] for r in errors)
+    lost = [r for r in rows if r["uncertainty.CL"] == "1.0" and r["elevator.lambda"] == "0.0"]
+    assert lost and all(r["status"] not in ("ok", "error") for r in lost), [r["status"] for r in lost]
+    assert any(r["status"] == "ok" for r in status.values())
+    s = json.loads((d / "summary.json").read_text())
+    for arm in ("smc_ppc", "smc"):
+        c = s["arms"][arm]["compliance"]["guaranteed"]["both"]
+        assert c["n"] == 10 - sum(r["status"] == "error" for r in rows if r["arm"] == arm)
+    assert len(s["failures"]) == sum(r["status"] != "ok" for r in rows)
+
+
+# --------------------------------------------------------------------------- scale: both plants
+
+def _shipped(tmp_path: Path, samples: int, plant: str) -> Path:
+    text = (ROOT / "scenarios" / "campaign-scenario2.yaml").read_text()
+    text = text.replace("samples: 1000", f"samples: {samples}").replace(
+        "base: scenario2.yaml", f"base: {SCENARIO2}").replace("plant: reduced", f"plant: {plant}")
+    path = tmp_path / f"campaign-{plant}.yaml"
+    path.write_text(text)
+    return path
+
+
+@pytest.fixture(scope="module", params=[("reduced", 200), ("jsbsim", 20)], ids=["reduced-200", "jsbsim-20"])
+def big(request, tmp_path_factory):
+    plant, n = request.param
+    tmp = tmp_path_factory.mktemp(plant)
+    proc = mfv("campaign", str(_shipped(tmp, n, plant)), "--workers", "2", "--out", str(tmp / "out"))
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    return plant, n, tmp / "out" / "campaign-scenario2"
+
+
+def test_shipped_campaign_finishes_with_its_summary(big):
+    plant, n, d = big
+    rows = rows_of(d)
+    assert len(rows) == 3 * n and {r["plant"] for r in rows} == {plant}
+    s = json.loads((d / "summary.json").read_text())
+    assert s["samples_done"] == n and set(s["arms"]) == {"smc", "smc_rl", "smc_ppc"}
+    for arm, a in s["arms"].items():
+        for band in ("plotted", "guaranteed"):
+            c = a["compliance"][band]["both"]
+            lo, hi = c["ci95"]
+            assert c["n"] == n and lo <= c["rate"] <= hi, (arm, band, c)
+        p = a["percentiles"]["max_abs_e1_deg"]
+        assert p["p50"] <= p["p90"] <= p["p99"] <= p["p100"]
+        assert len(a["worst"]["max_abs_e2"]) == 5
+    # SMC+PPC keeps e1 inside +-mu1 in the paper's Scenario 2; under these dispersions too.
+    assert s["arms"]["smc_ppc"]["compliance"]["plotted"]["e1"]["rate"] > 0.95
+    figs = {p.name for p in (d / "figures").iterdir()}
+    assert "max_errors_hist.png" in figs and "vs_uncertainty.CL.png" in figs and len(figs) == 17
+    md = (d / "summary.md").read_text()
+    assert "Wilson" in md and "## Worst samples" in md
+
+
+def test_rerun_reproduces_a_sample(big):
+    plant, _, d = big
+    sample = 3
+    proc = mfv("rerun", str(d), str(sample))
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "matches the campaign rows" in proc.stdout
+    out = d / "rerun" / f"sample-{sample}"
+    rows = {r["arm"]: r for r in rows_of(d) if r["sample"] == str(sample)}
+    for arm, row in rows.items():
+        m = json.loads((out / arm / "metrics.json").read_text())
+        assert m["status"] == row["status"]
+        for key in ("max_abs_e1_deg", "max_abs_e2", "max_abs_h_err"):
+            assert m[key] == float(row[key]), (arm, key)
+        assert m["rms_e1_deg"] == pytest.approx(float(row["rms_e1_deg"]), rel=1e-12)
+        assert m["envelope"]["e2"]["plotted"] == pytest.approx(float(row["frac_plotted_e2"]), abs=1e-12)
+        header = (out / arm / "timeseries.csv").read_text().splitlines()[0].split(",")
+        assert header == list(COLUMNS)
+    assert (out / "summary.md").exists() and any((out / "figures").iterdir())
+    info = json.loads((out / "rerun.json").read_text())
+    assert info["matches"] and info["seed"] == int(rows["smc"]["seed"])
+
+
+SCALES = {"CL": 0.9, "CD": 1.2, "Cm": 1.15, "CL_de": 0.8, "CD_de": 1.1, "Cm_de": 0.85}
+
+
+def test_jsbsim_honours_the_same_uncertainty_factors(aero_data, paper_model):
+    """The agreement of tests/test_jsbsim_plant.py with every factor away from 1 (same tolerances)."""
+    plant = J.JSBSimPlant(scales=SCALES)
+    for name, k in SCALES.items():
+        assert plant.props.get(f"uncertainty/{name}-scale") == k
+    plant.reset(paper_model.trim(50.0, 3000.0, 0.0))
+    model = ReducedModel(aero_data, g=plant.effective_gravity(), scales=SCALES)
+    nominal = ReducedModel(aero_data, g=plant.effective_gravity())
+    states = [(40.0, -2.0, 0.0, -5.0, 0.2, -0.1), (50.0, 3.0, 0.5, 0.0, 0.8, 0.0),
+              (60.0, 6.0, 1.0, 3.0, 0.5, 0.1), (50.0, 0.0, 0.3, 2.0, 0.6, 0.05)]
+    worst = J.rate_differences(plant, model, states)
+    moved = max(abs(model.derivatives((V, math.radians(a), math.radians(a), q, 3000.0),
+                                      (math.radians(de), thr), xi)[3]
+                    - nominal.derivatives((V, math.radians(a), math.radians(a), q, 3000.0),
+                                          (math.radians(de), thr), xi)[3])
+                for V, a, xi, de, thr, q in states)
+    assert worst[0] < 1e-8 and worst[1] < 1.5e-5 and worst[2] < 1e-5, worst
+    assert moved > 1e-2                       # the factors change the dynamics well beyond that
+    tj, tr = J.trim(50.0, 3000.0, 0.5, scales=SCALES), model.trim(50.0, 3000.0, 0.5)
+    assert math.degrees(abs(tj.alpha - tr.alpha)) < 0.05 and abs(tj.throttle - tr.throttle) < 0.005
+    assert J.JSBSimPlant().props.get("uncertainty/CL-scale") == 1.0      # default: nominal
+
+
+def test_run_spec_scales_on_both_paths_and_offsets():
+    ppc = preset("smc_ppc", "paper-scenario2")
+    spec = RunSpec(name="s", plant="reduced", controller="smc_ppc", params=ppc,
+                   envelopes=(ppc.attitude, ppc.velocity), faults=paper_case(2), duration_s=20.0,
+                   plant_scales=(("CL", 0.9), ("Cm_de", 1.1)), V0_offset=0.2, h0_offset=-2.0)
+    r = run(spec)
+    b = run_batch([spec], log_every=1)
+    for c in COLUMNS:
+        np.testing.assert_array_equal(b.logs[c][0], r.series[c], err_msg=c)
+    assert r.series["V"][0] == pytest.approx(50.2) and r.series["h"][0] == pytest.approx(2998.0)
+    assert r.series["e2"][0] == pytest.approx(0.2)
+    j = run(RunSpec(**{**spec.__dict__, "plant": "jsbsim"}))
+    assert j.ok and abs(j.series["alpha_deg"][0] - r.series["alpha_deg"][0]) < 0.05
+    with pytest.raises(ValueError, match="unknown plant scale"):
+        RunSpec(name="s", plant="reduced", controller="smc_ppc", params=ppc,
+                envelopes=(ppc.attitude, ppc.velocity), plant_scales=(("CLx", 1.0),))
