@@ -62,6 +62,15 @@ def _timestep(args: argparse.Namespace) -> int:
 
 
 def _validate(args: argparse.Namespace) -> int:
+    from mfv_jsb.scenario import read_yaml
+    path = _scenario_path(args.file)
+    data = read_yaml(path)
+    if isinstance(data, dict) and "campaign" in data:
+        from mfv_jsb.campaign_spec import load_campaign
+        c = load_campaign(path)
+        print(f"{args.file}: ok, campaign {c.name!r}: {c.samples} samples x {len(c.study.runs)} arm(s), "
+              f"{len(c.dispersions)} dispersed parameter(s)")
+        return 0
     study = _load(args)
     print(f"{args.file}: ok, study {study.name!r} with {len(study.runs)} run(s): "
           + ", ".join(f"{r.name} ({r.controller}, {r.plant})" for r in study.runs))
@@ -157,7 +166,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--out", default="runs", help="output folder (default runs/)")
     r.set_defaults(func=_run)
 
-    v = sub.add_parser("validate", help="check a scenario file without flying it")
+    v = sub.add_parser("validate", help="check a scenario or campaign file without flying it")
     v.add_argument("file")
     v.set_defaults(func=_validate)
 

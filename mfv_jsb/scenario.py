@@ -48,6 +48,7 @@ from mfv_jsb.control.guidance import AltitudeGuidance
 from mfv_jsb.control.ppc import PerformanceEnvelope
 from mfv_jsb.disturbances import Disturbance
 from mfv_jsb.faults import ActuatorFault, ActuatorLimits, Bias, FaultSet, paper_case
+from mfv_jsb.model import SCALE_NAMES
 from mfv_jsb.morphing import MorphingSchedule
 from mfv_jsb.references import AltitudeProfile, SpeedReference
 from mfv_jsb.simulate import RunSpec
@@ -459,6 +460,16 @@ class _SpeedLimits(NamedTuple):
     V_max: float = _RS["V_max"]
 
 
+class _Initial(NamedTuple):
+    dV: float = _RS["V0_offset"]
+    dh: float = _RS["h0_offset"]
+
+
+def _scales(**factors: float) -> tuple[tuple[str, float], ...]:
+    """Plant uncertainty factors as RunSpec.plant_scales pairs (RunSpec makes them canonical)."""
+    return tuple(factors.items())
+
+
 def _envelope(unit: str) -> Section:
     """Envelope section; the attitude one has its mu in degrees (``unit="_deg"``)."""
     mu0, mu_inf = f"mu0{unit}", f"mu_inf{unit}"
@@ -554,6 +565,11 @@ _TIME = Section(_Time, {
 _SPEED_LIMITS = Section(_SpeedLimits, {"V_min": F(Number(POSITIVE)), "V_max": F(Number(POSITIVE))},
                         rules=(Rule("V_max", lambda v: v["V_min"] < v["V_max"], "must be > V_min"),))
 
+_UNCERTAINTY = Section(_scales, {name: F(Number(POSITIVE), default=1.0) for name in SCALE_NAMES},
+                       hint="multiplicative factors on the plant's aerodynamic terms")
+_INITIAL = Section(_Initial, {"dV": F(Number()), "dh": F(Number())},
+                   hint="start offsets from the references' initial speed [m/s] and altitude [m]")
+
 _RUN = Section(dict, {
     "name": F(Text(name=True), default=REQUIRED),
     "plant": F(Choice(PLANTS, "plant"), default="jsbsim"),
@@ -570,6 +586,8 @@ _RUN = Section(dict, {
     "breach_rule": F(Choice(BREACH_RULES, "breach rule"), default=_RS["breach_rule"]),
     "log_every": F(Integer(AT_LEAST_ONE), default=_RS["log_every"]),
     "speed_limits": F(Sub(_SPEED_LIMITS), default=_SpeedLimits()),
+    "uncertainty": F(Sub(_UNCERTAINTY), default=()),
+    "initial": F(Sub(_INITIAL), default=_Initial()),
 })
 
 
@@ -647,7 +665,8 @@ def _run(node: _Map, loc: _Loc) -> RunSpec:
         faults=s["faults"], limits=s["limits"], disturbance=s["disturbance"], morphing=s["morphing"],
         speed=refs.speed, altitude=refs.altitude, duration_s=time.duration_s,
         dt_plant_s=time.dt_plant_s, dt_control_s=time.dt_control_s, breach_rule=s["breach_rule"],
-        log_every=s["log_every"], V_min=vlim.V_min, V_max=vlim.V_max)
+        log_every=s["log_every"], V_min=vlim.V_min, V_max=vlim.V_max,
+        plant_scales=s["uncertainty"], V0_offset=s["initial"].dV, h0_offset=s["initial"].dh)
 
 
 def _read_envelope(value: Any, loc: _Loc) -> _Envelopes:
@@ -781,6 +800,8 @@ def _dump_run(spec: RunSpec) -> dict[str, Any]:
         "time": _dump(_TIME, _Time(spec.duration_s, spec.dt_plant_s, spec.dt_control_s)),
         "breach_rule": spec.breach_rule, "log_every": spec.log_every,
         "speed_limits": _dump(_SPEED_LIMITS, _SpeedLimits(spec.V_min, spec.V_max)),
+        "uncertainty": {name: float(spec.scales.get(name, 1.0)) for name in SCALE_NAMES},
+        "initial": _dump(_INITIAL, _Initial(spec.V0_offset, spec.h0_offset)),
     }
 
 

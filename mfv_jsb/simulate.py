@@ -117,6 +117,11 @@ class RunSpec:
         unknown = [name for name, _ in self.plant_scales if name not in model_mod.SCALE_NAMES]
         if unknown:
             raise ValueError(f"unknown plant scale(s) {unknown}; valid: {', '.join(model_mod.SCALE_NAMES)}")
+        # One canonical form (SCALE_NAMES order, factors of 1 left out), so equal plants compare equal.
+        given = dict(self.plant_scales)
+        canonical = tuple((n, float(given[n])) for n in model_mod.SCALE_NAMES
+                          if n in given and given[n] != 1.0)
+        object.__setattr__(self, "plant_scales", canonical)
 
     @property
     def scales(self) -> dict[str, float]:

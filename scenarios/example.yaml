@@ -119,6 +119,14 @@ defaults:
     V_min: 20.0                  # [m/s] > 0, < V_max; default 20
     V_max: 90.0                  # [m/s]; default 90
 
+  # Model uncertainty of the PLANT (both JSBSim and the reduced model honour it; the
+  # controller's design model stays nominal): factors > 0 on the aerodynamic terms, default 1.
+  uncertainty: {CL: 1.0, CD: 1.0, Cm: 1.0, CL_de: 1.0, CD_de: 1.0, Cm_de: 1.0}
+
+  initial:                       # start off the references (the trim is at V0 + dV, h0 + dh)
+    dV: 0.0                      # [m/s], default 0
+    dh: 0.0                      # [m], default 0
+
 runs:                            # (required) non-empty list; names unique
   - name: smc_ppc                # (required) letters, digits, . _ - : names the run's output folder
   - name: smc_ppc_reduced

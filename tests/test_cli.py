@@ -140,3 +140,12 @@ def test_list_shows_presets_and_scenarios():
     assert proc.returncode == 0
     assert "paper-scenario1" in proc.stdout and "strict" in proc.stdout
     assert "scenario2.yaml" in proc.stdout
+
+
+def test_validate_accepts_campaign_files(tmp_path):
+    ok = mfv("validate", str(ROOT / "scenarios" / "campaign-scenario2.yaml"))
+    assert ok.returncode == 0 and "campaign" in ok.stdout, ok.stderr
+    bad = tmp_path / "c.yaml"
+    bad.write_text("campaign: {name: x}\n")
+    proc = mfv("validate", str(bad))
+    assert proc.returncode == 2 and "c.yaml" in proc.stderr and "base" in proc.stderr

@@ -244,6 +244,12 @@ BAD = [
      "runs[0].speed_limits.V_max", 5, "must be > V_min"),
     ("infinite-gain", run("controller: smc_ppc", "gains: {c2: .inf}"), "runs[0].gains.c2", 5,
      "must be a finite number"),
+    ("unknown-uncertainty", run("controller: smc_ppc", "uncertainty: {CX: 1.1}"),
+     "runs[0].uncertainty.CX", 5, "unknown key"),
+    ("negative-uncertainty", run("controller: smc_ppc", "uncertainty: {CL: -0.5}"),
+     "runs[0].uncertainty.CL", 5, "must be > 0"),
+    ("string-initial-offset", run("controller: smc_ppc", "initial: {dV: fast}"),
+     "runs[0].initial.dV", 5, "expected a number"),
 ]
 
 
@@ -281,3 +287,16 @@ def test_choice_of_wrong_type_names_the_options(tmp_path):
     with pytest.raises(ScenarioError, match=r"runs\[0\]\.controller: expected a controller, got a list; "
                                             r"valid: smc_ppc, smc, smc_rl \(line 4\)"):
         load_study(path)
+
+
+def test_uncertainty_and_initial_offsets_round_trip():
+    data = {"study": {"name": "u"}, "runs": [
+        {"name": "a", "controller": "smc_ppc", "uncertainty": {"Cm_de": 1.2, "CL": 0.9},
+         "initial": {"dV": 0.5, "dh": -3.0}},
+        {"name": "b", "controller": "smc_ppc", "uncertainty": {"CL": 1.0}}]}
+    study = parse_study(data)
+    a, b = study.runs
+    assert a.plant_scales == (("CL", 0.9), ("Cm_de", 1.2))      # canonical order
+    assert (a.V0_offset, a.h0_offset) == (0.5, -3.0)
+    assert b.plant_scales == ()                                  # a factor of 1 is nominal
+    assert parse_study(resolved(study)) == study
