@@ -65,18 +65,21 @@ def test_smc_ppc_inside_the_guaranteed_band(study):
         assert m["envelope"]["e1"]["plotted"] == 1.0, run   # e1 also stays inside +-mu1
 
 
-def test_scenario2_ordering_as_it_comes_out(study):
-    """The controller comparison on this model, recorded as measured (summary says so).
+def test_orderings_as_they_come_out(study):
+    """Scenario 1: the healthy case 1 tracks best. Scenario 2: the controller comparison on this
+    model, recorded as measured (the summary says so).
 
-    Pitch: SMC+PPC best (0.146 deg) as in the paper, but SMC-RL (2.87) is worse than SMC (2.21),
-    against the paper. Speed: SMC+PPC is the worst (0.150 m/s vs 0.015 for SMC): with delta = 100
-    its velocity law is weak against the 0.44 throttle bias at 50 s, and it leaves +-mu2.
+    Scenario 2 pitch: SMC+PPC best (0.146 deg) as in the paper, but SMC-RL (2.87) is worse than
+    SMC (2.21), against the paper. Speed: SMC+PPC is the worst (0.150 m/s vs 0.015 for SMC): with
+    delta = 100 its velocity law acts like a gain k2 = 5 on e2, too weak against the 0.44
+    throttle bias at 50 s (steady e2 ~ g2 * 0.44 / k2 = 0.15 m/s), and it leaves +-mu2.
     """
     name, d, runs, _ = study
-    if name != "scenario2":
-        pytest.skip("scenario 2 only")
-    e1 = {k: runs[k]["max_abs_e1_deg"] for k in ("smc", "smc_rl", "smc_ppc")}
-    e2 = {k: runs[k]["max_abs_e2"] for k in ("smc", "smc_rl", "smc_ppc")}
+    e1 = {k: m["max_abs_e1_deg"] for k, m in runs.items()}
+    e2 = {k: m["max_abs_e2"] for k, m in runs.items()}
+    if name == "scenario1":
+        assert min(e1, key=e1.get) == "case1" and min(e2, key=e2.get) == "case1"
+        return
     assert e1["smc_ppc"] < e1["smc"] < e1["smc_rl"]
     assert e2["smc"] < e2["smc_rl"] < e2["smc_ppc"]
     text = (d / "summary.md").read_text()
