@@ -159,3 +159,32 @@ def test_diverging_run_stops_with_status_and_keeps_samples():
     assert r.status != OK
     assert len(r.series["t"]) > 100
     assert r.events[-1].kind == "stop"
+
+
+@pytest.mark.parametrize("plant", ["reduced", "jsbsim"])
+def test_ground_contact_stops_the_run(plant):
+    """An altitude reference that descends through the ground: status ground, samples kept."""
+    from mfv_jsb.references import AltitudeProfile
+    into_ground = AltitudeProfile(h0=150.0, t_climb_start=1.0, t_climb_end=100.0, climb_rate=-5.0)
+    r = run(spec(plant, altitude=into_ground, duration_s=100.0))
+    assert r.status == "ground", r.message
+    assert r.events[-1].kind == "stop" and "ground" in r.message
+    s = r.series
+    assert 20.0 < s["t"][-1] < 100.0
+    assert s["h"][-1] < 10.0 and all(np.isfinite(s[c]).all() for c in COLUMNS)
+
+
+def test_non_finite_state_stops_as_diverged(monkeypatch):
+    """A plant that returns NaN (here: JSBSim's state poisoned after 2 s) ends as diverged."""
+    from mfv_jsb.plants.jsbsim import JSBSimPlant
+    real = JSBSimPlant.state
+
+    def poisoned(self):
+        t, *x = real(self)
+        return (t, float("nan"), *x[1:]) if t >= 2.0 else (t, *x)
+
+    monkeypatch.setattr(JSBSimPlant, "state", poisoned)
+    r = run(spec("jsbsim", duration_s=10.0))
+    assert r.status == "diverged", r.message
+    assert r.series["t"][-1] == pytest.approx(1.99)
+    assert np.isfinite(r.series["V"]).all()
