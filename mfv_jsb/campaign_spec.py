@@ -43,10 +43,10 @@ import numpy as np
 
 from mfv_jsb.faults import Bias
 from mfv_jsb.model import SCALE_NAMES
-from mfv_jsb.scenario import (AT_LEAST_ONE, NON_NEGATIVE, PLANTS, POSITIVE, REQUIRED, UNIT_INTERVAL,
-                              Choice, F, Integer, Number, Raw, Rule, ScenarioError, Section, Study, Sub,
-                              Text, _as_map, _Conv, _describe, _Invalid, _List, _Loc, _Map, _read,
-                              _ROOT, _suggest, _tree, load_study, read_yaml)
+from mfv_jsb.scenario import (AT_LEAST_ONE, INFO, NON_NEGATIVE, PLANTS, POSITIVE, REQUIRED,
+                              UNIT_INTERVAL, Choice, F, Integer, Number, Raw, Rule, ScenarioError,
+                              Section, Study, Text, _as_map, _Conv, _describe, _Invalid, _List,
+                              _Loc, _Map, _read, _ROOT, _suggest, _tree, load_study, read_yaml)
 from mfv_jsb.simulate import RunSpec
 
 __all__ = ["Campaign", "Fixed", "Normal", "Pick", "Uniform", "PARAMETERS", "apply_draws", "load_campaign",
@@ -331,14 +331,8 @@ def _dispersions(value: Any, loc: _Loc) -> tuple[tuple[str, Distribution], ...]:
     return tuple((name, d) for name, d in read.items() if d is not None)
 
 
-class _Info(NamedTuple):
-    name: str
-    description: str = ""
-
-
 _TOP = Section(dict, {
-    "campaign": F(Sub(Section(_Info, {"name": F(Text(name=True)), "description": F(Text())})),
-                  default=REQUIRED),
+    "campaign": F(INFO, default=REQUIRED),
     "base": F(Raw(), default=REQUIRED),
     "plant": F(Choice(PLANTS, "plant"), default=None),
     "samples": F(Integer(AT_LEAST_ONE), default=REQUIRED),

@@ -591,14 +591,18 @@ _RUN = Section(dict, {
 })
 
 
-class _StudyInfo(NamedTuple):
+class Info(NamedTuple):
+    """The name (a folder-safe output folder name) and description of a study or campaign."""
+
     name: str
     description: str = ""
 
 
+#: The ``study:`` / ``campaign:`` header mapping.
+INFO = Sub(Section(Info, {"name": F(Text(name=True)), "description": F(Text())}))
+
 _TOP = Section(dict, {
-    "study": F(Sub(Section(_StudyInfo, {"name": F(Text(name=True)), "description": F(Text())})),
-               default=REQUIRED),
+    "study": F(INFO, default=REQUIRED),
     "seed": F(Integer(NON_NEGATIVE), default=0),
     "defaults": F(Raw(), default=None),
     "runs": F(Raw(), default=REQUIRED),
