@@ -43,10 +43,11 @@ import numpy as np
 
 from mfv_jsb.faults import Bias
 from mfv_jsb.model import SCALE_NAMES
-from mfv_jsb.scenario import (AT_LEAST_ONE, INFO, NON_NEGATIVE, PLANTS, POSITIVE, REQUIRED,
-                              UNIT_INTERVAL, Choice, F, Integer, Number, Raw, Rule, ScenarioError,
-                              Section, Study, Text, _as_map, _Conv, _describe, _Invalid, _List,
-                              _Loc, _Map, _read, _ROOT, _suggest, _tree, load_study, read_yaml)
+from mfv_jsb.scenario import INFO, PLANTS, Study, load_study
+from mfv_jsb.schema import (AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, REQUIRED, ROOT, UNIT_INTERVAL,
+                            Choice, Conv, F, Integer, Invalid, Loc, Number, Raw, Rule,
+                            ScenarioError, Section, Text, YamlList, YamlMap, as_map, describe,
+                            read_section, read_yaml, suggest, tree)
 from mfv_jsb.simulate import RunSpec
 
 __all__ = ["Campaign", "Fixed", "Normal", "Pick", "Uniform", "PARAMETERS", "apply_draws", "load_campaign",
@@ -140,13 +141,13 @@ class Pick:
 Distribution = Fixed | Uniform | Normal | Pick
 
 
-class _Numbers(_Conv):
+class _Numbers(Conv):
     """A non-empty list of finite numbers."""
 
-    def read(self, value: Any, loc: _Loc, default: Any) -> tuple[float, ...]:
-        if not isinstance(value, _List) or not value:
-            got = "an empty list" if isinstance(value, _List) else _describe(value)
-            raise _Invalid(loc, f"expected a non-empty list of numbers, got {got}")
+    def read(self, value: Any, loc: Loc, default: Any) -> tuple[float, ...]:
+        if not isinstance(value, YamlList) or not value:
+            got = "an empty list" if isinstance(value, YamlList) else describe(value)
+            raise Invalid(loc, f"expected a non-empty list of numbers, got {got}")
         return tuple(Number().read(v, value.loc[i], None) for i, v in enumerate(value))
 
 
@@ -165,28 +166,28 @@ _FORMS = ("a number (fixed)", "{uniform: {low, high}}", "{normal: {mean, std, lo
 
 
 @dataclass(frozen=True)
-class _Dist(_Conv):
+class _Dist(Conv):
     """A distribution of one parameter, whose support must lie in the parameter's range."""
 
     value: Number
 
-    def read(self, value: Any, loc: _Loc, default: Any) -> Distribution:
-        if not isinstance(value, _Map):
+    def read(self, value: Any, loc: Loc, default: Any) -> Distribution:
+        if not isinstance(value, YamlMap):
             if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise _Invalid(loc, f"expected {' or '.join(_FORMS)}, got {_describe(value)}")
+                raise Invalid(loc, f"expected {' or '.join(_FORMS)}, got {describe(value)}")
             return Fixed(self.value.read(value, loc, None))
         if len(value) != 1:
-            raise _Invalid(loc, f"expected one distribution, got keys {', '.join(map(str, value))}; "
+            raise Invalid(loc, f"expected one distribution, got keys {', '.join(map(str, value))}; "
                                 f"forms: {'; '.join(_FORMS)}")
         (kind,) = value
         if kind not in _DISTRIBUTIONS:
-            raise _Invalid(value.loc[kind], f"unknown distribution{_suggest(kind, _DISTRIBUTIONS)}")
-        dist = _read(_DISTRIBUTIONS[kind], value[kind], value.loc[kind])
+            raise Invalid(value.loc[kind], f"unknown distribution{suggest(kind, _DISTRIBUTIONS)}")
+        dist = read_section(_DISTRIBUTIONS[kind], value[kind], value.loc[kind])
         check = self.value.check
         for end, x in zip(("lowest", "highest"), dist.support()):
             if check and not check[0](x):
                 clip = "; clip it with low/high" if kind == "normal" else ""
-                raise _Invalid(value.loc[kind], f"its {end} value {x:g} is outside the parameter's "
+                raise Invalid(value.loc[kind], f"its {end} value {x:g} is outside the parameter's "
                                                 f"range: {check[1]}{clip}")
         return dist
 
@@ -321,13 +322,13 @@ def apply_draws(spec: RunSpec, draws: Mapping[str, float]) -> RunSpec:
     return spec
 
 
-def _dispersions(value: Any, loc: _Loc) -> tuple[tuple[str, Distribution], ...]:
-    node = _as_map(value, loc)
+def _dispersions(value: Any, loc: Loc) -> tuple[tuple[str, Distribution], ...]:
+    node = as_map(value, loc)
     if not node:
-        raise _Invalid(loc, "expected at least one dispersed parameter; valid: " + ", ".join(PARAMETERS))
+        raise Invalid(loc, "expected at least one dispersed parameter; valid: " + ", ".join(PARAMETERS))
     section = Section(dict, {name: F(_Dist(p.value), default=None) for name, p in PARAMETERS.items()},
                       hint="see mfv_jsb.campaign_spec.PARAMETERS")
-    read = _read(section, node, loc)
+    read = read_section(section, node, loc)
     return tuple((name, d) for name, d in read.items() if d is not None)
 
 
@@ -365,18 +366,18 @@ def parse_campaign(data: Any, source: str | Path, plant_override: str | None = N
     source = Path(source)
     try:
         if plant_override is not None:
-            Choice(PLANTS, "plant").read(plant_override, _Loc("plant override", None), None)
+            Choice(PLANTS, "plant").read(plant_override, Loc("plant override", None), None)
         if data is None:
-            raise _Invalid(_ROOT, "the file is empty; expected a mapping with keys " + ", ".join(_TOP.fields))
-        root = _tree(data, _ROOT)
-        top = _read(_TOP, root, _ROOT)
+            raise Invalid(ROOT, "the file is empty; expected a mapping with keys " + ", ".join(_TOP.fields))
+        root = tree(data, ROOT)
+        top = read_section(_TOP, root, ROOT)
         dispersions = _dispersions(*top["dispersions"])
         base_value, base_loc = top["base"]
         base_path = Path(base) if base is not None else \
             source.parent / Text().read(base_value, base_loc, None)
         if not base_path.is_file():
-            raise _Invalid(base_loc, f"no such scenario file {str(base_path)!r} (relative to the campaign file)")
-    except _Invalid as exc:
+            raise Invalid(base_loc, f"no such scenario file {str(base_path)!r} (relative to the campaign file)")
+    except Invalid as exc:
         raise ScenarioError(str(source), exc.loc.path or "(top level)", exc.problem, exc.loc.line) from None
     study = load_study(base_path, plant_override or top["plant"])
     info = top["campaign"]

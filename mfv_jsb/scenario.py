@@ -11,10 +11,11 @@ A run's settings are merged over ``defaults`` key by key (recursively for mappin
 ``faults`` and ``envelope``, which have alternative forms and are replaced whole. See
 ``scenarios/example.yaml`` for every field with its unit and default.
 
-The schema is a table: each section (``Section``) lists its keys with a converter that reads,
-checks and converts one YAML value (and writes it back for :func:`resolved`), the dataclass
-attribute it fills, and its default. Defaults come from the dataclasses themselves (or the
-controller preset, for ``gains``), so this module restates none of them.
+The schema is a table of :class:`mfv_jsb.schema.Section` s (the machinery lives in
+:mod:`mfv_jsb.schema`, shared with the campaign files): each lists its keys with a converter
+that reads, checks and converts one YAML value (and writes it back for :func:`resolved`), the
+dataclass attribute it fills, and its default. Defaults come from the dataclasses themselves
+(or the controller preset, for ``gains``), so this module restates none of them.
 
 Errors are :class:`ScenarioError`, one line: ``<file>: <field path>: <problem> (line N)``.
 The line is that of the offending key (or list item) in the file the value was written in; a
@@ -33,15 +34,11 @@ worth stopping). The baselines have no envelope of their own, so theirs is requi
 
 from __future__ import annotations
 
-import difflib
-import inspect
-import math
 import re
-from dataclasses import MISSING, dataclass, field, fields, is_dataclass, replace
+from dataclasses import MISSING, dataclass, field, fields, replace
 from pathlib import Path
-from typing import Any, Callable, NamedTuple, get_args, get_type_hints
+from typing import Any, NamedTuple, get_args, get_type_hints
 
-import yaml
 
 from mfv_jsb.control import CONTROLLERS
 from mfv_jsb.control.guidance import AltitudeGuidance
@@ -51,6 +48,10 @@ from mfv_jsb.faults import ActuatorFault, ActuatorLimits, Bias, FaultSet, paper_
 from mfv_jsb.model import SCALE_NAMES
 from mfv_jsb.morphing import MorphingSchedule
 from mfv_jsb.references import AltitudeProfile, SpeedReference
+from mfv_jsb.schema import (AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, REQUIRED, ROOT, UNIT_INTERVAL,
+                            Choice, Conv, F, Integer, Invalid, Loc, Located, Number, Raw, Rule,
+                            ScenarioError, Section, Sub, Text, YamlList, YamlMap, as_map, describe,
+                            dump_section, merge, read_section, read_yaml, tree)
 from mfv_jsb.simulate import RunSpec
 
 __all__ = ["ScenarioError", "Study", "list_presets", "load_study", "parse_study", "read_yaml", "resolved",
@@ -70,368 +71,6 @@ FAULT_CASES = (1, 2, 3, 4, 5)
 DEFAULT_PRESET = "paper-scenario2"
 _WHOLE = frozenset({"faults", "envelope"})  # run settings replaced whole, not merged
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*\Z")
-
-
-# --------------------------------------------------------------------------- errors
-
-class ScenarioError(Exception):
-    """A bad study file, as one line: ``<file>: <field path>: <problem> (line N)``.
-
-    Attributes
-    ----------
-    file, path, problem : str
-    line : int or None
-        1-based line in the file, when the YAML gives one.
-    """
-
-    def __init__(self, file: str, path: str, problem: str, line: int | None = None) -> None:
-        self.file, self.path, self.line = str(file), path, line
-        self.problem = " ".join(str(problem).split())
-        where = f" (line {line})" if line else ""
-        super().__init__(f"{self.file}: {path}: {self.problem}{where}")
-
-
-class _Loc(NamedTuple):
-    """Where a value was written: its field path and line (None when not from YAML)."""
-
-    path: str
-    line: int | None
-
-    def child(self, key: Any) -> _Loc:
-        return _Loc(f"{self.path}.{key}" if self.path else str(key), self.line)
-
-
-_ROOT = _Loc("", None)
-
-
-class _Invalid(Exception):
-    """Internal: a problem at a location; ``parse_study`` adds the file name."""
-
-    def __init__(self, loc: _Loc, problem: str) -> None:
-        super().__init__(problem)
-        self.loc, self.problem = loc, problem
-
-
-# --------------------------------------------------------------------------- YAML with lines
-
-class _Map(dict):
-    """A mapping from the study, with the location of each key (``loc``)."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.loc: dict[Any, _Loc] = {}
-        self.lines: dict[Any, int] = {}
-
-
-class _List(list):
-    """A list from the study, with the location of each item (``loc``)."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.loc: list[_Loc] = []
-        self.lines: list[int] = []
-
-
-class _Loader(yaml.SafeLoader):
-    """SafeLoader recording the line of every key and item, rejecting duplicate keys,
-    and reading ``1e-5`` as a number (YAML 1.1 wants ``1.0e-5``)."""
-
-
-def _construct_map(loader: _Loader, node: yaml.MappingNode) -> _Map:
-    explicit = {id(k) for k, _ in node.value}  # keys written here, not merged in by `<<`
-    loader.flatten_mapping(node)
-    out, seen = _Map(), set()
-    for key_node, value_node in node.value:
-        key = loader.construct_object(key_node, deep=True)
-        if id(key_node) in explicit:
-            if key in seen:
-                raise yaml.constructor.ConstructorError(
-                    None, None, f"duplicate key {key!r}", key_node.start_mark)
-            seen.add(key)
-        out[key] = loader.construct_object(value_node, deep=True)
-        out.lines[key] = key_node.start_mark.line + 1
-    return out
-
-
-def _construct_list(loader: _Loader, node: yaml.SequenceNode) -> _List:
-    out = _List()
-    for item in node.value:
-        out.append(loader.construct_object(item, deep=True))
-        out.lines.append(item.start_mark.line + 1)
-    return out
-
-
-_Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_map)
-_Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_SEQUENCE_TAG, _construct_list)
-_Loader.add_implicit_resolver("tag:yaml.org,2002:float",
-                              re.compile(r"^[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
-                              list("-+0123456789"))
-
-
-def _tree(obj: Any, loc: _Loc) -> Any:
-    """Plain or loaded data -> ``_Map`` / ``_List`` with the path and line of every value."""
-    if isinstance(obj, dict):
-        out = _Map()
-        lines = getattr(obj, "lines", {})
-        for key, value in obj.items():
-            here = _Loc(loc.child(key).path, lines.get(key, loc.line))
-            out[key], out.loc[key] = _tree(value, here), here
-        return out
-    if isinstance(obj, list):
-        out = _List()
-        lines = getattr(obj, "lines", [])
-        for i, value in enumerate(obj):
-            here = _Loc(f"{loc.path}[{i}]", lines[i] if i < len(lines) else loc.line)
-            out.append(_tree(value, here))
-            out.loc.append(here)
-        return out
-    return obj
-
-
-def _merge(base: _Map, over: _Map, whole: frozenset[str] = frozenset()) -> _Map:
-    """``over`` on top of ``base``, mappings merged key by key except the keys in ``whole``."""
-    out = _Map()
-    for key, value in base.items():
-        out[key], out.loc[key] = value, base.loc[key]
-    for key, value in over.items():
-        if key not in whole and isinstance(value, _Map) and isinstance(out.get(key), _Map):
-            value = _merge(out[key], value)
-        out[key], out.loc[key] = value, over.loc[key]
-    return out
-
-
-# --------------------------------------------------------------------------- converters
-
-def _describe(value: Any) -> str:
-    if value is None:
-        return "nothing (null)"
-    if isinstance(value, bool):
-        return f"the boolean {str(value).lower()} (YAML reads yes/no/on/off/true/false as booleans)"
-    if isinstance(value, str):
-        return f"the string {value!r}"
-    if isinstance(value, (int, float)):
-        return f"the number {value!r}"
-    if isinstance(value, (list, dict)):
-        return "a list" if isinstance(value, list) else "a mapping"
-    return type(value).__name__
-
-
-def _suggest(word: Any, valid: Any) -> str:
-    valid = [str(v) for v in valid]
-    close = difflib.get_close_matches(str(word), valid, n=1, cutoff=0.6)
-    hint = f"; did you mean {close[0]!r}?" if close else ";"
-    return f"{hint} valid: {', '.join(valid)}"
-
-
-def _as_map(value: Any, loc: _Loc) -> _Map:
-    if not isinstance(value, _Map):
-        raise _Invalid(loc, f"expected a mapping, got {_describe(value)}")
-    return value
-
-
-#: A range check: (predicate, what it requires).
-Check = tuple[Callable[[float], bool], str]
-POSITIVE: Check = (lambda x: x > 0.0, "must be > 0")
-NON_NEGATIVE: Check = (lambda x: x >= 0.0, "must be >= 0")
-UNIT_INTERVAL: Check = (lambda x: 0.0 <= x <= 1.0, "must be in [0, 1]")
-AT_LEAST_ONE: Check = (lambda x: x >= 1, "must be >= 1")
-
-
-def _degrees(rad: float) -> float:
-    """The shortest decimal number of degrees that converts back to exactly ``rad``."""
-    deg = math.degrees(rad)
-    for digits in range(16):
-        if math.radians(round(deg, digits)) == rad:
-            return round(deg, digits)
-    return deg
-
-
-class _Conv:
-    """Reads one YAML value (``read(value, loc, default)``) and writes it back (``dump``)."""
-
-    def read(self, value: Any, loc: _Loc, default: Any) -> Any:
-        raise NotImplementedError
-
-    def dump(self, value: Any) -> Any:
-        return value
-
-
-@dataclass(frozen=True)
-class Number(_Conv):
-    """A real number; ``inf`` allows ``.inf`` (= never), ``optional`` allows null, ``deg`` converts to rad."""
-
-    check: Check | None = None
-    inf: bool = False
-    optional: bool = False
-    deg: bool = False
-
-    def read(self, value: Any, loc: _Loc, default: Any) -> Any:
-        if value is None and self.optional:
-            return None
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise _Invalid(loc, f"expected a number, got {_describe(value)}")
-        x = float(value)
-        if math.isnan(x) or (math.isinf(x) and not self.inf):
-            raise _Invalid(loc, f"must be a finite number, got {value!r}")
-        if self.check and not self.check[0](x):
-            raise _Invalid(loc, f"{self.check[1]}, got {value!r}")
-        return math.radians(x) if self.deg else x
-
-    def dump(self, value: Any) -> Any:
-        return _degrees(value) if self.deg and value is not None else value
-
-
-@dataclass(frozen=True)
-class Integer(_Conv):
-    """An integer (not a boolean), with an optional check."""
-
-    check: Check | None = None
-
-    def read(self, value: Any, loc: _Loc, default: Any) -> int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise _Invalid(loc, f"expected an integer, got {_describe(value)}")
-        if self.check and not self.check[0](value):
-            raise _Invalid(loc, f"{self.check[1]}, got {value!r}")
-        return value
-
-
-@dataclass(frozen=True)
-class Text(_Conv):
-    """A string; ``name=True`` asks for a folder-safe name."""
-
-    name: bool = False
-
-    def read(self, value: Any, loc: _Loc, default: Any) -> str:
-        if not isinstance(value, str):
-            raise _Invalid(loc, f"expected a string, got {_describe(value)}")
-        if self.name and not _NAME.match(value):
-            raise _Invalid(loc, f"must be a name of letters, digits, '.', '_' and '-' "
-                                f"(it names an output folder), got {value!r}")
-        return value
-
-
-@dataclass(frozen=True)
-class Choice(_Conv):
-    """One of a fixed set of names; ``what`` names the set in messages, ``where`` follows the value."""
-
-    options: tuple[Any, ...]
-    what: str
-    where: str = ""
-
-    def read(self, value: Any, loc: _Loc, default: Any) -> Any:
-        if isinstance(value, bool) or not isinstance(value, (str, int)):
-            raise _Invalid(loc, f"expected a {self.what}, got {_describe(value)}{_suggest('', self.options)}")
-        if value not in self.options:
-            raise _Invalid(loc, f"unknown {self.what} {value!r}{self.where}{_suggest(value, self.options)}")
-        return value
-
-
-class _Located(NamedTuple):
-    value: Any
-    loc: _Loc
-
-
-class Raw(_Conv):
-    """The value and its location, checked later (its schema depends on other fields)."""
-
-    def read(self, value: Any, loc: _Loc, default: Any) -> _Located:
-        return _Located(value, loc)
-
-
-REQUIRED = object()
-_FROM_BUILD = object()
-
-
-class F(NamedTuple):
-    """One key of a section: its converter, the attribute it fills, and its default
-    (default: the built class's own default; ``REQUIRED`` when it has none)."""
-
-    conv: _Conv
-    attr: str | None = None
-    default: Any = _FROM_BUILD
-
-
-class Rule(NamedTuple):
-    """A check across a section's values (by YAML key, SI units), reported at ``key``."""
-
-    key: str
-    ok: Callable[[dict[str, Any]], bool]
-    problem: str
-
-
-@dataclass(frozen=True)
-class Section:
-    """A YAML mapping read into ``build(**attributes)``."""
-
-    build: Callable[..., Any]
-    fields: dict[str, F]
-    rules: tuple[Rule, ...] = ()
-    hint: str = ""
-
-
-def _build_default(build: Callable[..., Any], attr: str) -> Any:
-    if is_dataclass(build):
-        for f in fields(build):
-            if f.name == attr:
-                if f.default is not MISSING:
-                    return f.default
-                return f.default_factory() if f.default_factory is not MISSING else REQUIRED
-        return REQUIRED
-    param = inspect.signature(build).parameters.get(attr)
-    return REQUIRED if param is None or param.default is inspect.Parameter.empty else param.default
-
-
-def _read(section: Section, value: Any, loc: _Loc, base: Any = None) -> Any:
-    """Read mapping ``value`` at ``loc`` into ``section.build``; missing keys take ``base``'s
-    attributes when given, else the section's defaults."""
-    node = _as_map(value, loc)
-    for key in node:
-        if key not in section.fields:
-            hint = f" ({section.hint})" if section.hint else ""
-            raise _Invalid(node.loc[key], f"unknown key{_suggest(key, section.fields)}{hint}")
-    values: dict[str, Any] = {}
-    for key, f in section.fields.items():
-        attr = f.attr or key
-        if base is not None:
-            default = getattr(base, attr)
-        else:
-            default = _build_default(section.build, attr) if f.default is _FROM_BUILD else f.default
-        if key in node:
-            values[key] = f.conv.read(node[key], node.loc[key], default)
-        elif default is REQUIRED:
-            raise _Invalid(loc.child(key), "required field missing")
-        else:
-            values[key] = default
-    for rule in section.rules:
-        if not rule.ok(values):
-            raise _Invalid(node.loc.get(rule.key, loc.child(rule.key)), rule.problem)
-    try:
-        return section.build(**{f.attr or key: values[key] for key, f in section.fields.items()})
-    except ValueError as exc:
-        raise _Invalid(loc, str(exc)) from None
-
-
-def _dump(section: Section, obj: Any) -> dict[str, Any]:
-    """The YAML form of ``obj`` (the inverse of ``_read``)."""
-    return {key: f.conv.dump(getattr(obj, f.attr or key)) for key, f in section.fields.items()}
-
-
-@dataclass(frozen=True)
-class Sub(_Conv):
-    """A nested section; ``inherit``: keys it omits keep the default object's values
-    (gains over a preset); ``optional``: null gives None."""
-
-    section: Section
-    inherit: bool = False
-    optional: bool = False
-
-    def read(self, value: Any, loc: _Loc, default: Any) -> Any:
-        if value is None and self.optional:
-            return None
-        return _read(self.section, value, loc, default if self.inherit else None)
-
-    def dump(self, value: Any) -> Any:
-        return None if value is None else _dump(self.section, value)
 
 
 # --------------------------------------------------------------------------- the schema
@@ -516,14 +155,14 @@ _FAULT_CASE = Section(paper_case, {
 }, hint="with case: N only t_loe_s and t_bias_s may be given")
 
 
-class Faults(_Conv):
+class Faults(Conv):
     """``{case: N, t_loe_s, t_bias_s}`` (Table 4) or explicit ``{elevator, throttle}``."""
 
-    def read(self, value: Any, loc: _Loc, default: Any) -> FaultSet:
-        return _read(_FAULT_CASE if "case" in _as_map(value, loc) else _FAULTS, value, loc)
+    def read(self, value: Any, loc: Loc, default: Any) -> FaultSet:
+        return read_section(_FAULT_CASE if "case" in as_map(value, loc) else _FAULTS, value, loc)
 
     def dump(self, value: FaultSet) -> dict[str, Any]:
-        return _dump(_FAULTS, value)
+        return dump_section(_FAULTS, value)
 
 
 _LIMITS = Section(ActuatorLimits, {
@@ -635,13 +274,13 @@ class Study:
     source: Path | None = field(default=None, compare=False)
 
 
-def _located(raw: _Located | None, fallback: _Loc) -> tuple[Any, _Loc]:
+def _located(raw: Located | None, fallback: Loc) -> tuple[Any, Loc]:
     return (None, fallback) if raw is None else raw
 
 
-def _run(node: _Map, loc: _Loc) -> RunSpec:
+def _run(node: YamlMap, loc: Loc) -> RunSpec:
     """One run's merged settings -> RunSpec (controller-dependent parts checked here)."""
-    s = _read(_RUN, node, loc)
+    s = read_section(_RUN, node, loc)
     controller = s["controller"]
     presets = CONTROLLERS[controller][1]
     preset, preset_loc = _located(s["preset"], loc.child("preset"))
@@ -650,18 +289,18 @@ def _run(node: _Map, loc: _Loc) -> RunSpec:
     params = presets[known.read(preset, preset_loc, None)]
     gains, gains_loc = _located(s["gains"], loc)
     if gains is not None:
-        params = _read(_GAINS[controller], gains, gains_loc, base=params)
+        params = read_section(_GAINS[controller], gains, gains_loc, base=params)
     own = _Envelopes(params.attitude, params.velocity) if controller == "smc_ppc" else None
     envelope, env_loc = _located(s["envelope"], loc.child("envelope"))
     if envelope is None:
         if own is None:
-            raise _Invalid(env_loc, f"required for controller {controller!r}: an SMC+PPC preset name "
+            raise Invalid(env_loc, f"required for controller {controller!r}: an SMC+PPC preset name "
                                     f"({', '.join(CONTROLLERS['smc_ppc'][1])}) or {{attitude, velocity}}")
         envelopes = own
     else:
         envelopes = _read_envelope(envelope, env_loc)
         if own is not None and envelopes != own:
-            raise _Invalid(env_loc, "differs from the smc_ppc controller's own envelopes, which are the "
+            raise Invalid(env_loc, "differs from the smc_ppc controller's own envelopes, which are the "
                                     "ones it is judged by; change them with gains.attitude / gains.velocity")
     refs, time, vlim = s["references"], s["time"], s["speed_limits"]
     return RunSpec(
@@ -673,35 +312,35 @@ def _run(node: _Map, loc: _Loc) -> RunSpec:
         plant_scales=s["uncertainty"], V0_offset=s["initial"].dV, h0_offset=s["initial"].dh)
 
 
-def _read_envelope(value: Any, loc: _Loc) -> _Envelopes:
+def _read_envelope(value: Any, loc: Loc) -> _Envelopes:
     """``envelope``: an SMC+PPC preset name (its envelopes) or explicit ``{attitude, velocity}``."""
     if isinstance(value, str):
         presets = CONTROLLERS["smc_ppc"][1]
         known = Choice(tuple(presets), "envelope preset", " (the envelopes of an smc_ppc preset)")
         p = presets[known.read(value, loc, None)]
         return _Envelopes(p.attitude, p.velocity)
-    return _read(_ENVELOPES, value, loc)
+    return read_section(_ENVELOPES, value, loc)
 
 
 def _study(root: Any, plant_override: str | None) -> Study:
     if root is None:
-        raise _Invalid(_ROOT, "the file is empty; expected a mapping with keys " + ", ".join(_TOP.fields))
-    top = _read(_TOP, root, _ROOT)
+        raise Invalid(ROOT, "the file is empty; expected a mapping with keys " + ", ".join(_TOP.fields))
+    top = read_section(_TOP, root, ROOT)
     runs, runs_loc = top["runs"]
-    if not isinstance(runs, _List) or not runs:
-        got = "an empty list" if isinstance(runs, _List) else _describe(runs)
-        raise _Invalid(runs_loc, f"expected a non-empty list of runs, got {got}")
-    defaults, defaults_loc = _located(top["defaults"], _ROOT.child("defaults"))
-    defaults = _Map() if defaults is None else _as_map(defaults, defaults_loc)
+    if not isinstance(runs, YamlList) or not runs:
+        got = "an empty list" if isinstance(runs, YamlList) else describe(runs)
+        raise Invalid(runs_loc, f"expected a non-empty list of runs, got {got}")
+    defaults, defaults_loc = _located(top["defaults"], ROOT.child("defaults"))
+    defaults = YamlMap() if defaults is None else as_map(defaults, defaults_loc)
     if "name" in defaults:
-        raise _Invalid(defaults.loc["name"], "a run name cannot be a default; give each run its own")
+        raise Invalid(defaults.loc["name"], "a run name cannot be a default; give each run its own")
     specs: list[RunSpec] = []
     first: dict[str, int] = {}
     for i, item in enumerate(runs):
-        node = _as_map(item, runs.loc[i])
-        spec = _run(_merge(defaults, node, _WHOLE), runs.loc[i])
+        node = as_map(item, runs.loc[i])
+        spec = _run(merge(defaults, node, _WHOLE), runs.loc[i])
         if spec.name in first:
-            raise _Invalid(node.loc.get("name", runs.loc[i]),
+            raise Invalid(node.loc.get("name", runs.loc[i]),
                            f"duplicate run name {spec.name!r} (also runs[{first[spec.name]}].name)")
         first[spec.name] = i
         specs.append(spec if plant_override is None else replace(spec, plant=plant_override))
@@ -733,9 +372,9 @@ def parse_study(data: Any, source: str = "<data>", plant_override: str | None = 
     """
     try:
         if plant_override is not None:
-            Choice(PLANTS, "plant").read(plant_override, _Loc("plant override", None), None)
-        return _study(_tree(data, _ROOT), plant_override)
-    except _Invalid as exc:
+            Choice(PLANTS, "plant").read(plant_override, Loc("plant override", None), None)
+        return _study(tree(data, ROOT), plant_override)
+    except Invalid as exc:
         raise ScenarioError(source, exc.loc.path or "(top level)", exc.problem, exc.loc.line) from None
 
 
@@ -764,31 +403,6 @@ def load_study(path: str | Path, plant_override: str | None = None) -> Study:
     return replace(parse_study(read_yaml(path), str(path), plant_override), source=path)
 
 
-def read_yaml(path: str | Path) -> Any:
-    """The data of a YAML file, with the line of every key and item (for error messages).
-
-    Raises
-    ------
-    ScenarioError
-        Missing or unreadable file, or a YAML syntax error (with its line).
-    """
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ScenarioError(str(path), "(file)", "no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(str(path), "(file)", f"cannot read: {exc}") from None
-    try:
-        return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        problem = " ".join(p for p in (exc.context, exc.problem) if p)
-        raise ScenarioError(str(path), "(YAML syntax)", problem, mark.line + 1 if mark else None) from None
-    except yaml.YAMLError as exc:
-        raise ScenarioError(str(path), "(YAML syntax)", str(exc)) from None
-
-
 def _dump_run(spec: RunSpec) -> dict[str, Any]:
     presets = CONTROLLERS[spec.controller][1]
     preset = next((n for n, p in presets.items() if p == spec.params),
@@ -796,16 +410,16 @@ def _dump_run(spec: RunSpec) -> dict[str, Any]:
     f = _RUN.fields
     return {
         "name": spec.name, "plant": spec.plant, "controller": spec.controller, "preset": preset,
-        "gains": _dump(_GAINS[spec.controller], spec.params),
-        "envelope": _dump(_ENVELOPES, _Envelopes(*spec.envelopes)),
+        "gains": dump_section(_GAINS[spec.controller], spec.params),
+        "envelope": dump_section(_ENVELOPES, _Envelopes(*spec.envelopes)),
         **{key: f[key].conv.dump(getattr(spec, key))
            for key in ("faults", "limits", "disturbance", "morphing")},
-        "references": _dump(_REFERENCES, _References(spec.speed, spec.altitude)),
-        "time": _dump(_TIME, _Time(spec.duration_s, spec.dt_plant_s, spec.dt_control_s)),
+        "references": dump_section(_REFERENCES, _References(spec.speed, spec.altitude)),
+        "time": dump_section(_TIME, _Time(spec.duration_s, spec.dt_plant_s, spec.dt_control_s)),
         "breach_rule": spec.breach_rule, "log_every": spec.log_every,
-        "speed_limits": _dump(_SPEED_LIMITS, _SpeedLimits(spec.V_min, spec.V_max)),
+        "speed_limits": dump_section(_SPEED_LIMITS, _SpeedLimits(spec.V_min, spec.V_max)),
         "uncertainty": {name: float(spec.scales.get(name, 1.0)) for name in SCALE_NAMES},
-        "initial": _dump(_INITIAL, _Initial(spec.V0_offset, spec.h0_offset)),
+        "initial": dump_section(_INITIAL, _Initial(spec.V0_offset, spec.h0_offset)),
     }
 
 

@@ -1,0 +1,408 @@
+"""The machinery of the YAML schemas (scenarios, campaigns): YAML with line numbers, converters
+and table-driven sections, and one-line errors.
+
+A section (:class:`Section`) lists its keys with a converter that reads, checks and converts one
+YAML value (and writes it back), the attribute it fills and its default. Errors raised while
+reading are :class:`Invalid` (a location and a problem); the public loaders turn them into
+:class:`ScenarioError`, one line: ``<file>: <field path>: <problem> (line N)``.
+"""
+
+from __future__ import annotations
+
+import difflib
+import inspect
+import math
+import re
+from dataclasses import MISSING, dataclass, fields, is_dataclass
+from pathlib import Path
+from typing import Any, Callable, NamedTuple
+
+import yaml
+
+NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*\Z")   # a folder-safe name
+
+# --------------------------------------------------------------------------- errors
+
+class ScenarioError(Exception):
+    """A bad study file, as one line: ``<file>: <field path>: <problem> (line N)``.
+
+    Attributes
+    ----------
+    file, path, problem : str
+    line : int or None
+        1-based line in the file, when the YAML gives one.
+    """
+
+    def __init__(self, file: str, path: str, problem: str, line: int | None = None) -> None:
+        self.file, self.path, self.line = str(file), path, line
+        self.problem = " ".join(str(problem).split())
+        where = f" (line {line})" if line else ""
+        super().__init__(f"{self.file}: {path}: {self.problem}{where}")
+
+
+class Loc(NamedTuple):
+    """Where a value was written: its field path and line (None when not from YAML)."""
+
+    path: str
+    line: int | None
+
+    def child(self, key: Any) -> Loc:
+        return Loc(f"{self.path}.{key}" if self.path else str(key), self.line)
+
+
+ROOT = Loc("", None)
+
+
+class Invalid(Exception):
+    """Internal: a problem at a location; ``parse_study`` adds the file name."""
+
+    def __init__(self, loc: Loc, problem: str) -> None:
+        super().__init__(problem)
+        self.loc, self.problem = loc, problem
+
+
+# --------------------------------------------------------------------------- YAML with lines
+
+class YamlMap(dict):
+    """A mapping from the study, with the location of each key (``loc``)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.loc: dict[Any, Loc] = {}
+        self.lines: dict[Any, int] = {}
+
+
+class YamlList(list):
+    """A list from the study, with the location of each item (``loc``)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.loc: list[Loc] = []
+        self.lines: list[int] = []
+
+
+class _Loader(yaml.SafeLoader):
+    """SafeLoader recording the line of every key and item, rejecting duplicate keys,
+    and reading ``1e-5`` as a number (YAML 1.1 wants ``1.0e-5``)."""
+
+
+def _construct_map(loader: _Loader, node: yaml.MappingNode) -> YamlMap:
+    explicit = {id(k) for k, _ in node.value}  # keys written here, not merged in by `<<`
+    loader.flatten_mapping(node)
+    out, seen = YamlMap(), set()
+    for key_node, value_node in node.value:
+        key = loader.construct_object(key_node, deep=True)
+        if id(key_node) in explicit:
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {key!r}", key_node.start_mark)
+            seen.add(key)
+        out[key] = loader.construct_object(value_node, deep=True)
+        out.lines[key] = key_node.start_mark.line + 1
+    return out
+
+
+def _construct_list(loader: _Loader, node: yaml.SequenceNode) -> YamlList:
+    out = YamlList()
+    for item in node.value:
+        out.append(loader.construct_object(item, deep=True))
+        out.lines.append(item.start_mark.line + 1)
+    return out
+
+
+_Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_map)
+_Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_SEQUENCE_TAG, _construct_list)
+_Loader.add_implicit_resolver("tag:yaml.org,2002:float",
+                              re.compile(r"^[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+                              list("-+0123456789"))
+
+
+def tree(obj: Any, loc: Loc) -> Any:
+    """Plain or loaded data -> ``YamlMap`` / ``YamlList`` with the path and line of every value."""
+    if isinstance(obj, dict):
+        out = YamlMap()
+        lines = getattr(obj, "lines", {})
+        for key, value in obj.items():
+            here = Loc(loc.child(key).path, lines.get(key, loc.line))
+            out[key], out.loc[key] = tree(value, here), here
+        return out
+    if isinstance(obj, list):
+        out = YamlList()
+        lines = getattr(obj, "lines", [])
+        for i, value in enumerate(obj):
+            here = Loc(f"{loc.path}[{i}]", lines[i] if i < len(lines) else loc.line)
+            out.append(tree(value, here))
+            out.loc.append(here)
+        return out
+    return obj
+
+
+def merge(base: YamlMap, over: YamlMap, whole: frozenset[str] = frozenset()) -> YamlMap:
+    """``over`` on top of ``base``, mappings merged key by key except the keys in ``whole``."""
+    out = YamlMap()
+    for key, value in base.items():
+        out[key], out.loc[key] = value, base.loc[key]
+    for key, value in over.items():
+        if key not in whole and isinstance(value, YamlMap) and isinstance(out.get(key), YamlMap):
+            value = merge(out[key], value)
+        out[key], out.loc[key] = value, over.loc[key]
+    return out
+
+
+# --------------------------------------------------------------------------- converters
+
+def describe(value: Any) -> str:
+    if value is None:
+        return "nothing (null)"
+    if isinstance(value, bool):
+        return f"the boolean {str(value).lower()} (YAML reads yes/no/on/off/true/false as booleans)"
+    if isinstance(value, str):
+        return f"the string {value!r}"
+    if isinstance(value, (int, float)):
+        return f"the number {value!r}"
+    if isinstance(value, (list, dict)):
+        return "a list" if isinstance(value, list) else "a mapping"
+    return type(value).__name__
+
+
+def suggest(word: Any, valid: Any) -> str:
+    valid = [str(v) for v in valid]
+    close = difflib.get_close_matches(str(word), valid, n=1, cutoff=0.6)
+    hint = f"; did you mean {close[0]!r}?" if close else ";"
+    return f"{hint} valid: {', '.join(valid)}"
+
+
+def as_map(value: Any, loc: Loc) -> YamlMap:
+    if not isinstance(value, YamlMap):
+        raise Invalid(loc, f"expected a mapping, got {describe(value)}")
+    return value
+
+
+#: A range check: (predicate, what it requires).
+Check = tuple[Callable[[float], bool], str]
+POSITIVE: Check = (lambda x: x > 0.0, "must be > 0")
+NON_NEGATIVE: Check = (lambda x: x >= 0.0, "must be >= 0")
+UNIT_INTERVAL: Check = (lambda x: 0.0 <= x <= 1.0, "must be in [0, 1]")
+AT_LEAST_ONE: Check = (lambda x: x >= 1, "must be >= 1")
+
+
+def degrees(rad: float) -> float:
+    """The shortest decimal number of degrees that converts back to exactly ``rad``."""
+    deg = math.degrees(rad)
+    for digits in range(16):
+        if math.radians(round(deg, digits)) == rad:
+            return round(deg, digits)
+    return deg
+
+
+class Conv:
+    """Reads one YAML value (``read(value, loc, default)``) and writes it back (``dump``)."""
+
+    def read(self, value: Any, loc: Loc, default: Any) -> Any:
+        raise NotImplementedError
+
+    def dump(self, value: Any) -> Any:
+        return value
+
+
+@dataclass(frozen=True)
+class Number(Conv):
+    """A real number; ``inf`` allows ``.inf`` (= never), ``optional`` allows null, ``deg`` converts to rad."""
+
+    check: Check | None = None
+    inf: bool = False
+    optional: bool = False
+    deg: bool = False
+
+    def read(self, value: Any, loc: Loc, default: Any) -> Any:
+        if value is None and self.optional:
+            return None
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise Invalid(loc, f"expected a number, got {describe(value)}")
+        x = float(value)
+        if math.isnan(x) or (math.isinf(x) and not self.inf):
+            raise Invalid(loc, f"must be a finite number, got {value!r}")
+        if self.check and not self.check[0](x):
+            raise Invalid(loc, f"{self.check[1]}, got {value!r}")
+        return math.radians(x) if self.deg else x
+
+    def dump(self, value: Any) -> Any:
+        return degrees(value) if self.deg and value is not None else value
+
+
+@dataclass(frozen=True)
+class Integer(Conv):
+    """An integer (not a boolean), with an optional check."""
+
+    check: Check | None = None
+
+    def read(self, value: Any, loc: Loc, default: Any) -> int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise Invalid(loc, f"expected an integer, got {describe(value)}")
+        if self.check and not self.check[0](value):
+            raise Invalid(loc, f"{self.check[1]}, got {value!r}")
+        return value
+
+
+@dataclass(frozen=True)
+class Text(Conv):
+    """A string; ``name=True`` asks for a folder-safe name."""
+
+    name: bool = False
+
+    def read(self, value: Any, loc: Loc, default: Any) -> str:
+        if not isinstance(value, str):
+            raise Invalid(loc, f"expected a string, got {describe(value)}")
+        if self.name and not NAME.match(value):
+            raise Invalid(loc, f"must be a name of letters, digits, '.', '_' and '-' "
+                                f"(it names an output folder), got {value!r}")
+        return value
+
+
+@dataclass(frozen=True)
+class Choice(Conv):
+    """One of a fixed set of names; ``what`` names the set in messages, ``where`` follows the value."""
+
+    options: tuple[Any, ...]
+    what: str
+    where: str = ""
+
+    def read(self, value: Any, loc: Loc, default: Any) -> Any:
+        if isinstance(value, bool) or not isinstance(value, (str, int)):
+            raise Invalid(loc, f"expected a {self.what}, got {describe(value)}{suggest('', self.options)}")
+        if value not in self.options:
+            raise Invalid(loc, f"unknown {self.what} {value!r}{self.where}{suggest(value, self.options)}")
+        return value
+
+
+class Located(NamedTuple):
+    value: Any
+    loc: Loc
+
+
+class Raw(Conv):
+    """The value and its location, checked later (its schema depends on other fields)."""
+
+    def read(self, value: Any, loc: Loc, default: Any) -> Located:
+        return Located(value, loc)
+
+
+REQUIRED = object()
+_FROM_BUILD = object()
+
+
+class F(NamedTuple):
+    """One key of a section: its converter, the attribute it fills, and its default
+    (default: the built class's own default; ``REQUIRED`` when it has none)."""
+
+    conv: Conv
+    attr: str | None = None
+    default: Any = _FROM_BUILD
+
+
+class Rule(NamedTuple):
+    """A check across a section's values (by YAML key, SI units), reported at ``key``."""
+
+    key: str
+    ok: Callable[[dict[str, Any]], bool]
+    problem: str
+
+
+@dataclass(frozen=True)
+class Section:
+    """A YAML mapping read into ``build(**attributes)``."""
+
+    build: Callable[..., Any]
+    fields: dict[str, F]
+    rules: tuple[Rule, ...] = ()
+    hint: str = ""
+
+
+def _build_default(build: Callable[..., Any], attr: str) -> Any:
+    if is_dataclass(build):
+        for f in fields(build):
+            if f.name == attr:
+                if f.default is not MISSING:
+                    return f.default
+                return f.default_factory() if f.default_factory is not MISSING else REQUIRED
+        return REQUIRED
+    param = inspect.signature(build).parameters.get(attr)
+    return REQUIRED if param is None or param.default is inspect.Parameter.empty else param.default
+
+
+def read_section(section: Section, value: Any, loc: Loc, base: Any = None) -> Any:
+    """Read mapping ``value`` at ``loc`` into ``section.build``; missing keys take ``base``'s
+    attributes when given, else the section's defaults."""
+    node = as_map(value, loc)
+    for key in node:
+        if key not in section.fields:
+            hint = f" ({section.hint})" if section.hint else ""
+            raise Invalid(node.loc[key], f"unknown key{suggest(key, section.fields)}{hint}")
+    values: dict[str, Any] = {}
+    for key, f in section.fields.items():
+        attr = f.attr or key
+        if base is not None:
+            default = getattr(base, attr)
+        else:
+            default = _build_default(section.build, attr) if f.default is _FROM_BUILD else f.default
+        if key in node:
+            values[key] = f.conv.read(node[key], node.loc[key], default)
+        elif default is REQUIRED:
+            raise Invalid(loc.child(key), "required field missing")
+        else:
+            values[key] = default
+    for rule in section.rules:
+        if not rule.ok(values):
+            raise Invalid(node.loc.get(rule.key, loc.child(rule.key)), rule.problem)
+    try:
+        return section.build(**{f.attr or key: values[key] for key, f in section.fields.items()})
+    except ValueError as exc:
+        raise Invalid(loc, str(exc)) from None
+
+
+def dump_section(section: Section, obj: Any) -> dict[str, Any]:
+    """The YAML form of ``obj`` (the inverse of ``read_section``)."""
+    return {key: f.conv.dump(getattr(obj, f.attr or key)) for key, f in section.fields.items()}
+
+
+@dataclass(frozen=True)
+class Sub(Conv):
+    """A nested section; ``inherit``: keys it omits keep the default object's values
+    (gains over a preset); ``optional``: null gives None."""
+
+    section: Section
+    inherit: bool = False
+    optional: bool = False
+
+    def read(self, value: Any, loc: Loc, default: Any) -> Any:
+        if value is None and self.optional:
+            return None
+        return read_section(self.section, value, loc, default if self.inherit else None)
+
+    def dump(self, value: Any) -> Any:
+        return None if value is None else dump_section(self.section, value)
+
+
+def read_yaml(path: str | Path) -> Any:
+    """The data of a YAML file, with the line of every key and item (for error messages).
+
+    Raises
+    ------
+    ScenarioError
+        Missing or unreadable file, or a YAML syntax error (with its line).
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ScenarioError(str(path), "(file)", "no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(str(path), "(file)", f"cannot read: {exc}") from None
+    try:
+        return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        problem = " ".join(p for p in (exc.context, exc.problem) if p)
+        raise ScenarioError(str(path), "(YAML syntax)", problem, mark.line + 1 if mark else None) from None
+    except yaml.YAMLError as exc:
+        raise ScenarioError(str(path), "(YAML syntax)", str(exc)) from None
