@@ -31,7 +31,7 @@ from matplotlib.figure import Figure
 
 from mfv_jsb.campaign import ERROR, KEYS
 from mfv_jsb.campaign_spec import Campaign, Fixed
-from mfv_jsb.report import _plain, atomic_write_bytes, atomic_write_text
+from mfv_jsb.report import plain_data, atomic_write_bytes, atomic_write_text
 
 Z95 = 1.959963984540054
 PERCENTILES = (50, 90, 95, 99, 100)
@@ -224,7 +224,7 @@ def write_summary(campaign: Campaign, campaign_dir: Path, rows: Sequence[Mapping
     s = summarize(campaign, rows)
     figs = figures(campaign, [typed(r) for r in rows], d / "figures")
     s["figures"] = [p.name for p in figs]
-    return [atomic_write_text(d / "summary.json", json.dumps(_plain(s), indent=2, allow_nan=False) + "\n"),
+    return [atomic_write_text(d / "summary.json", json.dumps(plain_data(s), indent=2, allow_nan=False) + "\n"),
             atomic_write_text(d / "summary.md", render(s, s["figures"])), *figs]
 
 

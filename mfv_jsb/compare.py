@@ -52,8 +52,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from mfv_jsb.plots import DPI, Panel, _colours, _draw_envelope, _draw_faults, _draw_limits, _one
-from mfv_jsb.report import _fmt, _json, _table, atomic_write_bytes, atomic_write_text
+from mfv_jsb.plots import DPI, Panel, run_colours, draw_envelope, draw_faults, draw_limits, single_line
+from mfv_jsb.report import fmt_number, to_json, markdown_table, atomic_write_bytes, atomic_write_text
 from mfv_jsb.scenario import Study
 from mfv_jsb.simulate import RunResult, run
 from mfv_jsb.study import StudyOutcome, metrics_of
@@ -79,15 +79,15 @@ _STYLE = {"jsbsim": ("-", "JSBSim 6-DOF (solid)"), "reduced": ("--", "reduced, E
 #: the first column of each is drawn, and its difference beside it).
 OVERLAYS = (
     ("states", "States", (
-        Panel("V [m/s]", _one("V")), Panel("h [m]", _one("h")),
-        Panel("theta [deg]", _one("theta_deg")), Panel("alpha [deg]", _one("alpha_deg")),
-        Panel("q [deg/s]", _one("q_dps")))),
+        Panel("V [m/s]", single_line("V")), Panel("h [m]", single_line("h")),
+        Panel("theta [deg]", single_line("theta_deg")), Panel("alpha [deg]", single_line("alpha_deg")),
+        Panel("q [deg/s]", single_line("q_dps")))),
     ("errors", "Tracking errors and prescribed envelopes", (
-        Panel("e1 = theta - theta_d [deg]", _one("e1_deg"), envelope=0),
-        Panel("e2 = V - V_d [m/s]", _one("e2"), envelope=1))),
+        Panel("e1 = theta - theta_d [deg]", single_line("e1_deg"), envelope=0),
+        Panel("e2 = V - V_d [m/s]", single_line("e2"), envelope=1))),
     ("inputs", "Applied inputs (after faults and limits)", (
-        Panel("delta_e [deg]", _one("de_deg"), limits="elevator"),
-        Panel("throttle [-]", _one("throttle"), limits="throttle"))),
+        Panel("delta_e [deg]", single_line("de_deg"), limits="elevator"),
+        Panel("throttle [-]", single_line("throttle"), limits="throttle"))),
 )
 
 
@@ -196,7 +196,7 @@ def overlay_figure(key: str, jsbsim: RunResult, reduced: RunResult) -> Figure:
     """
     _, title, panels = next(o for o in OVERLAYS if o[0] == key)
     results = (jsbsim, reduced)
-    colours = _colours(2)
+    colours = run_colours(2)
     grid = _common_grid(jsbsim, reduced)
     fig = Figure(figsize=(13.0, 1.6 + 2.6 * len(panels)), layout="constrained")
     FigureCanvasAgg(fig)
@@ -210,15 +210,15 @@ def overlay_figure(key: str, jsbsim: RunResult, reduced: RunResult) -> Figure:
             ax.plot(_t(r), np.asarray(r.series[column], float), ls=ls, lw=1.3, color=c, zorder=4)
             handles.append(Line2D([], [], ls=ls, color=c, label=label))
         if panel.envelope is not None:
-            handles += _draw_envelope(ax, results, colours, panel.envelope)
+            handles += draw_envelope(ax, results, colours, panel.envelope)
         if panel.limits:
-            handles += _draw_limits(ax, results, panel.limits, [column])
-        handles += _draw_faults(ax, results)
+            handles += draw_limits(ax, results, panel.limits, [column])
+        handles += draw_faults(ax, results)
         ax.set_ylabel(panel.ylabel)
         ax.legend(handles=handles, fontsize=7, loc="best", framealpha=0.85)
         ax_diff.plot(grid, _on_grid(jsbsim, column, grid) - _on_grid(reduced, column, grid),
                      lw=1.0, color="0.2")
-        _draw_faults(ax_diff, results)
+        draw_faults(ax_diff, results)
         name, unit = panel.ylabel.split(" = ")[0].split(" [")[0], panel.ylabel[panel.ylabel.rfind("["):]
         ax_diff.set_ylabel(f"Δ {name} {unit}")
         for a in (ax, ax_diff):
@@ -240,7 +240,7 @@ def _write_png(fig: Figure, path: Path) -> Path:
 # ----------------------------------------------------------------------------- a study
 
 def _triple(m: Mapping[str, Any] | None) -> str:
-    return "—" if m is None else f"{_fmt(m['jsbsim'])} / {_fmt(m['reduced'])} / {_fmt(m['diff'])}"
+    return "—" if m is None else f"{fmt_number(m['jsbsim'])} / {fmt_number(m['reduced'])} / {fmt_number(m['diff'])}"
 
 
 def _compare_md(doc: Mapping[str, Any]) -> str:
@@ -252,15 +252,15 @@ def _compare_md(doc: Mapping[str, Any]) -> str:
           + ", ".join(f"[{p}]({path})" for p, path in doc["summaries"].items()) + ".", ""]
     for stat, what in (("max_abs", "Maximum"), ("rms", "RMS")):
         md += [f"## {what} |difference| of states and applied inputs", ""]
-        md += _table(["run", "compared [s]", *SERIES],
-                     [[n, _fmt(runs[n]["overlap_s"] and runs[n]["overlap_s"][1]),
-                       *(_fmt(runs[n]["series"].get(c, {}).get(stat)) for c in SERIES)]
+        md += markdown_table(["run", "compared [s]", *SERIES],
+                     [[n, fmt_number(runs[n]["overlap_s"] and runs[n]["overlap_s"][1]),
+                       *(fmt_number(runs[n]["series"].get(c, {}).get(stat)) for c in SERIES)]
                       for n in names])
         md.append("")
     md += ["Units: V m/s, angles deg, q deg/s, h m, throttle fraction.", "",
            "## Tracking metrics: JSBSim / reduced / difference", ""]
     metrics = list(dict.fromkeys(k for n in names for k in runs[n]["metrics"]))
-    md += _table(["metric", *names], [[k, *(_triple(runs[n]["metrics"].get(k)) for n in names)]
+    md += markdown_table(["metric", *names], [[k, *(_triple(runs[n]["metrics"].get(k)) for n in names)]
                                       for k in metrics])
     notes = [f"{n}: {runs[n]['note']}." for n in names if runs[n]["note"]]
     notes += [f"Flown on {p} only (not compared): {', '.join(rs)}."
@@ -309,7 +309,7 @@ def compare_outcomes(jsbsim: StudyOutcome, reduced: StudyOutcome, out_dir: Path)
            "runs": runs,
            "only_on": {p: [n for n in by_plant[p] if n not in names] for p in PLANTS}}
     return (atomic_write_text(out_dir / "compare.md", _compare_md(doc)),
-            atomic_write_text(out_dir / "compare.json", _json(doc)))
+            atomic_write_text(out_dir / "compare.json", to_json(doc)))
 
 
 def compare_main(jsbsim: StudyOutcome, reduced: StudyOutcome, out: Path) -> int:
@@ -325,8 +325,8 @@ def compare_main(jsbsim: StudyOutcome, reduced: StudyOutcome, out: Path) -> int:
     md, js = compare_outcomes(jsbsim, reduced, Path(out) / "compare" / jsbsim.study_dir.name)
     for name, r in json.loads(js.read_text())["runs"].items():
         s = r["series"]
-        print(f"{name} JSBSim vs reduced: max|Δtheta| {_fmt(s['theta_deg']['max_abs'])} deg, "
-              f"max|ΔV| {_fmt(s['V']['max_abs'])} m/s, max|Δh| {_fmt(s['h']['max_abs'])} m"
+        print(f"{name} JSBSim vs reduced: max|Δtheta| {fmt_number(s['theta_deg']['max_abs'])} deg, "
+              f"max|ΔV| {fmt_number(s['V']['max_abs'])} m/s, max|Δh| {fmt_number(s['h']['max_abs'])} m"
               + (f" ({r['note']})" if r["note"] else ""))
     print(f"comparison: {md}")
     return 0
@@ -397,10 +397,10 @@ def _timestep_md(ts: Mapping[str, Any]) -> str:
           "Δ = value minus the value at the finest step.", ""]
     for name, per_plant in ts["runs"].items():
         md += [f"## {name}", ""]
-        rows = [[plant, _fmt(e["dt_control_s"]), e["status"],
-                 *(f"{_fmt(e['values'][k])} (Δ {_fmt(e['change_vs_finest'][k])})" for k in keys)]
+        rows = [[plant, fmt_number(e["dt_control_s"]), e["status"],
+                 *(f"{fmt_number(e['values'][k])} (Δ {fmt_number(e['change_vs_finest'][k])})" for k in keys)]
                 for plant, entries in per_plant.items() for e in entries]
-        md += _table(["plant", "dt [s]", "status", *keys], rows) + [""]
+        md += markdown_table(["plant", "dt [s]", "status", *keys], rows) + [""]
     return "\n".join(md)
 
 
@@ -414,7 +414,7 @@ def write_timestep_study(ts: Mapping[str, Any], out_dir: Path) -> tuple[Path, Pa
     """
     out_dir = Path(out_dir)
     return (atomic_write_text(out_dir / "timestep.md", _timestep_md(ts)),
-            atomic_write_text(out_dir / "timestep.json", _json(ts)))
+            atomic_write_text(out_dir / "timestep.json", to_json(ts)))
 
 
 def timestep_main(study: Study, out: Path, factors: Sequence[int] = (1, 2, 4),

@@ -32,7 +32,7 @@ from mfv_jsb import paths, units
 from mfv_jsb.aero import AeroData, load_aircraft
 from mfv_jsb.model import G_PAPER, ReducedModel, Trim, TrimError
 from mfv_jsb.plants import jsbsim as jsb
-from mfv_jsb.report import atomic_write_bytes, atomic_write_text
+from mfv_jsb.report import atomic_write_bytes, atomic_write_text, markdown_table
 
 __all__ = [
     "DEFAULT_XIS",
@@ -238,14 +238,6 @@ def operating_points(xis: Sequence[float] = DEFAULT_XIS, V: float = 50.0, h: flo
 
 # ----------------------------------------------------------------------------- reports
 
-def _row(cells: Sequence[str]) -> str:
-    return "| " + " | ".join(cells) + " |"
-
-
-def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
-    return [_row(header), _row(["---:"] * len(header)), *(_row(r) for r in rows)]
-
-
 def _trim_row(p: dict) -> list[str]:
     cells = [f"{p['xi']:.2f}"]
     for key, fmt in (("alpha_deg", ".4f"), ("elevator_deg", ".4f"), ("throttle", ".5f")):
@@ -277,14 +269,14 @@ def modes_table(points: Sequence[dict]) -> str:
         f"Reduced model with the paper's g = {G_PAPER} and with JSBSim's effective gravity "
         f"g_eff = {g_eff} m/s^2 (per xi); Δ = reduced minus JSBSim.",
         "",
-        *_table(trim_head, [_trim_row(p) for p in points]),
+        *markdown_table(trim_head, [_trim_row(p) for p in points], numeric=True),
         "",
         "## Longitudinal modes (eigenvalues of the (V, alpha, theta, q) block)",
         "",
         "Reduced model linearised at its g_eff trim (central differences); JSBSim by its own "
         "FGLinearization at its own trim. SP short period, PH phugoid; rel. = JSBSim / reduced - 1.",
         "",
-        *_table(mode_head, [_modes_row(p) for p in points]),
+        *markdown_table(mode_head, [_modes_row(p) for p in points], numeric=True),
     ]
     return "\n".join(lines) + "\n"
 

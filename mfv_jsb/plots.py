@@ -73,28 +73,29 @@ class FigureSpec:
     panels: tuple[Panel, ...]
 
 
-def _one(column: str) -> tuple[tuple[str, str, str], ...]:
+def single_line(column: str) -> tuple[tuple[str, str, str], ...]:
+    """A panel's curve spec for one solid, unlabelled column."""
     return ((column, "-", ""),)
 
 
 #: The figures, in the paper's order.
 FIGURES: tuple[FigureSpec, ...] = (
-    FigureSpec("xi", "Span deformation", (Panel("xi [-]", _one("xi")),)),
+    FigureSpec("xi", "Span deformation", (Panel("xi [-]", single_line("xi")),)),
     FigureSpec("errors", "Tracking errors and prescribed envelopes", (
-        Panel("e1 = theta - theta_d [deg]", _one("e1_deg"), envelope=0),
-        Panel("e2 = V - V_d [m/s]", _one("e2"), envelope=1))),
+        Panel("e1 = theta - theta_d [deg]", single_line("e1_deg"), envelope=0),
+        Panel("e2 = V - V_d [m/s]", single_line("e2"), envelope=1))),
     FigureSpec("V_h", "Speed and altitude", (
-        Panel("V [m/s]", _one("V"), reference="V_d"),
-        Panel("h [m]", _one("h"), reference="h_d"))),
+        Panel("V [m/s]", single_line("V"), reference="V_d"),
+        Panel("h [m]", single_line("h"), reference="h_d"))),
     FigureSpec("theta", "Pitch angle and its command", (
-        Panel("theta [deg]", _one("theta_deg"), reference="theta_d_deg"),)),
+        Panel("theta [deg]", single_line("theta_deg"), reference="theta_d_deg"),)),
     FigureSpec("alpha_q", "Angle of attack and pitch rate", (
-        Panel("alpha [deg]", _one("alpha_deg")),
-        Panel("q [deg/s]", _one("q_dps")))),
+        Panel("alpha [deg]", single_line("alpha_deg")),
+        Panel("q [deg/s]", single_line("q_dps")))),
     FigureSpec("sliding", "Sliding surfaces (each controller's own: SMC+PPC on eps [1/s], "
                "SMC on e [rad/s])", (
-        Panel("s1 [controller units]", _one("s1")),
-        Panel("s2 [controller units]", _one("s2")))),
+        Panel("s1 [controller units]", single_line("s1")),
+        Panel("s2 [controller units]", single_line("s2")))),
     FigureSpec("inputs", "Control inputs: applied (solid) and commanded (dashed)", (
         Panel("delta_e [deg]", (("de_deg", "-", "applied"), ("de_cmd_deg", "--", "commanded")),
               limits="elevator"),
@@ -122,7 +123,8 @@ def figure_name(key: str, numbering: Literal["scenario1", "scenario2"] | None) -
 # ---------------------------------------------------------------------------
 # Drawing
 
-def _colours(n: int) -> list:
+def run_colours(n: int) -> list:
+    """One colour per run (tab10, cycling)."""
     palette = colormaps["tab10"].colors
     return [palette[i % len(palette)] for i in range(n)]
 
@@ -152,7 +154,7 @@ def _draw_reference(ax: Axes, results, colours, column: str) -> list:
     return [Line2D([], [], ls="--", color=_REF, label=f"{column.removesuffix('_deg')} (reference, dashed)")]
 
 
-def _draw_envelope(ax: Axes, results, colours, channel: int) -> list:
+def draw_envelope(ax: Axes, results, colours, channel: int) -> list:
     """+-mu dashed, guaranteed band dotted, per distinct envelope; y clipped to the data and
     +-mu (at most ERROR_AXIS_CAP mu) so the plotted band stays readable."""
     groups: dict = {}
@@ -194,7 +196,7 @@ def _limits(result: RunResult, actuator: str) -> tuple[float, float]:
     return lim.throttle_min, lim.throttle_max
 
 
-def _draw_limits(ax: Axes, results, actuator: str, columns: Sequence[str]) -> list:
+def draw_limits(ax: Axes, results, actuator: str, columns: Sequence[str]) -> list:
     """The actuator limits; y clipped to the limits plus 25 % of their span."""
     bounds = sorted({b for r in results for b in _limits(r, actuator)})
     for b in bounds:
@@ -208,7 +210,8 @@ def _draw_limits(ax: Axes, results, actuator: str, columns: Sequence[str]) -> li
     return [Line2D([], [], ls="-.", color=_LIMIT, label=f"{actuator} limits")]
 
 
-def _draw_faults(ax: Axes, results) -> list:
+def draw_faults(ax: Axes, results) -> list:
+    """Grey vertical lines at the fault onsets of ``results``; returns legend handles."""
     onsets = sorted({e.t for r in results for e in r.events if e.kind == "fault"})
     for t in onsets:
         ax.axvline(t, lw=0.9, color=_FAULT, alpha=0.8, zorder=0)
@@ -226,10 +229,10 @@ def _draw_panel(ax: Axes, panel: Panel, results: Sequence[RunResult], colours, f
     if panel.reference:
         handles += _draw_reference(ax, results, colours, panel.reference)
     if panel.envelope is not None:
-        handles += _draw_envelope(ax, results, colours, panel.envelope)
+        handles += draw_envelope(ax, results, colours, panel.envelope)
     if panel.limits:
-        handles += _draw_limits(ax, results, panel.limits, [c for c, _, _ in panel.lines])
-    handles += _draw_faults(ax, results)
+        handles += draw_limits(ax, results, panel.limits, [c for c, _, _ in panel.lines])
+    handles += draw_faults(ax, results)
     ax.set_ylabel(panel.ylabel)
     ax.grid(True, lw=0.4, alpha=0.5)
     ax.legend(handles=handles, fontsize=7.5, loc="best", framealpha=0.85)
@@ -263,7 +266,7 @@ def figure(key: str, results: Sequence[RunResult], *, number: int | None = None,
     fig = Figure(figsize=(10.0, 2.0 + 3.2 * n), layout="constrained")
     FigureCanvasAgg(fig)
     axes = fig.subplots(n, 1, sharex=True, squeeze=False)[:, 0]
-    colours = _colours(len(results))
+    colours = run_colours(len(results))
     for i, (ax, panel) in enumerate(zip(axes, spec.panels)):
         _draw_panel(ax, panel, results, colours, first=i == 0)
     axes[-1].set_xlabel("t [s]")

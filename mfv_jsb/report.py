@@ -98,22 +98,22 @@ def atomic_write_text(path: Path | str, text: str) -> Path:
 # ---------------------------------------------------------------------------
 # Plain values for JSON / YAML
 
-def _plain(obj: Any, finite: bool = True) -> Any:
+def plain_data(obj: Any, finite: bool = True) -> Any:
     """Nested plain Python values: dataclasses -> dicts, tuples -> lists, numpy -> Python,
     paths and enums -> strings; with ``finite``, non-finite floats -> None (JSON has no NaN
     or inf; YAML has, and keeps e.g. an onset ``.inf`` = never)."""
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return {f.name: _plain(getattr(obj, f.name), finite) for f in dataclasses.fields(obj)}
+        return {f.name: plain_data(getattr(obj, f.name), finite) for f in dataclasses.fields(obj)}
     if isinstance(obj, Mapping):
-        return {str(k): _plain(v, finite) for k, v in obj.items()}
+        return {str(k): plain_data(v, finite) for k, v in obj.items()}
     if isinstance(obj, tuple) and hasattr(obj, "_asdict"):
-        return _plain(obj._asdict(), finite)
+        return plain_data(obj._asdict(), finite)
     if isinstance(obj, (list, tuple, set, frozenset)):
-        return [_plain(v, finite) for v in obj]
+        return [plain_data(v, finite) for v in obj]
     if isinstance(obj, np.ndarray):
-        return _plain(obj.tolist(), finite)
+        return plain_data(obj.tolist(), finite)
     if isinstance(obj, np.generic):
-        return _plain(obj.item(), finite)
+        return plain_data(obj.item(), finite)
     if isinstance(obj, float):
         return obj if math.isfinite(obj) or not finite else None
     if isinstance(obj, (Path, enum.Enum)):
@@ -121,8 +121,9 @@ def _plain(obj: Any, finite: bool = True) -> Any:
     return obj
 
 
-def _json(obj: Any) -> str:
-    return json.dumps(_plain(obj), indent=2, allow_nan=False) + "\n"
+def to_json(obj: Any) -> str:
+    """Indented JSON of :func:`plain_data` (non-finite floats as null)."""
+    return json.dumps(plain_data(obj), indent=2, allow_nan=False) + "\n"
 
 
 # ---------------------------------------------------------------------------
@@ -172,16 +173,16 @@ def write_run(
     import jsbsim  # the version recorded is the one installed, whichever plant flew
 
     run_dir = Path(run_dir)
-    resolved = _plain(dict(resolved_run), finite=False)
+    resolved = plain_data(dict(resolved_run), finite=False)
     resolved.setdefault("package_version", mfv_jsb.__version__)
     resolved.setdefault("jsbsim_version", jsbsim.__version__)
     resolved.setdefault("seed", seed)
     events = [{"t": float(e.t), "kind": e.kind, "detail": e.detail} for e in result.events]
     files = {
         "timeseries.csv": _timeseries_csv(result.series),
-        "metrics.json": _json(metrics),
+        "metrics.json": to_json(metrics),
         "scenario.resolved.yaml": yaml.safe_dump(resolved, sort_keys=False, allow_unicode=True),
-        "events.json": _json(events),
+        "events.json": to_json(events),
     }
     return [atomic_write_text(run_dir / name, text) for name, text in files.items()]
 
@@ -210,7 +211,7 @@ def study_kind(results: Sequence[RunResult]) -> Literal["scenario1", "scenario2"
     return None
 
 
-def _fmt(x: Any) -> str:
+def fmt_number(x: Any) -> str:
     """3 significant digits; None as a dash."""
     if x is None:
         return _MISSING
@@ -232,33 +233,36 @@ def _pct(fraction: float | None) -> str:
 
 
 def _span(lo: float | None, hi: float | None) -> str:
-    return _MISSING if lo is None and hi is None else f"[{_fmt(lo)}, {_fmt(hi)}]"
+    return _MISSING if lo is None and hi is None else f"[{fmt_number(lo)}, {fmt_number(hi)}]"
 
 
 def _recovery_text(recovery: Sequence[Mapping[str, Any]]) -> str:
     if not recovery:
         return _MISSING
     def one(r: Mapping[str, Any]) -> str:
-        value = _MISSING if r["recovery_s"] is None else f"{_fmt(r['recovery_s'])} s"
+        value = _MISSING if r["recovery_s"] is None else f"{fmt_number(r['recovery_s'])} s"
         kind = _SHORT_KINDS.get(r["kind"], r["kind"])
-        return f"{_fmt(r['t'])} s {r['actuator']} {kind}: {value}"
+        return f"{fmt_number(r['t'])} s {r['actuator']} {kind}: {value}"
     return "; ".join(one(r) for r in recovery)
 
 
-def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
+def markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]],
+                   numeric: bool = False) -> list[str]:
+    """Lines of a markdown table (``|`` in cells escaped); ``numeric`` right-aligns the columns."""
     def line(cells: Sequence[Any]) -> str:
         return "| " + " | ".join(str(c).replace("|", "\\|") for c in cells) + " |"
-    return [line(header), "|" + "|".join("---" for _ in header) + "|"] + [line(r) for r in rows]
+    rule = "---:" if numeric else "---"
+    return [line(header), "|" + "|".join(rule for _ in header) + "|"] + [line(r) for r in rows]
 
 
 #: Metrics tables of summary.md: (title, [(column header, cell(metrics) -> str)]).
 _METRIC_TABLES = (
     ("Tracking and envelopes", (
         ("status", lambda m: m["status"]),
-        ("max |e1| [deg]", lambda m: _fmt(m["max_abs_e1_deg"])),
-        ("max |e2| [m/s]", lambda m: _fmt(m["max_abs_e2"])),
-        ("RMS e1 [deg]", lambda m: _fmt(m["rms_e1_deg"])),
-        ("RMS e2 [m/s]", lambda m: _fmt(m["rms_e2"])),
+        ("max |e1| [deg]", lambda m: fmt_number(m["max_abs_e1_deg"])),
+        ("max |e2| [m/s]", lambda m: fmt_number(m["max_abs_e2"])),
+        ("RMS e1 [deg]", lambda m: fmt_number(m["rms_e1_deg"])),
+        ("RMS e2 [m/s]", lambda m: fmt_number(m["rms_e2"])),
         ("e1 in ±mu1", lambda m: _pct(m["envelope"]["e1"]["plotted"])),
         ("e1 in guaranteed band", lambda m: _pct(m["envelope"]["e1"]["guaranteed"])),
         ("e2 in ±mu2", lambda m: _pct(m["envelope"]["e2"]["plotted"])),
@@ -269,8 +273,8 @@ _METRIC_TABLES = (
         ("throttle range [-]", lambda m: _span(m["throttle_min"], m["throttle_max"])),
         ("alpha range [deg]", lambda m: _span(m["alpha_min_deg"], m["alpha_max_deg"])),
         ("q range [deg/s]", lambda m: _span(m["q_min_dps"], m["q_max_dps"])),
-        ("max |h - h_d| [m]", lambda m: _fmt(m["max_abs_h_err"])),
-        ("after 70 s [m]", lambda m: _fmt(m["max_abs_h_err_after_70s"])),
+        ("max |h - h_d| [m]", lambda m: fmt_number(m["max_abs_h_err"])),
+        ("after 70 s [m]", lambda m: fmt_number(m["max_abs_h_err_after_70s"])),
         ("recovery after faults", lambda m: _recovery_text(m["recovery"])),
     )),
 )
@@ -328,12 +332,12 @@ def summary(
 
     md = [f"# {study_name}", ""]
     md += [f"Comparison: {kind or 'none (not a paper scenario)'}; {len(results)} run(s).", ""]
-    md += _table(("run", "controller", "plant", "faults (onsets)", "status", "message"),
+    md += markdown_table(("run", "controller", "plant", "faults (onsets)", "status", "message"),
                  [(r.spec.name, r.spec.controller, r.spec.plant,
                    _onsets(r), r.status, r.message) for r in results])
     for title, cells in _METRIC_TABLES:
         md += ["", f"## {title}", ""]
-        md += _table(("run",) + tuple(h for h, _ in cells),
+        md += markdown_table(("run",) + tuple(h for h, _ in cells),
                      [(r.spec.name,) + tuple(cell(metrics_by_run[r.spec.name]) for _, cell in cells)
                       for r in results])
     md += ["", "Fractions are of logged samples. Guaranteed band: (-delta_lo mu, delta_hi mu). "
@@ -341,8 +345,8 @@ def summary(
            "event or the end of the run (criterion in mfv_jsb/metrics.py)."]
     if paper_rows:
         md += ["", "## Paper reports / this study", ""]
-        md += _table(("quantity", "paper reports", "this study"),
-                     [(row["quantity"], row["paper"], _fmt(row["this_study"])) for row in paper_rows])
+        md += markdown_table(("quantity", "paper reports", "this study"),
+                     [(row["quantity"], row["paper"], fmt_number(row["this_study"])) for row in paper_rows])
     if notes:
         md += ["", "## Notes", ""]
         for note in notes:
@@ -357,9 +361,9 @@ def summary(
         "kind": kind,
         "runs": {r.spec.name: {"controller": r.spec.controller, "plant": r.spec.plant,
                                "status": r.status, "message": r.message,
-                               "metrics": _plain(metrics_by_run[r.spec.name])}
+                               "metrics": plain_data(metrics_by_run[r.spec.name])}
                  for r in results},
-        "paper_comparison": _plain(paper_rows),
+        "paper_comparison": plain_data(paper_rows),
         "notes": list(notes),
         "figures": figures,
     }
@@ -407,4 +411,4 @@ def write_study(
     rel = [os.path.relpath(Path(f), study_dir) for f in figures]
     markdown, data = summary(study_name, results, metrics_by_run, paper_rows, notes, figures=rel)
     return (atomic_write_text(study_dir / "summary.md", markdown),
-            atomic_write_text(study_dir / "summary.json", _json(data)))
+            atomic_write_text(study_dir / "summary.json", to_json(data)))
