@@ -87,12 +87,21 @@ def test_trims_of_both_plants_agree(matched_model, paper_model, xi):
 
 
 def test_stock_jsbsim_command_flies_the_aircraft(tmp_path):
+    """The stock ``jsbsim`` command loads mfv and, from cruise3000 with the XML's default inputs
+    (the cruise trim), holds level flight: measured +0.92 m over 20 s, because that trim uses the
+    paper's g = 9.8 and JSBSim's effective gravity is 9.7706 m/s^2."""
+    csv = tmp_path / "flight.csv"
+    directive = tmp_path / "out.xml"
+    directive.write_text(f'<?xml version="1.0"?>\n<output name="{csv}" type="CSV" rate="10">\n'
+                         "  <property>position/h-sl-meters</property>\n</output>\n")
     exe = shutil.which("jsbsim") or str(Path(sys.executable).parent / "jsbsim")
     out = subprocess.run([exe, f"--root={ROOT}", "--aircraft=mfv", "--initfile=cruise3000",
-                          "--end=2"], cwd=tmp_path, capture_output=True, text=True, timeout=120)
+                          "--end=20", f"--logdirectivefile={directive}"],
+                         cwd=tmp_path, capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-2000:]
-    assert "mfv" in out.stdout
-    assert "Simulation elapsed time" in out.stdout or "End of" in out.stdout, out.stdout[-1500:]
+    h = [float(line.split(",")[1]) for line in csv.read_text().splitlines()[1:]]
+    assert len(h) > 150
+    assert max(abs(x - 3000.0) for x in h) < 2.0
 
 
 def test_cli_trim_prints_json():

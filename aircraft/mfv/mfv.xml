@@ -33,12 +33,13 @@
   <ground_reactions/>
 
   <system name="mfv-inputs">
-    <!-- Inputs written by the co-simulation each step. -->
+    <!-- Inputs written by the co-simulation each step; the defaults are the cruise trim
+         (xi = 0, 50 m/s, 3000 m) for the stock jsbsim command. -->
     <property value="0.0">morph/xi</property>
-    <property value="0.0">fcs/mfv/elevator-rad</property>
+    <property value="-0.038208108">fcs/mfv/elevator-rad</property>
     <property value="0.0">fcs/mfv/aileron-rad</property>
     <property value="0.0">fcs/mfv/rudder-rad</property>
-    <property value="0.0">fcs/mfv/throttle</property>
+    <property value="0.610383225">fcs/mfv/throttle</property>
     <property value="0.0">disturbance/d1-rad_sec2</property>
     <property value="0.0">disturbance/d2-mps2</property>
     <!-- Uncertainty factors on the aerodynamic terms (1 = nominal), set by a Monte Carlo run. -->
