@@ -144,7 +144,8 @@ def run_packed(specs: Sequence[sim.RunSpec], P: np.ndarray, S: np.ndarray, log_e
     """Fly packed runs (rows of ``P`` and ``S``, as :func:`pack_batch` makes them; ``S`` is updated).
 
     ``log_every`` > 0 keeps every ``log_every``-th control step of every run (it overrides the
-    specs' own ``log_every``); 0 keeps no log.
+    specs' own ``log_every``, for the log and the streamed metrics alike); 0 keeps no log and the
+    metrics over each spec's own logged steps, as :func:`mfv_jsb.simulate.run` would.
     """
     wall0 = time.perf_counter()
     aero = aero or aero_mod.load_aircraft()
@@ -154,7 +155,7 @@ def run_packed(specs: Sequence[sim.RunSpec], P: np.ndarray, S: np.ndarray, log_e
         P[:, sim.LOG_EVERY] = log_every
         rows = int(P[:, sim.N_STEPS].max()) // log_every + 1
     else:
-        P[:, sim.LOG_EVERY], rows = 1, 0
+        rows = 0
     logs = np.full((n, rows, sim.N_COLUMNS), math.nan)
     acc = sim.init_acc(n)
     codes = np.zeros(n, dtype=np.int64)

@@ -9,6 +9,7 @@ import math
 import sys
 from pathlib import Path
 
+from mfv_jsb.campaign import CampaignError
 from mfv_jsb.model import TrimError
 from mfv_jsb.scenario import ScenarioError
 
@@ -33,11 +34,17 @@ def _load(args: argparse.Namespace, plant: str | None = None):
     return load_study(_scenario_path(args.file), plant_override=plant)
 
 
+def _metric(value: float | None, unit: str) -> str:
+    return "n/a" if value is None else f"{value:.3g} {unit}"
+
+
 def _run(args: argparse.Namespace) -> int:
-    from mfv_jsb.study import fly_study, terminal_progress
+    from mfv_jsb.study import check_start, fly_study, terminal_progress
 
     plants = ("jsbsim", "reduced") if args.plant == "both" else (args.plant,)
     studies = [_load(args, p) for p in plants]      # validate everything before writing
+    for study in studies:
+        check_start(study)
     code, outcomes = 0, []
     for plant, study in zip(plants, studies):
         out = Path(args.out) / plant if args.plant == "both" else Path(args.out)
@@ -46,7 +53,8 @@ def _run(args: argparse.Namespace) -> int:
         for r in outcome.results:
             m = outcome.metrics[r.spec.name]
             print(f"{study.name}/{r.spec.name} [{r.spec.plant}]: {r.status}; "
-                  f"max|e1| {m['max_abs_e1_deg']:.3g} deg, max|e2| {m['max_abs_e2']:.3g} m/s")
+                  f"max|e1| {_metric(m['max_abs_e1_deg'], 'deg')}, "
+                  f"max|e2| {_metric(m['max_abs_e2'], 'm/s')}")
         print(f"summary: {outcome.study_dir / 'summary.md'}")
         code = code or (0 if outcome.all_ok else 1)
     if args.plant == "both":
@@ -72,6 +80,8 @@ def _validate(args: argparse.Namespace) -> int:
               f"{len(c.dispersions)} dispersed parameter(s)")
         return 0
     study = _load(args)
+    from mfv_jsb.study import check_start
+    check_start(study)
     print(f"{args.file}: ok, study {study.name!r} with {len(study.runs)} run(s): "
           + ", ".join(f"{r.name} ({r.controller}, {r.plant})" for r in study.runs))
     return 0
@@ -153,6 +163,13 @@ def _rerun(args: argparse.Namespace) -> int:
     return 0 if out.matches else 1
 
 
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text}")
+    return value
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="mfv-jsb", description=__doc__)
     p.add_argument("-v", "--verbose", action="store_true", help="show JSBSim's log messages")
@@ -192,7 +209,7 @@ def _parser() -> argparse.ArgumentParser:
                         "max tracking errors against the step")
     ts.add_argument("file", nargs="?", default=None,
                     help=f"scenario YAML (default: the shipped {DEFAULT_SCENARIO})")
-    ts.add_argument("--factors", type=int, nargs="+", default=[1, 2, 4],
+    ts.add_argument("--factors", type=_positive_int, nargs="+", default=[1, 2, 4],
                     help="divisors of dt_plant_s and dt_control_s (default 1 2 4)")
     ts.add_argument("--out", default="runs", help="output folder (default runs/; files in OUT/timestep/<study>/)")
     ts.set_defaults(func=_timestep)
@@ -202,14 +219,14 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("file", help="campaign YAML (scenarios/campaign-*.yaml)")
     c.add_argument("--plant", choices=("reduced", "jsbsim"), default=None,
                    help="override every arm's plant (default: the campaign's, else the base scenario's)")
-    c.add_argument("--workers", type=int, default=None,
+    c.add_argument("--workers", type=_positive_int, default=None,
                    help="local worker processes (default: the cores)")
     c.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="a Dask distributed scheduler, e.g. tcp://host:8786 (pip install 'mfv-jsb[cluster]')")
     c.add_argument("--out", default="runs", help="output folder (default runs/; files in OUT/<campaign>/)")
     c.add_argument("--resume", action="store_true",
                    help="complete an interrupted campaign without redoing finished samples")
-    c.add_argument("--max-samples", type=int, default=None, metavar="N",
+    c.add_argument("--max-samples", type=_positive_int, default=None, metavar="N",
                    help="fly at most N of the missing samples now (--resume continues)")
     c.set_defaults(func=_campaign)
 
@@ -238,8 +255,8 @@ def main(argv: list[str] | None = None) -> int:
     except ScenarioError as exc:
         print(f"mfv-jsb {args.command}: {exc}", file=sys.stderr)
         return 2
-    except (TrimError, ValueError) as exc:
-        print(f"mfv-jsb {args.command}: {exc}", file=sys.stderr)
+    except (TrimError, CampaignError) as exc:     # bad input found past the schema; other errors
+        print(f"mfv-jsb {args.command}: {exc}", file=sys.stderr)   # are bugs and keep their traceback
         return 2
 
 

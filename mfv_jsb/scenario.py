@@ -197,10 +197,22 @@ def _is_multiple(v: dict[str, float]) -> bool:
     return round(ratio) >= 1 and abs(ratio - round(ratio)) <= 1e-9
 
 
+#: Most control steps a run may have (the log is held in memory: 5e6 x 24 columns ~ 1 GB).
+MAX_STEPS = 5_000_000
+
+
+def _whole_steps(v: dict[str, float]) -> bool:
+    n = v["duration_s"] / v["dt_control_s"]
+    return abs(n - round(n)) <= 1e-9 * max(1.0, n)
+
+
 _TIME = Section(_Time, {
     "duration_s": F(Number(POSITIVE)), "dt_plant_s": F(Number(POSITIVE)), "dt_control_s": F(Number(POSITIVE)),
 }, rules=(Rule("dt_control_s", _is_multiple, "must be an integer multiple of dt_plant_s"),
-          Rule("duration_s", lambda v: v["duration_s"] >= v["dt_control_s"], "must be >= dt_control_s")))
+          Rule("duration_s", lambda v: v["duration_s"] >= v["dt_control_s"], "must be >= dt_control_s"),
+          Rule("duration_s", _whole_steps, "must be a whole number of control steps (dt_control_s)"),
+          Rule("duration_s", lambda v: v["duration_s"] / v["dt_control_s"] <= MAX_STEPS,
+               f"asks for more than {MAX_STEPS:,} control steps; use a larger dt_control_s")))
 _SPEED_LIMITS = Section(_SpeedLimits, {"V_min": F(Number(POSITIVE)), "V_max": F(Number(POSITIVE))},
                         rules=(Rule("V_max", lambda v: v["V_min"] < v["V_max"], "must be > V_min"),))
 

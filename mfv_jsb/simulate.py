@@ -38,7 +38,7 @@ from mfv_jsb.control.ppc import (DELTA_HI, DELTA_LO, ENVELOPE_FIELDS, KAPPA, MU0
 from mfv_jsb.disturbances import Disturbance, disturbance_kernel
 from mfv_jsb.faults import ActuatorLimits, FaultSet, fault_events
 from mfv_jsb.jit import kernel
-from mfv_jsb.model import ReducedModel, Trim, subsystems_kernel
+from mfv_jsb.model import ReducedModel, Trim, TrimError, subsystems_kernel
 from mfv_jsb.morphing import MorphingSchedule, xi_at, xi_kernel
 from mfv_jsb.plants.reduced import rk4_kernel
 from mfv_jsb.references import (AltitudeProfile, SpeedReference, altitude_at, altitude_kernel,
@@ -169,6 +169,28 @@ def initial_trim(spec: RunSpec, plant, aero: aero_mod.AeroData) -> Trim:
         from mfv_jsb.plants.jsbsim import trim
         return trim(V0, h0, xi0, scales=spec.scales)
     return plant.model.trim(V0, h0, xi0)      # the plant's own model (gravity, uncertainty)
+
+
+def start_problem(spec: RunSpec, aero: aero_mod.AeroData | None = None) -> str | None:
+    """Why ``spec`` cannot start (no trim, or a start that already fails a stop check), or None.
+
+    Checked before anything is flown or written, so that such a scenario is refused as bad input.
+    """
+    aero = aero or aero_mod.load_aircraft()
+    V0 = speed_at(spec.speed, 0.0)[0] + spec.V0_offset
+    h0 = altitude_at(spec.altitude, 0.0)[0] + spec.h0_offset
+    if not spec.V_min <= V0 <= spec.V_max:
+        return f"starts at V = {V0:g} m/s, outside its speed limits [{spec.V_min:g}, {spec.V_max:g}]"
+    if h0 <= 0.0:
+        return f"starts at h = {h0:g} m, at or below the ground"
+    try:
+        tr = initial_trim(spec, make_plant(spec, aero), aero)
+    except TrimError as exc:
+        return f"no initial trim: {exc}"
+    lo, hi = aero.alpha_range
+    if not lo <= tr.alpha <= hi:
+        return f"its trim alpha {math.degrees(tr.alpha):.2f} deg is outside the tables"
+    return None
 
 
 # ----------------------------------------------------------------------------- parameter layout
@@ -338,27 +360,27 @@ def exogenous(p, t):
 def fly_reduced(A, p, s, log, acc):
     """A whole run on the reduced plant (RK4 of the plant block ``p[PLANT:]``), from ``s``.
 
-    ``acc`` (empty, or ACC_FIELDS long) accumulates the streamed metrics of every control step.
+    ``acc`` (empty, or ACC_FIELDS long) accumulates the streamed metrics of every logged control
+    step (every ``log_every``-th), the samples :func:`mfv_jsb.metrics.compute_metrics` sees.
     Returns (status code, last step index).
     """
     n_steps, n_sub, dt = int(p[N_STEPS]), int(p[N_SUB]), p[DT_PLANT]
-    t, V, alpha, theta, q, h = s[S_T], s[S_V], s[S_ALPHA], s[S_THETA], s[S_Q], s[S_H]
+    t0, V, alpha, theta, q, h = s[S_T], s[S_V], s[S_ALPHA], s[S_THETA], s[S_Q], s[S_H]
     k = 0
     for k in range(n_steps + 1):
+        t = t0 + k * p[DT_CONTROL]    # from the step count: no drift, onsets exactly on time
         code, u_e, u_t, xi, d1, d2 = control_step(A, p, s, log, k, t, V, alpha, theta, q, h, h)
-        if acc.size > 0 and (code == C_OK or code == C_BREACH):
-            accumulate(p, s, acc)
+        if acc.size > 0 and (code == C_OK or code == C_BREACH) and k % int(p[LOG_EVERY]) == 0:
+            accumulate(p, s, acc)          # the logged steps, as compute_metrics sees them
         if code != C_OK:
             return code, k
         if k == n_steps:
             break
-        tc = t
         for j in range(n_sub):
             if j > 0:
-                xi, d1, d2 = exogenous(p, tc + j * dt)
+                xi, d1, d2 = exogenous(p, t + j * dt)
             V, alpha, theta, q, h = rk4_kernel(A, p, PLANT, dt, V, alpha, theta, q, h, u_e, u_t,
                                                xi, d1, d2)
-            t += dt
     return C_OK, k
 
 
@@ -404,7 +426,9 @@ def init_acc(n_runs: int) -> np.ndarray:
     """Empty streamed metrics for ``n_runs`` runs, shape (n_runs, len(ACC_FIELDS))."""
     acc = np.zeros((n_runs, len(ACC_FIELDS)))
     acc[:, [A_DE_MIN, A_THR_MIN, A_ALPHA_MIN, A_Q_MIN]] = math.inf
-    acc[:, [A_DE_MAX, A_THR_MAX, A_ALPHA_MAX, A_Q_MAX, A_H_ERR, A_H_ERR_LATE]] = -math.inf
+    # Maxima start at -inf, so a run with no sample reports NaN (None), not 0.
+    acc[:, [A_MAX_E1, A_MAX_E2, A_DE_MAX, A_THR_MAX, A_ALPHA_MAX, A_Q_MAX, A_H_ERR,
+            A_H_ERR_LATE]] = -math.inf
     return acc
 
 
@@ -470,8 +494,10 @@ def run(spec: RunSpec, aero: aero_mod.AeroData | None = None) -> RunResult:
     else:
         step, state, agl, advance = control_step, plant.state, plant.height_agl, plant.step
         code, k = C_OK, 0
+        dtc = spec.dt_control_s
         for k in range(n_steps + 1):
-            t, V, alpha, theta, q, h = state()
+            _, V, alpha, theta, q, h = state()
+            t = k * dtc                    # from the step count, not JSBSim's summed clock
             code, u_e, u_t, xi, d1, d2 = step(A, p, s, log, k, t, V, alpha, theta, q, h, agl())
             if code or k == n_steps:
                 break

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -9,11 +10,13 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from mfv_jsb import report
+from mfv_jsb.disturbances import max_abs
 from mfv_jsb.faults import fault_events
 from mfv_jsb.metrics import compute_metrics
 from mfv_jsb.progress import progress_bar
 from mfv_jsb.scenario import Study, resolved
-from mfv_jsb.simulate import RunResult, run
+from mfv_jsb.schema import ScenarioError
+from mfv_jsb.simulate import RunResult, run, start_problem
 
 
 @dataclass(frozen=True)
@@ -45,9 +48,30 @@ def _ranking(metrics: dict[str, dict[str, Any]], key: str) -> list[str]:
     return sorted(vals, key=vals.get)
 
 
+def switching_conditions(spec) -> list[tuple[str, float, float]]:
+    """(channel, switching gain, disturbance bound it must exceed) per channel of ``spec``.
+
+    The reaching conditions in each law's own units: SMC+PPC (Theorem 1) eta1 > |d1|max in
+    deg/s^2 (its attitude channel works in degrees) and eta2 > |d2|max; SMC k1 > |d1|max and
+    k2 > c2 |d2|max; SMC-RL the same with rho1, rho2 (s2 = c2 e2 scales d2 by c2).
+    """
+    d1, d2 = max_abs(spec.disturbance)
+    p = spec.params
+    if spec.controller == "smc_ppc":
+        return [("attitude", p.eta1, math.degrees(d1)), ("velocity", p.eta2, d2)]
+    g1, g2 = (p.k1, p.k2) if spec.controller == "smc" else (p.rho1, p.rho2)
+    return [("attitude", g1, d1), ("velocity", g2, p.c2 * d2)]
+
+
 def comparison_notes(results: tuple[RunResult, ...], metrics: dict[str, dict[str, Any]]) -> list[str]:
     """Plain-language findings: failed runs, and the controller ordering against the paper's."""
     notes = [f"Run {r.spec.name} ended early: {r.status} ({r.message})." for r in results if not r.ok]
+    unmet = sorted({f"{r.spec.controller} {ch} (gain {g:.3g} <= bound {b:.3g})"
+                    for r in results for ch, g, b in switching_conditions(r.spec) if g <= b})
+    if unmet:
+        notes.append("Reaching condition (switching gain > disturbance bound, e.g. the paper's Theorem 1) "
+                     f"not met: {'; '.join(unmet)}. The loop then rests on its linear term: errors "
+                     "settle in a band instead of reaching the sliding surface in finite time.")
     for r in results:
         hits = [f"{e.detail.split()[0]} at {e.t:.2f} s" for e in r.events if e.kind == "limit"]
         if hits:
@@ -67,6 +91,22 @@ def comparison_notes(results: tuple[RunResult, ...], metrics: dict[str, dict[str
             notes.append("The paper reports SMC-RL slightly better than SMC; here SMC-RL is "
                          + ("better (by max |e1|)." if better else "WORSE (by max |e1|)."))
     return notes
+
+
+def check_start(study: Study) -> None:
+    """Refuse a study with a run that cannot start, before anything is flown or written.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the file and the run: no initial trim (say, a speed below stall or a climb beyond
+        full throttle), or a start that already fails a stop check (speed limits, the ground).
+    """
+    for i, spec in enumerate(study.runs):
+        problem = start_problem(spec)
+        if problem:
+            raise ScenarioError(str(study.source or "<study>"), f"runs[{i}] ({spec.name})",
+                                f"cannot start on the {spec.plant} plant: {problem}")
 
 
 def fly_study(study: Study, out_dir: Path,

@@ -114,7 +114,8 @@ defaults:
     dt_control_s: 0.01           # [s] > 0, an integer multiple of dt_plant_s; default 0.01
 
   breach_rule: stop              # stop (end the run) | saturate (fly on, record the breach); default stop
-  log_every: 1                   # int >= 1: log every n-th control step; default 1
+  log_every: 1                   # int >= 1: log every n-th control step; default 1. The metrics
+                                 # (and campaign rows) are over the logged steps.
   speed_limits:                  # the run stops if V leaves [V_min, V_max]
     V_min: 20.0                  # [m/s] > 0, < V_max; default 20
     V_max: 90.0                  # [m/s]; default 90

@@ -123,3 +123,20 @@ def test_bad_inputs_fail_loudly():
     jsb = RunSpec(name="j", plant="jsbsim", controller="smc_ppc", params=PPC, envelopes=ENV)
     with pytest.raises(ValueError, match="reduced plant only"):
         run_batch([jsb])
+
+
+def test_decimated_logging_metrics_agree_with_the_batch():
+    """With log_every > 1 the streamed metrics and compute_metrics both use the logged steps."""
+    from mfv_jsb.batch import run_batch
+    from mfv_jsb.control import preset
+    from mfv_jsb.faults import paper_case
+    from mfv_jsb.simulate import RunSpec, run
+    from mfv_jsb.study import metrics_of
+    p = preset("smc_ppc", "paper-scenario2")
+    spec = RunSpec(name="d", plant="reduced", controller="smc_ppc", params=p,
+                   envelopes=(p.attitude, p.velocity), faults=paper_case(2), log_every=7)
+    single = metrics_of(run(spec))
+    batch = run_batch([spec])
+    for key in ("max_abs_e1_deg", "max_abs_e2", "de_max_deg", "throttle_min", "max_abs_h_err"):
+        assert batch.metrics[key][0] == single[key], key
+    assert batch.metrics["frac_plotted_e2"][0] == pytest.approx(single["envelope"]["e2"]["plotted"], abs=1e-12)

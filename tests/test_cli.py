@@ -108,6 +108,12 @@ def test_piped_output_has_no_progress_bar(study):
 
 
 BAD = [
+    ("start outside speed limits", "study: {name: x}\nruns:\n  - {name: a, controller: smc_ppc, plant: reduced,"
+     " speed_limits: {V_min: 60}}\n", "runs[0] (a)"),
+    ("no initial trim", "study: {name: x}\nruns:\n  - {name: a, controller: smc_ppc, plant: reduced}\n"
+     "  - {name: b, controller: smc_ppc, plant: reduced, references: {speed: {V0: 21}}}\n", "runs[1] (b)"),
+    ("starts underground", "study: {name: x}\nruns:\n  - {name: a, controller: smc_ppc, plant: reduced,"
+     " initial: {dh: -3000}}\n", "ground"),
     ("unknown key", "study: {name: x}\nrunz: []\n", "runz"),
     ("wrong type", "study: {name: x}\nruns:\n  - {name: a, controller: smc_ppc, time: {duration_s: abc}}\n",
      "duration_s"),

@@ -42,8 +42,8 @@ def test_scenario2_ppc_stays_in_the_guaranteed_band(case2):
     frac_e1 = np.mean(np.abs(s["e1_deg"]) <= s["mu1_deg"])
     frac_e2 = np.mean(np.abs(s["e2"]) <= s["mu2"])
     print(f"{case2.spec.plant}: inside +-mu e1 {frac_e1:.3f}, e2 {frac_e2:.3f}")
-    assert frac_e1 > 0.99
-    assert 0.0 < frac_e2 <= 1.0
+    assert frac_e1 == 1.0
+    assert 0.5 < frac_e2 < 0.7     # measured 0.58: e2 leaves +-mu2 under the 0.44 throttle bias
 
 
 def test_series_columns_and_no_nan(case2):
@@ -133,6 +133,8 @@ def test_strict_preset_keeps_the_funnel_or_stops_cleanly(plant):
         breach = [e for e in r.events if e.kind == "funnel_breach"]
         assert breach and breach[0].t == pytest.approx(s["t"][-1])
         print(f"strict on {plant}: {r.message}")
+    # As measured: e2 reaches the strict funnel while the throttle saturates in the climb.
+    assert r.status == FUNNEL_BREACH and 13.0 < s["t"][-1] < 14.5
 
 
 def test_breach_rule_saturate_keeps_flying():
@@ -142,6 +144,8 @@ def test_breach_rule_saturate_keeps_flying():
                     breach_rule="saturate", duration_s=30.0))
     assert r.status == OK
     assert all(np.isfinite(r.series[c]).all() for c in COLUMNS)
+    breaches = [e for e in r.events if e.kind == "funnel_breach"]
+    assert breaches and 13.0 < breaches[0].t < 14.5      # recorded (measured 13.61 s), flown through
 
 
 @pytest.mark.parametrize("controller", ["smc", "smc_rl"])
@@ -188,3 +192,27 @@ def test_non_finite_state_stops_as_diverged(monkeypatch):
     assert r.status == "diverged", r.message
     assert r.series["t"][-1] == pytest.approx(1.99)
     assert np.isfinite(r.series["V"]).all()
+
+
+@pytest.mark.parametrize("plant", ["reduced", "jsbsim"])
+def test_onsets_at_round_times_act_on_that_step(plant):
+    """Time comes from the step count: the 50 s biases act at the sample logged at 50 s exactly
+    (with a summed clock 5000 x 0.01 s reads 49.99999999999862 and they would act 10 ms late)."""
+    r = run(spec(plant, faults=paper_case(2), duration_s=52.0))
+    t, thr, cmd = r.series["t"], r.series["throttle"], r.series["throttle_cmd"]
+    k = int(np.flatnonzero(t >= 50.0 - 1e-9)[0])
+    assert t[k] == 50.0
+    assert thr[k - 1] == pytest.approx(np.clip(cmd[k - 1], 0, 1), abs=1e-15)
+    assert thr[k] == pytest.approx(np.clip(cmd[k] + 0.5 * np.cos(0.5), 0, 1), abs=1e-15)
+
+
+def test_reaching_conditions_of_the_paper_presets():
+    """Theorem 1 in the laws' own units: SMC+PPC's eta1 = 0.06 deg/s^2 is far below |d1|max =
+    0.05 rad/s^2 = 2.86 deg/s^2 (its attitude channel works in degrees), eta2 = 0.06 > 0.0373;
+    SMC meets both; SMC-RL's rho2 = 0.06 is below c2 |d2|max = 8 x 0.0373."""
+    from mfv_jsb.study import switching_conditions
+    met = {}
+    for c in ("smc_ppc", "smc", "smc_rl"):
+        s = spec(controller=c, params=preset(c, "paper-scenario2"))
+        met[c] = [gain > bound for _, gain, bound in switching_conditions(s)]
+    assert met == {"smc_ppc": [False, True], "smc": [True, True], "smc_rl": [True, False]}

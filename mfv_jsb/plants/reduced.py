@@ -53,23 +53,23 @@ class ReducedPlant:
                  scales: Mapping[str, float] | None = None) -> None:
         self.dt = dt
         self.model = ReducedModel(aero or load_aircraft(), g=g, scales=scales)
-        self._t = 0.0
+        self._steps = 0
         self._x = (0.0, 0.0, 0.0, 0.0, 0.0)
 
     def reset(self, trim: Trim, xi: float | None = None) -> None:
         """Start at a trim point: state (V, alpha, theta, q = 0, h), t = 0."""
-        self._t, self._x = 0.0, trim.state()
+        self._steps, self._x = 0, trim.state()
 
     def step(self, delta_e: float, throttle: float, xi: float, d1: float, d2: float) -> None:
         """Advance one RK4 step with the inputs held."""
         m = self.model
         self._x = rk4_kernel(m.aero.packed, m.params, 0, self.dt, *self._x, float(delta_e),
                              float(throttle), float(xi), float(d1), float(d2))
-        self._t += self.dt
+        self._steps += 1
 
     def state(self) -> tuple[float, float, float, float, float, float]:
         """(t [s], V [m/s], alpha [rad], theta [rad], q [rad/s], h [m])."""
-        return (self._t, *self._x)
+        return (self._steps * self.dt, *self._x)   # time from the step count: no drift
 
     def height_agl(self) -> float:
         """Height above a flat ground at sea level (m)."""
