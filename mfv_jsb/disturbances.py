@@ -15,6 +15,7 @@ from typing import Literal
 
 import numpy as np
 
+from mfv_jsb.checks import require_finite, require_non_negative
 from mfv_jsb.jit import block, kernel
 
 __all__ = ["Disturbance", "disturbance", "max_abs"]
@@ -54,15 +55,9 @@ class Disturbance:
     def __post_init__(self) -> None:
         if self.kind not in _KINDS:
             raise ValueError(f"Disturbance.kind must be one of {_KINDS}, got {self.kind!r}")
-        for name in ("scale", "d1_amplitude", "d1_omega_rad_s", "d2_amplitude", "d2_omega_rad_s",
-                     "d1_decay_per_s", "d2_decay_per_s"):
-            value = getattr(self, name)
-            if not math.isfinite(value):
-                raise ValueError(f"Disturbance.{name} must be a finite number, got {value!r}")
-        for name in ("scale", "d1_decay_per_s", "d2_decay_per_s"):
-            # A negative decay would grow without bound; Theorem 1 needs a bound.
-            if getattr(self, name) < 0.0:
-                raise ValueError(f"Disturbance.{name} must be >= 0, got {getattr(self, name)!r}")
+        require_finite(self, "d1_amplitude", "d1_omega_rad_s", "d2_amplitude", "d2_omega_rad_s")
+        # A negative decay would grow without bound; Theorem 1 needs a bound.
+        require_non_negative(self, "scale", "d1_decay_per_s", "d2_decay_per_s")
 
 
 #: A disturbance's parameter block (enabled: 0 for kind "none", else 1).

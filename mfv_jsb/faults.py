@@ -27,6 +27,7 @@ from typing import Literal, NamedTuple
 
 import numpy as np
 
+from mfv_jsb.checks import require_finite
 from mfv_jsb.jit import block, kernel
 
 __all__ = [
@@ -48,11 +49,6 @@ _SHAPES = ("cos", "sin", "const")
 
 LOE = "loss of effectiveness"
 BIAS = "time-varying bias"
-
-
-def _finite(owner: str, name: str, value: float) -> None:
-    if not math.isfinite(value):
-        raise ValueError(f"{owner}.{name} must be a finite number, got {value!r}")
 
 
 def _onset(owner: str, name: str, value: float) -> None:
@@ -90,8 +86,7 @@ class Bias:
     def __post_init__(self) -> None:
         if self.shape not in _SHAPES:
             raise ValueError(f"Bias.shape must be one of {_SHAPES}, got {self.shape!r}")
-        for name in ("amplitude", "omega_rad_s", "phase_rad"):
-            _finite("Bias", name, getattr(self, name))
+        require_finite(self, "amplitude", "omega_rad_s", "phase_rad")
 
     def value(self, t: float) -> float:
         """Bias ``u*(t)`` at absolute time t [s]."""
@@ -197,8 +192,7 @@ class ActuatorLimits:
 
     def __post_init__(self) -> None:
         for lo, hi in (("de_min_rad", "de_max_rad"), ("throttle_min", "throttle_max")):
-            _finite("ActuatorLimits", lo, getattr(self, lo))
-            _finite("ActuatorLimits", hi, getattr(self, hi))
+            require_finite(self, lo, hi)
             if not getattr(self, lo) < getattr(self, hi):
                 raise ValueError(f"ActuatorLimits.{lo} must be < ActuatorLimits.{hi}")
 

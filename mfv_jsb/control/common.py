@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import fields
 from typing import NamedTuple
 
+from mfv_jsb.checks import require_positive
 from mfv_jsb.jit import kernel
 from mfv_jsb.model import Subsystems  # noqa: F401 - re-exported: paper Eqs. 10-13, defined with the model
 
@@ -91,18 +92,6 @@ def sat(s: float, w: float) -> float:
     if s < -w:
         return -1.0
     return s / w
-
-
-def require_positive(obj: object, *names: str) -> None:
-    """Raise ``ValueError`` naming the first of ``names`` whose attribute on ``obj`` is not a finite number > 0.
-
-    Used by the parameter dataclasses' ``__post_init__``.
-    """
-    for name in names:
-        value = getattr(obj, name)
-        # `not (value > 0)` also rejects NaN; value - value != 0 rejects +inf.
-        if not isinstance(value, (int, float)) or not (value > 0.0) or value - value != 0.0:
-            raise ValueError(f"{type(obj).__name__}.{name} must be a finite number > 0, got {value!r}")
 
 
 def check_positive_floats(self: object) -> None:

@@ -28,7 +28,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from mfv_jsb.control.common import require_positive
+from mfv_jsb.checks import require_finite, require_non_negative, require_positive
 from mfv_jsb.jit import block, kernel
 
 
@@ -64,12 +64,8 @@ class AltitudeGuidance:
 
     def __post_init__(self) -> None:
         require_positive(self, "wn", "zeta", "integral_limit")
-        for name in ("k_p", "k_i"):
-            value = getattr(self, name)
-            if not (value >= 0.0) or math.isinf(value):
-                raise ValueError(f"AltitudeGuidance.{name} must be a finite number >= 0, got {value!r}")
-        if not math.isfinite(self.theta_e):
-            raise ValueError(f"AltitudeGuidance.theta_e must be finite, got {self.theta_e!r}")
+        require_non_negative(self, "k_p", "k_i")
+        require_finite(self, "theta_e")
 
 
 @dataclass(frozen=True, slots=True)

@@ -21,7 +21,7 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from mfv_jsb.control.common import require_positive
+from mfv_jsb.checks import require_positive
 from mfv_jsb.jit import kernel
 
 #: [choice] Relative margin of the breach clamp: e is clamped into
