@@ -159,12 +159,16 @@ def make_plant(spec: RunSpec, aero: aero_mod.AeroData):
     raise ValueError(f"unknown plant {spec.plant!r}")
 
 
+def start_point(spec: RunSpec) -> tuple[float, float, float]:
+    """(V0 [m/s], h0 [m], xi0): the references' initial speed and altitude plus the spec's
+    offsets, and xi(0) (paper Table 2 [choice])."""
+    return (speed_at(spec.speed, 0.0)[0] + spec.V0_offset,
+            altitude_at(spec.altitude, 0.0)[0] + spec.h0_offset, xi_at(spec.morphing, 0.0))
+
+
 def initial_trim(spec: RunSpec, plant, aero: aero_mod.AeroData) -> Trim:
-    """Level trim at the references' initial speed and altitude (plus the spec's offsets) and
-    xi(0) (paper Table 2 [choice])."""
-    V0 = speed_at(spec.speed, 0.0)[0] + spec.V0_offset
-    h0 = altitude_at(spec.altitude, 0.0)[0] + spec.h0_offset
-    xi0 = xi_at(spec.morphing, 0.0)
+    """Level trim at the spec's :func:`start_point`."""
+    V0, h0, xi0 = start_point(spec)
     if spec.plant == "jsbsim":
         from mfv_jsb.plants.jsbsim import trim
         return trim(V0, h0, xi0, scales=spec.scales)
@@ -177,8 +181,7 @@ def start_problem(spec: RunSpec, aero: aero_mod.AeroData | None = None) -> str |
     Checked before anything is flown or written, so that such a scenario is refused as bad input.
     """
     aero = aero or aero_mod.load_aircraft()
-    V0 = speed_at(spec.speed, 0.0)[0] + spec.V0_offset
-    h0 = altitude_at(spec.altitude, 0.0)[0] + spec.h0_offset
+    V0, h0, _ = start_point(spec)
     if not spec.V_min <= V0 <= spec.V_max:
         return f"starts at V = {V0:g} m/s, outside its speed limits [{spec.V_min:g}, {spec.V_max:g}]"
     if h0 <= 0.0:
