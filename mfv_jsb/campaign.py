@@ -37,6 +37,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
+import numpy as np
+
 import mfv_jsb
 from mfv_jsb import report
 from mfv_jsb.campaign_spec import Campaign, apply_draws, load_campaign, sample_seed
@@ -119,7 +121,6 @@ def _fly_reduced(campaign: Campaign, jobs: list[tuple[int, RunSpec, dict]]) -> l
         P.append(p[0])
         S.append(s[0])
     if packed:
-        import numpy as np
         from mfv_jsb.simulate import STATUSES, stop_message
 
         S = np.array(S)                               # run_packed leaves each run's last state here

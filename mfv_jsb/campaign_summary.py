@@ -17,7 +17,6 @@ Percentiles are over the rows that flew their whole duration.
 
 from __future__ import annotations
 
-import io
 import json
 import math
 from collections.abc import Mapping, Sequence
@@ -26,12 +25,12 @@ from typing import Any
 
 import numpy as np
 from matplotlib import colormaps
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from mfv_jsb.campaign import ERROR, KEYS
 from mfv_jsb.campaign_spec import Campaign, Fixed
-from mfv_jsb.report import plain_data, atomic_write_bytes, atomic_write_text
+from mfv_jsb.plots import new_figure, write_png
+from mfv_jsb.report import atomic_write_text, plain_data
 
 Z95 = 1.959963984540054
 PERCENTILES = (50, 90, 95, 99, 100)
@@ -165,15 +164,8 @@ def render(s: Mapping[str, Any], figures: Sequence[str]) -> str:
     return "\n".join(lines)
 
 
-def _save(fig: Figure, path: Path) -> Path:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=DPI)
-    return atomic_write_bytes(path, buf.getvalue())
-
-
 def _panels(n: int, title: str) -> tuple[Figure, Any]:
-    fig = Figure(figsize=(10.0, 3.6), layout="constrained")
-    FigureCanvasAgg(fig)
+    fig = new_figure(10.0, 3.6)
     fig.suptitle(title, fontsize=11)
     return fig, fig.subplots(1, n, squeeze=False)[0]
 
@@ -198,7 +190,7 @@ def figures(campaign: Campaign, rows: Sequence[Mapping[str, Any]], out: Path) ->
         ax.set_xlabel(label)
         ax.set_ylabel("runs")
     axes[0].legend(fontsize=8)
-    paths = [_save(fig, out / "max_errors_hist.png")]
+    paths = [write_png(fig, out / "max_errors_hist.png", dpi=DPI)]
     for name, dist in campaign.dispersions:
         if isinstance(dist, Fixed):
             continue
@@ -214,7 +206,7 @@ def figures(campaign: Campaign, rows: Sequence[Mapping[str, Any]], out: Path) ->
             ax.set_xlabel(name)
             ax.set_ylabel(label)
         axes[0].legend(fontsize=8)
-        paths.append(_save(fig, out / f"vs_{name}.png"))
+        paths.append(write_png(fig, out / f"vs_{name}.png", dpi=DPI))
     return paths
 
 

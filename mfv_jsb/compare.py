@@ -38,7 +38,6 @@ both divided) on both plants; :func:`write_timestep_study` writes ``timestep.md`
 
 from __future__ import annotations
 
-import io
 import json
 import math
 import os
@@ -48,12 +47,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from mfv_jsb.plots import DPI, Panel, run_colours, draw_envelope, draw_faults, draw_limits, single_line
-from mfv_jsb.report import fmt_number, to_json, markdown_table, atomic_write_bytes, atomic_write_text
+from mfv_jsb.metrics import metric_at
+from mfv_jsb.plots import (Panel, draw_envelope, draw_faults, draw_limits, new_figure, run_colours,
+                           single_line, write_png)
+from mfv_jsb.report import atomic_write_text, fmt_number, markdown_table, to_json
 from mfv_jsb.scenario import Study
 from mfv_jsb.simulate import RunResult, run
 from mfv_jsb.study import StudyOutcome, metrics_of
@@ -127,14 +127,8 @@ def _stats(diff: np.ndarray, grid: np.ndarray) -> dict[str, float | None]:
     return {"max_abs": float(d[i]), "rms": math.sqrt(float(np.mean(d * d))), "t_at_max_s": float(t[i])}
 
 
-def _get(metrics: Mapping[str, Any], path: str) -> Any:
-    for key in path.split("."):
-        metrics = metrics[key]
-    return metrics
-
-
 def _metric_values(m: Mapping[str, Any]) -> dict[str, float | None]:
-    values = {path: _get(m, path) for path in TRACKING_METRICS}
+    values = {path: metric_at(m, path) for path in TRACKING_METRICS}
     for r in m["recovery"]:
         values[f"recovery_s@{r['t']:g}s {r['actuator']} {r['kind']}"] = r["recovery_s"]
     return values
@@ -198,8 +192,7 @@ def overlay_figure(key: str, jsbsim: RunResult, reduced: RunResult) -> Figure:
     results = (jsbsim, reduced)
     colours = run_colours(2)
     grid = _common_grid(jsbsim, reduced)
-    fig = Figure(figsize=(13.0, 1.6 + 2.6 * len(panels)), layout="constrained")
-    FigureCanvasAgg(fig)
+    fig = new_figure(13.0, 1.6 + 2.6 * len(panels))
     axes = fig.subplots(len(panels), 2, sharex=True, squeeze=False,
                         gridspec_kw={"width_ratios": (3, 2)})
     for (ax, ax_diff), panel in zip(axes, panels):
@@ -229,12 +222,6 @@ def overlay_figure(key: str, jsbsim: RunResult, reduced: RunResult) -> Figure:
         a.set_xlim(left=0.0)
     fig.suptitle(f"{title}: {jsbsim.spec.name}, JSBSim vs reduced model", fontsize=11)
     return fig
-
-
-def _write_png(fig: Figure, path: Path) -> Path:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=DPI)
-    return atomic_write_bytes(path, buf.getvalue())
 
 
 # ----------------------------------------------------------------------------- a study
@@ -299,7 +286,7 @@ def compare_outcomes(jsbsim: StudyOutcome, reduced: StudyOutcome, out_dir: Path)
     for name in names:
         pair = (by_plant["jsbsim"][name], by_plant["reduced"][name])
         entry = compare_runs(*pair)
-        pngs = [_write_png(overlay_figure(key, *pair), out_dir / "figures" / f"{name}_{key}.png")
+        pngs = [write_png(overlay_figure(key, *pair), out_dir / "figures" / f"{name}_{key}.png")
                 for key, _, _ in OVERLAYS]
         entry["figures"] = [os.path.relpath(f, out_dir) for f in pngs]
         runs[name] = entry

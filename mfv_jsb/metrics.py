@@ -285,8 +285,9 @@ Runs = Mapping[str, Mapping[str, Any]]
 RowDef = tuple[str, str, Callable[[Runs], float | None]]
 
 
-def _get(metrics: Mapping[str, Any], path: str) -> Any:
-    """``a.b.0``: key a, key b, item 0 (None passes through)."""
+def metric_at(metrics: Mapping[str, Any], path: str) -> Any:
+    """The metric at a dotted path of a metrics dict: ``a.b.0`` is key a, key b, item 0 (None
+    passes through)."""
     for key in path.split("."):
         if metrics is None:
             return None
@@ -302,17 +303,17 @@ def _reduce(values: Sequence[Any], fn: Callable[[Sequence[float]], float]) -> fl
 
 
 def _over_runs(path: str, fn: Callable[[Sequence[float]], float]) -> Callable[[Runs], float | None]:
-    return lambda runs: _reduce([_get(m, path) for m in runs.values()], fn)
+    return lambda runs: _reduce([metric_at(m, path) for m in runs.values()], fn)
 
 
 def _of_run(role: str, *paths: str) -> Callable[[Runs], float | None]:
     """The metric of one run; with several paths, the least of them."""
-    return lambda runs: _reduce([_get(runs[role], p) for p in paths], min)
+    return lambda runs: _reduce([metric_at(runs[role], p) for p in paths], min)
 
 
 def _ratio(path: str, num: str, den: str) -> Callable[[Runs], float | None]:
     def value(runs: Runs) -> float | None:
-        a, b = _get(runs[num], path), _get(runs[den], path)
+        a, b = metric_at(runs[num], path), metric_at(runs[den], path)
         return None if a is None or not b else float(a / b)
     return value
 

@@ -17,7 +17,6 @@ read, so it is zero; only the A matrices are compared.
 
 from __future__ import annotations
 
-import io
 import json
 import tempfile
 from collections.abc import Sequence
@@ -25,14 +24,13 @@ from pathlib import Path
 
 import jsbsim
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
 from mfv_jsb import paths, units
 from mfv_jsb.aero import AeroData, load_aircraft
 from mfv_jsb.model import G_PAPER, ReducedModel, Trim, TrimError
 from mfv_jsb.plants import jsbsim as jsb
-from mfv_jsb.report import atomic_write_bytes, atomic_write_text, markdown_table
+from mfv_jsb.plots import new_figure, write_png
+from mfv_jsb.report import atomic_write_text, markdown_table
 
 __all__ = [
     "DEFAULT_XIS",
@@ -295,8 +293,7 @@ def _mode_series(points: Sequence[dict], plant: str, mode: str, q: str) -> list[
 
 def modes_figure(points: Sequence[dict], path: Path | str) -> Path:
     """PNG: short-period and phugoid frequency and damping vs xi for both plants (atomic write)."""
-    fig = Figure(figsize=(9.0, 6.5), layout="constrained")
-    FigureCanvasAgg(fig)
+    fig = new_figure(9.0, 6.5)
     xi = [p["xi"] for p in points]
     axes = fig.subplots(2, 2, sharex=True)
     labels = {"omega_rad_s": "ω_n [rad/s]", "zeta": "ζ"}
@@ -311,9 +308,7 @@ def modes_figure(points: Sequence[dict], path: Path | str) -> Path:
     for ax in axes[1]:
         ax.set_xlabel("span deformation ξ")
     axes[0][0].legend(fontsize="small")
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=120)
-    return atomic_write_bytes(path, buf.getvalue())
+    return write_png(fig, path, dpi=120)
 
 
 def modes_main(out_dir: Path, xis: Sequence[float] = DEFAULT_XIS, V: float = 50.0,

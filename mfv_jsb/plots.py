@@ -263,8 +263,7 @@ def figure(key: str, results: Sequence[RunResult], *, number: int | None = None,
         raise ValueError("no runs to plot")
     spec = _BY_KEY[key]
     n = len(spec.panels)
-    fig = Figure(figsize=(10.0, 2.0 + 3.2 * n), layout="constrained")
-    FigureCanvasAgg(fig)
+    fig = new_figure(10.0, 2.0 + 3.2 * n)
     axes = fig.subplots(n, 1, sharex=True, squeeze=False)[:, 0]
     colours = run_colours(len(results))
     for i, (ax, panel) in enumerate(zip(axes, spec.panels)):
@@ -275,6 +274,20 @@ def figure(key: str, results: Sequence[RunResult], *, number: int | None = None,
     tail = f" ({study_name})" if study_name else ""
     fig.suptitle(f"{head}{spec.title}{tail}", fontsize=11)
     return fig
+
+
+def new_figure(width: float, height: float) -> Figure:
+    """A constrained-layout figure with an Agg canvas (no pyplot state)."""
+    fig = Figure(figsize=(width, height), layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def write_png(fig: Figure, path: Path | str, dpi: int = DPI) -> Path:
+    """Render ``fig`` to PNG and write it atomically to ``path``."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    return atomic_write_bytes(path, buf.getvalue())
 
 
 def study_figures(
@@ -309,7 +322,5 @@ def study_figures(
     for spec in FIGURES:
         number = NUMBERING.get(numbering or "", {}).get(spec.key)
         fig = figure(spec.key, results, number=number, study_name=study_name)
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=DPI)
-        paths.append(atomic_write_bytes(out_dir / figure_name(spec.key, numbering), buf.getvalue()))
+        paths.append(write_png(fig, out_dir / figure_name(spec.key, numbering)))
     return paths
