@@ -5,13 +5,13 @@ Not a test: it measures and prints, absolute figures and ratios. Repetitions are
 
 - ``bare_jsbsim_step_us``: ``FGFDMExec.run()`` on the mfv aircraft at trim, nothing else (the floor).
 - ``closed_jsbsim_step_us``: one closed-loop step on JSBSim with SMC+PPC, guidance, the paper's
-  fault case 2, disturbances, morphing and full logging, through :func:`mfv_jsb.simulate.run`:
+  fault case 2, disturbances, morphing and full logging, through :func:`mfv_jsb.loop.simulate.run`:
   (wall of a 140 s run - wall of a 0 s run) / control steps, so set-up and trim are excluded.
 - ``closed_reduced_step_us``: the same on the reduced plant.
-- ``batch_run_s_per_s``: simulated run-seconds per wall second of :func:`mfv_jsb.batch.run_batch`
+- ``batch_run_s_per_s``: simulated run-seconds per wall second of :func:`mfv_jsb.loop.batch.run_batch`
   for N runs of 140 s (packing and trim included).
 - ``study_wall_s``: scenario1 + scenario2 on JSBSim, files and figures included, through
-  :func:`mfv_jsb.study.fly_study` (left out, with the reason, if that API is missing).
+  :func:`mfv_jsb.studies.study.fly_study` (left out, with the reason, if that API is missing).
 - ``batch_1000_peak_rss_mb``: peak resident memory of a fresh process flying a 1000-run batch.
 - ``compile_cold_s`` / ``compile_warm_s``: a fresh process's import + first reduced run, first
   JSBSim run and first batch, with an empty kernel cache and then with the cache it left.
@@ -35,8 +35,8 @@ BATCH_SIZES = (1, 100, 1000)
 
 def _spec(plant: str, duration_s: float = DURATION_S):
     from mfv_jsb.control import preset
-    from mfv_jsb.faults import paper_case
-    from mfv_jsb.simulate import RunSpec
+    from mfv_jsb.mission.faults import paper_case
+    from mfv_jsb.loop.simulate import RunSpec
 
     p = preset("smc_ppc", "paper-scenario2")
     return RunSpec(name=f"bench-{plant}", plant=plant, controller="smc_ppc", params=p,
@@ -58,7 +58,7 @@ def bare_jsbsim_step(n: int = 14000) -> float:
 
 def closed_loop_step(plant: str) -> float:
     """Seconds per closed-loop control step on ``plant`` (set-up and trim subtracted)."""
-    from mfv_jsb.simulate import run
+    from mfv_jsb.loop.simulate import run
 
     full, empty = run(_spec(plant)), run(_spec(plant, 0.0))
     return (full.wall_s - empty.wall_s) / full.steps
@@ -66,7 +66,7 @@ def closed_loop_step(plant: str) -> float:
 
 def batch_throughput(n_runs: int) -> float:
     """Simulated run-seconds per wall second of a batch of ``n_runs`` runs of 140 s."""
-    from mfv_jsb.batch import run_batch
+    from mfv_jsb.loop.batch import run_batch
 
     t0 = time.perf_counter()
     run_batch([_spec("reduced")] * n_runs)
@@ -76,11 +76,11 @@ def batch_throughput(n_runs: int) -> float:
 def study_wall() -> float | str:
     """Wall seconds of scenario1 + scenario2 (figures included), or why it cannot be measured."""
     try:
-        from mfv_jsb.scenario import load_study
-        from mfv_jsb.study import fly_study
+        from mfv_jsb.studies.scenario import load_study
+        from mfv_jsb.studies.study import fly_study
     except ImportError as exc:
         return f"not measured: {exc}"
-    from mfv_jsb import paths
+    from mfv_jsb.vehicle import paths
 
     files = [paths.project_root() / "scenarios" / f"scenario{i}.yaml" for i in (1, 2)]
     missing = [str(f) for f in files if not f.exists()]
@@ -96,7 +96,7 @@ def study_wall() -> float | str:
 _CHILD_BATCH = """
 import resource, sys
 from mfv_jsb.bench import _spec
-from mfv_jsb.batch import run_batch
+from mfv_jsb.loop.batch import run_batch
 r = run_batch([_spec("reduced")] * 1000)
 assert r.ok.all()
 print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
@@ -105,8 +105,8 @@ _CHILD_COMPILE = """
 import time
 t0 = time.perf_counter()
 from mfv_jsb.bench import _spec
-from mfv_jsb.batch import run_batch
-from mfv_jsb.simulate import run
+from mfv_jsb.loop.batch import run_batch
+from mfv_jsb.loop.simulate import run
 run(_spec("reduced", 1.0)); run(_spec("jsbsim", 1.0)); run_batch([_spec("reduced", 1.0)] * 2)
 print(time.perf_counter() - t0)
 """

@@ -9,9 +9,9 @@ import math
 import sys
 from pathlib import Path
 
-from mfv_jsb.campaign import CampaignError
-from mfv_jsb.model import TrimError
-from mfv_jsb.scenario import ScenarioError
+from mfv_jsb.campaign.runner import CampaignError
+from mfv_jsb.vehicle.model import TrimError
+from mfv_jsb.studies.scenario import ScenarioError
 
 #: The main job's embedded default: the paper's controller comparison (Scenario 2) on JSBSim.
 DEFAULT_SCENARIO = "scenario2.yaml"
@@ -24,13 +24,13 @@ def _scenario_path(name: str | None) -> Path:
     p = Path(name)
     if p.exists() or p.parent != Path("."):
         return p
-    from mfv_jsb.paths import project_root
+    from mfv_jsb.vehicle.paths import project_root
     shipped = project_root() / "scenarios" / p.name
     return shipped if shipped.exists() else p
 
 
 def _load(args: argparse.Namespace, plant: str | None = None):
-    from mfv_jsb.scenario import load_study
+    from mfv_jsb.studies.scenario import load_study
     return load_study(_scenario_path(args.file), plant_override=plant)
 
 
@@ -39,7 +39,7 @@ def _metric(value: float | None, unit: str) -> str:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from mfv_jsb.study import check_start, fly_study, terminal_progress
+    from mfv_jsb.studies.study import check_start, fly_study, terminal_progress
 
     plants = ("jsbsim", "reduced") if args.plant == "both" else (args.plant,)
     studies = [_load(args, p) for p in plants]      # validate everything before writing
@@ -58,29 +58,29 @@ def _run(args: argparse.Namespace) -> int:
         print(f"summary: {outcome.study_dir / 'summary.md'}")
         code = code or (0 if outcome.all_ok else 1)
     if args.plant == "both":
-        from mfv_jsb.compare import compare_main
+        from mfv_jsb.studies.compare import compare_main
         compare_main(*outcomes, Path(args.out))
     return code
 
 
 def _timestep(args: argparse.Namespace) -> int:
-    from mfv_jsb.compare import timestep_main
-    from mfv_jsb.study import terminal_progress
+    from mfv_jsb.studies.compare import timestep_main
+    from mfv_jsb.studies.study import terminal_progress
     return timestep_main(_load(args), Path(args.out), tuple(args.factors), progress=terminal_progress())
 
 
 def _validate(args: argparse.Namespace) -> int:
-    from mfv_jsb.scenario import read_yaml
+    from mfv_jsb.studies.scenario import read_yaml
     path = _scenario_path(args.file)
     data = read_yaml(path)
     if isinstance(data, dict) and "campaign" in data:
-        from mfv_jsb.campaign_spec import load_campaign
+        from mfv_jsb.campaign.spec import load_campaign
         c = load_campaign(path)
         print(f"{args.file}: ok, campaign {c.name!r}: {c.samples} samples x {len(c.study.runs)} arm(s), "
               f"{len(c.dispersions)} dispersed parameter(s)")
         return 0
     study = _load(args)
-    from mfv_jsb.study import check_start
+    from mfv_jsb.studies.study import check_start
     check_start(study)
     print(f"{args.file}: ok, study {study.name!r} with {len(study.runs)} run(s): "
           + ", ".join(f"{r.name} ({r.controller}, {r.plant})" for r in study.runs))
@@ -88,8 +88,8 @@ def _validate(args: argparse.Namespace) -> int:
 
 
 def _list(args: argparse.Namespace) -> int:
-    from mfv_jsb.paths import project_root
-    from mfv_jsb.scenario import list_presets
+    from mfv_jsb.vehicle.paths import project_root
+    from mfv_jsb.studies.scenario import list_presets
     print("presets:")
     for ctrl, names in list_presets().items():
         print(f"  {ctrl}: {', '.join(names)}")
@@ -104,8 +104,8 @@ def _list(args: argparse.Namespace) -> int:
 
 
 def _trim(args: argparse.Namespace) -> int:
-    from mfv_jsb.aero import load_aircraft
-    from mfv_jsb.model import ReducedModel
+    from mfv_jsb.vehicle.aero import load_aircraft
+    from mfv_jsb.vehicle.model import ReducedModel
     from mfv_jsb.plants import jsbsim
 
     gamma = math.radians(args.gamma_deg)
@@ -118,7 +118,7 @@ def _trim(args: argparse.Namespace) -> int:
 
 
 def _modes(args: argparse.Namespace) -> int:
-    from mfv_jsb.modes import modes_main
+    from mfv_jsb.studies.modes import modes_main
     return modes_main(Path(args.out), tuple(args.xi), args.V, args.h)
 
 
@@ -128,9 +128,9 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def _campaign(args: argparse.Namespace) -> int:
-    from mfv_jsb.campaign import campaign_progress, fly_campaign, read_results, columns
-    from mfv_jsb.campaign_spec import load_campaign
-    from mfv_jsb.campaign_summary import write_summary
+    from mfv_jsb.campaign.runner import campaign_progress, fly_campaign, read_results, columns
+    from mfv_jsb.campaign.spec import load_campaign
+    from mfv_jsb.campaign.summary import write_summary
 
     campaign = load_campaign(_scenario_path(args.file), plant_override=args.plant)
     try:
@@ -153,7 +153,7 @@ def _campaign(args: argparse.Namespace) -> int:
 
 
 def _rerun(args: argparse.Namespace) -> int:
-    from mfv_jsb.campaign import rerun
+    from mfv_jsb.campaign.runner import rerun
 
     out = rerun(Path(args.dir), args.sample, Path(args.out) if args.out else None)
     for line in out.mismatches:

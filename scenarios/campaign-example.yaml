@@ -21,7 +21,7 @@ seed: 7                            # master seed: sample i's draws depend on (se
 #   {normal: {mean: m, std: s, low: a, high: b}}   normal, clipped to [a, b] (low/high optional,
 #                                           required where the parameter has a bound)
 #   {choice: {values: [x, y, ...]}}         one of the values, equally likely
-# Parameters (mfv_jsb.campaign_spec.PARAMETERS):
+# Parameters (mfv_jsb.campaign.spec.PARAMETERS):
 #   elevator.lambda, throttle.lambda                 remaining effectiveness after the onset, [0, 1]
 #   elevator.t_loe_s, throttle.t_loe_s               loss-of-effectiveness onset [s]
 #   elevator.t_bias_s, throttle.t_bias_s             bias onset [s]

@@ -2,8 +2,8 @@
 
 import pytest
 
-from mfv_jsb import aero
-from mfv_jsb.model import ReducedModel
+from mfv_jsb.vehicle import aero
+from mfv_jsb.vehicle.model import ReducedModel
 
 
 @pytest.fixture(scope="session")

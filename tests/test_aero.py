@@ -5,7 +5,9 @@ from pathlib import Path
 
 import pytest
 
-from mfv_jsb import aero, aerogen, atmosphere
+from mfv_jsb.vehicle import aero
+from mfv_jsb.vehicle import aerogen
+from mfv_jsb.vehicle import atmosphere
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -13,7 +15,7 @@ ROOT = Path(__file__).resolve().parent.parent
 @pytest.mark.parametrize("path", sorted(aerogen.generated_files(ROOT)))
 def test_committed_files_equal_regenerated(path):
     expected = aerogen.generated_files(ROOT)[path]
-    assert path.read_text() == expected, f"{path} drifted: run `python -m mfv_jsb.aerogen`"
+    assert path.read_text() == expected, f"{path} drifted: run `python -m mfv_jsb.vehicle.aerogen`"
 
 
 @pytest.mark.parametrize("name, table, value", [

@@ -5,11 +5,11 @@ import math
 import numpy as np
 import pytest
 
-from mfv_jsb.batch import run_batch
+from mfv_jsb.loop.batch import run_batch
 from mfv_jsb.control import preset
-from mfv_jsb.faults import ActuatorFault, FaultSet, paper_case
-from mfv_jsb.metrics import compute_metrics
-from mfv_jsb.simulate import COLUMNS, PARAM_NAMES, PARAM_SIZE, RunSpec, run
+from mfv_jsb.mission.faults import ActuatorFault, FaultSet, paper_case
+from mfv_jsb.results.metrics import compute_metrics
+from mfv_jsb.loop.simulate import COLUMNS, PARAM_NAMES, PARAM_SIZE, RunSpec, run
 
 PPC = preset("smc_ppc", "paper-scenario2")
 STRICT = preset("smc_ppc", "strict")
@@ -127,11 +127,11 @@ def test_bad_inputs_fail_loudly():
 
 def test_decimated_logging_metrics_agree_with_the_batch():
     """With log_every > 1 the streamed metrics and compute_metrics both use the logged steps."""
-    from mfv_jsb.batch import run_batch
+    from mfv_jsb.loop.batch import run_batch
     from mfv_jsb.control import preset
-    from mfv_jsb.faults import paper_case
-    from mfv_jsb.simulate import RunSpec, run
-    from mfv_jsb.study import metrics_of
+    from mfv_jsb.mission.faults import paper_case
+    from mfv_jsb.loop.simulate import RunSpec, run
+    from mfv_jsb.studies.study import metrics_of
     p = preset("smc_ppc", "paper-scenario2")
     spec = RunSpec(name="d", plant="reduced", controller="smc_ppc", params=p,
                    envelopes=(p.attitude, p.velocity), faults=paper_case(2), log_every=7)

@@ -11,15 +11,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mfv_jsb import campaign as C
-from mfv_jsb.batch import run_batch
-from mfv_jsb.campaign_spec import PARAMETERS, load_campaign, sample_seed
-from mfv_jsb.campaign_summary import wilson
+from mfv_jsb.campaign import runner as C
+from mfv_jsb.loop.batch import run_batch
+from mfv_jsb.campaign.spec import PARAMETERS, load_campaign, sample_seed
+from mfv_jsb.campaign.summary import wilson
 from mfv_jsb.control import preset
-from mfv_jsb.faults import paper_case
-from mfv_jsb.model import ReducedModel, SCALE_NAMES
+from mfv_jsb.mission.faults import paper_case
+from mfv_jsb.vehicle.model import ReducedModel, SCALE_NAMES
 from mfv_jsb.plants import jsbsim as J
-from mfv_jsb.simulate import COLUMNS, RunSpec, run
+from mfv_jsb.loop.simulate import COLUMNS, RunSpec, run
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO2 = ROOT / "scenarios" / "scenario2.yaml"

@@ -164,8 +164,8 @@ def test_throttle_bias_reading_explains_the_speed_error(tmp_path):
     """Sensitivity: with case 2's throttle bias read as 0.5 % (not 50 %) of full throttle, SMC+PPC's
     speed error falls from 0.150 to 0.113 m/s (measured, reduced plant) and stays inside +-mu2
     99 % of the time; what remains is the throttle saturating at the start of the climb."""
-    from mfv_jsb.scenario import load_study
-    from mfv_jsb.study import fly_study
+    from mfv_jsb.studies.scenario import load_study
+    from mfv_jsb.studies.study import fly_study
     out = fly_study(load_study(ROOT / "scenarios" / "scenario2-bias-percent.yaml", "reduced"), tmp_path)
     m = out.metrics["smc_ppc"]
     assert out.all_ok

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from matplotlib.image import imread
 
-from mfv_jsb.compare import (OVERLAYS, SERIES, TIMESTEP_METRICS, TRACKING_METRICS, compare_outcomes,
+from mfv_jsb.studies.compare import (OVERLAYS, SERIES, TIMESTEP_METRICS, TRACKING_METRICS, compare_outcomes,
                              compare_runs, timestep_study, write_timestep_study)
-from mfv_jsb.scenario import Study, load_study
-from mfv_jsb.study import fly_study
+from mfv_jsb.studies.scenario import Study, load_study
+from mfv_jsb.studies.study import fly_study
 
 SCENARIO2 = Path(__file__).resolve().parent.parent / "scenarios" / "scenario2.yaml"
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"

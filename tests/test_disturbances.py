@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from mfv_jsb.disturbances import Disturbance, disturbance, max_abs
+from mfv_jsb.mission.disturbances import Disturbance, disturbance, max_abs
 
 
 def test_paper_values():

@@ -2,7 +2,7 @@ import math
 
 import pytest
 
-from mfv_jsb.faults import (
+from mfv_jsb.mission.faults import (
     ActuatorFault,
     ActuatorLimits,
     Bias,

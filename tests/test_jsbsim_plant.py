@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from mfv_jsb.model import ReducedModel
+from mfv_jsb.vehicle.model import ReducedModel
 from mfv_jsb.plants import jsbsim as J
 from mfv_jsb.plants.jsbsim import JSBSimPlant, PropertyError
 

@@ -4,8 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from mfv_jsb.faults import fault_events, paper_case
-from mfv_jsb.metrics import (
+from mfv_jsb.mission.faults import fault_events, paper_case
+from mfv_jsb.results.metrics import (
     trend_response,
     SCENARIO1_ROWS,
     SCENARIO2_ROWS,

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from mfv_jsb.model import TrimError
+from mfv_jsb.vehicle.model import TrimError
 
 
 @pytest.mark.parametrize("xi", [0.0, 0.5, 1.0])

@@ -6,8 +6,8 @@ import json
 import numpy as np
 import pytest
 
-from mfv_jsb import modes
-from mfv_jsb.modes import MODES, longitudinal_modes, modes_main, operating_point, operating_points
+from mfv_jsb.studies import modes
+from mfv_jsb.studies.modes import MODES, longitudinal_modes, modes_main, operating_point, operating_points
 from mfv_jsb.plants.jsbsim import JSBSimPlant, longitudinal_rates, trim
 
 XIS = (0.0, 0.25, 0.5, 0.75, 1.0)

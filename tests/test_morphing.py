@@ -2,7 +2,7 @@ import math
 
 import pytest
 
-from mfv_jsb.morphing import MorphingSchedule, linear_ramp, xi_at, xi_rate_at
+from mfv_jsb.mission.morphing import MorphingSchedule, linear_ramp, xi_at, xi_rate_at
 
 
 def test_paper_default_linear_ramp():

@@ -2,7 +2,7 @@ import math
 
 import pytest
 
-from mfv_jsb.references import AltitudeProfile, SpeedReference, altitude_at, speed_at
+from mfv_jsb.mission.references import AltitudeProfile, SpeedReference, altitude_at, speed_at
 
 
 @pytest.mark.parametrize(

@@ -1,4 +1,4 @@
-"""Result files and figures (mfv_jsb.report, mfv_jsb.plots) from short real closed-loop runs."""
+"""Result files and figures (mfv_jsb.results.report, mfv_jsb.results.plots) from short real closed-loop runs."""
 
 import csv
 import json
@@ -11,10 +11,12 @@ import yaml
 from matplotlib.image import imread
 
 import mfv_jsb
-from mfv_jsb import control, plots, report
-from mfv_jsb.faults import fault_events, paper_case
-from mfv_jsb.metrics import compute_metrics, paper_comparison
-from mfv_jsb.simulate import COLUMNS, RunSpec, run
+from mfv_jsb import control
+from mfv_jsb.results import plots
+from mfv_jsb.results import report
+from mfv_jsb.mission.faults import fault_events, paper_case
+from mfv_jsb.results.metrics import compute_metrics, paper_comparison
+from mfv_jsb.loop.simulate import COLUMNS, RunSpec, run
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 DURATION_S = 3.0

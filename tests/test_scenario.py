@@ -7,8 +7,8 @@ import pytest
 import yaml
 
 from mfv_jsb.control import preset
-from mfv_jsb.faults import paper_case
-from mfv_jsb.scenario import ScenarioError, Study, list_presets, load_study, parse_study, resolved
+from mfv_jsb.mission.faults import paper_case
+from mfv_jsb.studies.scenario import ScenarioError, Study, list_presets, load_study, parse_study, resolved
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 SHIPPED = sorted(p for p in SCENARIOS.glob("*.yaml")

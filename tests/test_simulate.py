@@ -8,8 +8,8 @@ import pytest
 from mfv_jsb.control import preset
 from mfv_jsb.control.common import sat
 from mfv_jsb.control.ppc import transform
-from mfv_jsb.faults import paper_case
-from mfv_jsb.simulate import COLUMNS, FUNNEL_BREACH, OK, RunSpec, run
+from mfv_jsb.mission.faults import paper_case
+from mfv_jsb.loop.simulate import COLUMNS, FUNNEL_BREACH, OK, RunSpec, run
 
 PPC = preset("smc_ppc", "paper-scenario2")
 ENVELOPES = (PPC.attitude, PPC.velocity)
@@ -157,7 +157,7 @@ def test_baselines_fly_the_mission(controller):
 
 def test_diverging_run_stops_with_status_and_keeps_samples():
     # Elevator stuck at zero effectiveness from t = 1 s: the pitch loop is open.
-    from mfv_jsb.faults import ActuatorFault, FaultSet
+    from mfv_jsb.mission.faults import ActuatorFault, FaultSet
     dead = FaultSet(elevator=ActuatorFault(lambda_=0.0, t_loe=1.0))
     r = run(spec("reduced", faults=dead, duration_s=140.0))
     assert r.status != OK
@@ -168,7 +168,7 @@ def test_diverging_run_stops_with_status_and_keeps_samples():
 @pytest.mark.parametrize("plant", ["reduced", "jsbsim"])
 def test_ground_contact_stops_the_run(plant):
     """An altitude reference that descends through the ground: status ground, samples kept."""
-    from mfv_jsb.references import AltitudeProfile
+    from mfv_jsb.mission.references import AltitudeProfile
     into_ground = AltitudeProfile(h0=150.0, t_climb_start=1.0, t_climb_end=100.0, climb_rate=-5.0)
     r = run(spec(plant, altitude=into_ground, duration_s=100.0))
     assert r.status == "ground", r.message
@@ -210,7 +210,7 @@ def test_reaching_conditions_of_the_paper_presets():
     """Theorem 1 in the laws' own units: SMC+PPC's eta1 = 0.06 deg/s^2 is far below |d1|max =
     0.05 rad/s^2 = 2.86 deg/s^2 (its attitude channel works in degrees), eta2 = 0.06 > 0.0373;
     SMC meets both; SMC-RL's rho2 = 0.06 is below c2 |d2|max = 8 x 0.0373."""
-    from mfv_jsb.study import switching_conditions
+    from mfv_jsb.studies.study import switching_conditions
     met = {}
     for c in ("smc_ppc", "smc", "smc_rl"):
         s = spec(controller=c, params=preset(c, "paper-scenario2"))

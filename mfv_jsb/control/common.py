@@ -12,7 +12,7 @@ from typing import NamedTuple
 
 from mfv_jsb.checks import require_positive
 from mfv_jsb.jit import kernel
-from mfv_jsb.model import Subsystems  # noqa: F401 - re-exported: paper Eqs. 10-13, defined with the model
+from mfv_jsb.vehicle.model import Subsystems  # noqa: F401 - re-exported: paper Eqs. 10-13, defined with the model
 
 
 class Tracking(NamedTuple):

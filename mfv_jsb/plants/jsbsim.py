@@ -15,8 +15,10 @@ from pathlib import Path
 import jsbsim
 import numpy as np
 
-from mfv_jsb import aerogen, paths, units
-from mfv_jsb.model import Trim
+from mfv_jsb.vehicle import aerogen
+from mfv_jsb.vehicle import paths
+from mfv_jsb.vehicle import units
+from mfv_jsb.vehicle.model import Trim
 
 log = logging.getLogger("mfv_jsb.jsbsim")
 
@@ -125,9 +127,9 @@ class JSBSimPlant:
         acceleration of the relative velocity is then zero, so the remaining Earth effects are
         the centripetal terms of :meth:`effective_gravity`.
     scales
-        Uncertainty factors on the aerodynamic terms by :data:`mfv_jsb.model.SCALE_NAMES`
+        Uncertainty factors on the aerodynamic terms by :data:`mfv_jsb.vehicle.model.SCALE_NAMES`
         (default all 1), written to the aircraft's ``uncertainty/*-scale`` properties
-        (:data:`mfv_jsb.aerogen.SCALE_PROPERTIES`) of every FDM this plant builds.
+        (:data:`mfv_jsb.vehicle.aerogen.SCALE_PROPERTIES`) of every FDM this plant builds.
     """
 
     name = "jsbsim"
@@ -245,11 +247,11 @@ def trim(V: float, h: float, xi: float, gamma: float = 0.0, root: Path | None = 
 
     Raises
     ------
-    mfv_jsb.model.TrimError
+    mfv_jsb.vehicle.model.TrimError
         If the reduced model finds no trim, or the solution needs inputs outside their limits.
     """
-    from mfv_jsb.aero import load_aircraft
-    from mfv_jsb.model import ELEVATOR_LIMIT, ReducedModel, TrimError
+    from mfv_jsb.vehicle.aero import load_aircraft
+    from mfv_jsb.vehicle.model import ELEVATOR_LIMIT, ReducedModel, TrimError
 
     plant = JSBSimPlant(root=root, scales=scales)
     data = load_aircraft(paths.aircraft_file(root))
@@ -310,7 +312,7 @@ def rate_differences(plant: JSBSimPlant, model, states) -> list[float]:
         A JSBSim plant; each state is set with :meth:`JSBSimPlant.set_condition` (wings level,
         theta = alpha, i.e. level flight path) and evaluated by ``run_ic``.
     model
-        A :class:`mfv_jsb.model.ReducedModel` (its gravity should match the plant's).
+        A :class:`mfv_jsb.vehicle.model.ReducedModel` (its gravity should match the plant's).
     states
         Iterable of (V [m/s], alpha [deg], xi, delta_e [deg], throttle, q [rad/s]).
     """

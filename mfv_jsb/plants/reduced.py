@@ -6,9 +6,9 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from mfv_jsb.aero import AeroData, load_aircraft
+from mfv_jsb.vehicle.aero import AeroData, load_aircraft
 from mfv_jsb.jit import kernel
-from mfv_jsb.model import G_PAPER, ReducedModel, Trim, derivatives_kernel
+from mfv_jsb.vehicle.model import G_PAPER, ReducedModel, Trim, derivatives_kernel
 
 
 @kernel
@@ -44,7 +44,7 @@ class ReducedPlant:
     g
         Gravity of the plant (m/s^2), the paper's 9.8 by default.
     scales
-        Uncertainty factors on the plant's tables (:data:`mfv_jsb.model.SCALE_NAMES`).
+        Uncertainty factors on the plant's tables (:data:`mfv_jsb.vehicle.model.SCALE_NAMES`).
     """
 
     name = "reduced"

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mfv_jsb.jit import block, kernel
-from mfv_jsb.morphing import linear_ramp
+from mfv_jsb.mission.morphing import linear_ramp
 
 __all__ = ["AltitudeProfile", "SpeedReference", "altitude_at", "speed_at"]
 

@@ -11,8 +11,8 @@ A run's settings are merged over ``defaults`` key by key (recursively for mappin
 ``faults`` and ``envelope``, which have alternative forms and are replaced whole. See
 ``scenarios/example.yaml`` for every field with its unit and default.
 
-The schema is a table of :class:`mfv_jsb.schema.Section` s (the machinery lives in
-:mod:`mfv_jsb.schema`, shared with the campaign files): each lists its keys with a converter
+The schema is a table of :class:`mfv_jsb.studies.schema.Section` s (the machinery lives in
+:mod:`mfv_jsb.studies.schema`, shared with the campaign files): each lists its keys with a converter
 that reads, checks and converts one YAML value (and writes it back for :func:`resolved`), the
 dataclass attribute it fills, and its default. Defaults come from the dataclasses themselves
 (or the controller preset, for ``gains``), so this module restates none of them.
@@ -43,16 +43,16 @@ from typing import Any, NamedTuple, get_args, get_type_hints
 from mfv_jsb.control import CONTROLLERS
 from mfv_jsb.control.guidance import AltitudeGuidance
 from mfv_jsb.control.ppc import PerformanceEnvelope
-from mfv_jsb.disturbances import Disturbance
-from mfv_jsb.faults import ActuatorFault, ActuatorLimits, Bias, FaultSet, paper_case
-from mfv_jsb.model import SCALE_NAMES
-from mfv_jsb.morphing import MorphingSchedule
-from mfv_jsb.references import AltitudeProfile, SpeedReference
-from mfv_jsb.schema import (AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, REQUIRED, ROOT, UNIT_INTERVAL,
+from mfv_jsb.mission.disturbances import Disturbance
+from mfv_jsb.mission.faults import ActuatorFault, ActuatorLimits, Bias, FaultSet, paper_case
+from mfv_jsb.vehicle.model import SCALE_NAMES
+from mfv_jsb.mission.morphing import MorphingSchedule
+from mfv_jsb.mission.references import AltitudeProfile, SpeedReference
+from mfv_jsb.studies.schema import (AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, REQUIRED, ROOT, UNIT_INTERVAL,
                             Choice, Conv, F, Integer, Invalid, Loc, Located, Number, Raw, Rule,
                             ScenarioError, Section, Sub, Text, YamlList, YamlMap, as_map, describe,
                             dump_section, merge, read_section, read_yaml, tree)
-from mfv_jsb.simulate import RunSpec
+from mfv_jsb.loop.simulate import RunSpec
 
 __all__ = ["ScenarioError", "Study", "list_presets", "load_study", "parse_study", "read_yaml", "resolved",
            "PLANTS", "FAULT_CASES", "DEFAULT_PRESET"]

@@ -27,10 +27,10 @@ import numpy as np
 from matplotlib import colormaps
 from matplotlib.figure import Figure
 
-from mfv_jsb.campaign import ERROR, KEYS
-from mfv_jsb.campaign_spec import Campaign, Fixed
-from mfv_jsb.plots import new_figure, write_png
-from mfv_jsb.report import atomic_write_text, plain_data
+from mfv_jsb.campaign.runner import ERROR, KEYS
+from mfv_jsb.campaign.spec import Campaign, Fixed
+from mfv_jsb.results.plots import new_figure, write_png
+from mfv_jsb.results.report import atomic_write_text, plain_data
 
 Z95 = 1.959963984540054
 PERCENTILES = (50, 90, 95, 99, 100)

@@ -9,14 +9,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
-from mfv_jsb import report
-from mfv_jsb.disturbances import max_abs
-from mfv_jsb.faults import fault_events
-from mfv_jsb.metrics import compute_metrics
+from mfv_jsb.results import report
+from mfv_jsb.mission.disturbances import max_abs
+from mfv_jsb.mission.faults import fault_events
+from mfv_jsb.results.metrics import compute_metrics
 from mfv_jsb.progress import progress_bar
-from mfv_jsb.scenario import Study, resolved
-from mfv_jsb.schema import ScenarioError
-from mfv_jsb.simulate import RunResult, run, start_problem
+from mfv_jsb.studies.scenario import Study, resolved
+from mfv_jsb.studies.schema import ScenarioError
+from mfv_jsb.loop.simulate import RunResult, run, start_problem
 
 
 @dataclass(frozen=True)
@@ -116,7 +116,7 @@ def fly_study(study: Study, out_dir: Path,
     Parameters
     ----------
     study
-        A validated study (:func:`mfv_jsb.scenario.load_study`).
+        A validated study (:func:`mfv_jsb.studies.scenario.load_study`).
     out_dir
         Output root (``runs/`` by default on the command line).
     progress

@@ -18,7 +18,7 @@ def project_root() -> Path:
         If no aircraft file is found there.
     """
     env = os.environ.get("MFV_JSB_ROOT")
-    root = Path(env) if env else Path(__file__).resolve().parent.parent
+    root = Path(env) if env else Path(__file__).resolve().parents[2]
     if not (root / "aircraft" / "mfv" / "mfv.xml").is_file():
         raise FileNotFoundError(
             f"aircraft/mfv/mfv.xml not found under {root}; install the project with "

@@ -25,12 +25,13 @@ from pathlib import Path
 import jsbsim
 import numpy as np
 
-from mfv_jsb import paths, units
-from mfv_jsb.aero import AeroData, load_aircraft
-from mfv_jsb.model import G_PAPER, ReducedModel, Trim, TrimError
+from mfv_jsb.vehicle import paths
+from mfv_jsb.vehicle import units
+from mfv_jsb.vehicle.aero import AeroData, load_aircraft
+from mfv_jsb.vehicle.model import G_PAPER, ReducedModel, Trim, TrimError
 from mfv_jsb.plants import jsbsim as jsb
-from mfv_jsb.plots import new_figure, write_png
-from mfv_jsb.report import atomic_write_text, markdown_table
+from mfv_jsb.results.plots import new_figure, write_png
+from mfv_jsb.results.report import atomic_write_text, markdown_table
 
 __all__ = [
     "DEFAULT_XIS",
@@ -61,7 +62,7 @@ _INERT_ENGINE = ('<?xml version="1.0"?>\n'
                  '<electric_engine name="inert"> <power unit="WATTS"> 0 </power> </electric_engine>\n')
 _INERT_THRUSTER = '<?xml version="1.0"?>\n<direct name="inert"/>\n'
 _PROPULSION = """  <propulsion>
-    <!-- mfv_jsb.modes: inert engine so that FGLinearization has an engine 0 (0 W, no thrust). -->
+    <!-- mfv_jsb.studies.modes: inert engine so that FGLinearization has an engine 0 (0 W, no thrust). -->
     <engine file="inert_engine">
       <thruster file="inert_thruster">
         <location unit="M"> <x>0.0</x> <y>0.0</y> <z>0.0</z> </location>
@@ -227,7 +228,7 @@ def operating_points(xis: Sequence[float] = DEFAULT_XIS, V: float = 50.0, h: flo
 
     Raises
     ------
-    mfv_jsb.model.TrimError
+    mfv_jsb.vehicle.model.TrimError
         If a plant has no trim at a condition.
     """
     aero = aero or load_aircraft(paths.aircraft_file(root))

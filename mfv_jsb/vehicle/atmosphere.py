@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from mfv_jsb import units
+from mfv_jsb.vehicle import units
 from mfv_jsb.jit import kernel
 
 _FT = units.FT_TO_M

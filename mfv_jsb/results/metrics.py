@@ -197,7 +197,7 @@ def compute_metrics(
         ``{"e1": (delta_lo, delta_hi), "e2": (delta_lo, delta_hi)}``: the envelope
         deltas (paper delta_11, delta_12 and delta_21, delta_22).
     events : sequence of (t, actuator, kind, description)
-        Fault onsets, e.g. `mfv_jsb.faults.fault_events`; any order.
+        Fault onsets, e.g. `mfv_jsb.mission.faults.fault_events`; any order.
     steps : int, optional
         Control steps run; default ``len(t) - 1`` (one logged sample per step plus t = 0).
     wall_s : float

@@ -1,8 +1,8 @@
 """The paper's reduced longitudinal model (Eq. 1), its subsystems (Eqs. 10-13), trim and linearisation.
 
 State x = (V [m/s], alpha [rad], theta [rad], q [rad/s], h [m]); inputs u = (delta_e [rad],
-throttle [-]). The coefficients come from the aircraft XML through :class:`mfv_jsb.aero.AeroData`
-(the tables JSBSim flies), the density from :mod:`mfv_jsb.atmosphere` (JSBSim's US 1976).
+throttle [-]). The coefficients come from the aircraft XML through :class:`mfv_jsb.vehicle.aero.AeroData`
+(the tables JSBSim flies), the density from :mod:`mfv_jsb.vehicle.atmosphere` (JSBSim's US 1976).
 """
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ from typing import NamedTuple
 import numpy as np
 from scipy.optimize import brentq
 
-from mfv_jsb.aero import AeroData, coefficients_kernel
-from mfv_jsb.atmosphere import density, density_kernel
+from mfv_jsb.vehicle.aero import AeroData, coefficients_kernel
+from mfv_jsb.vehicle.atmosphere import density, density_kernel
 from mfv_jsb.jit import block, kernel
 
 #: Gravity of the paper's model (Table 3). JSBSim uses its own WGS84 gravity; see

@@ -26,8 +26,8 @@ depends on (master seed, sample index, parameter name) only, never on the order 
 flown in, how many workers fly them, or which other parameters are dispersed; the sample seed
 alone reproduces a sample's draws.
 
-Validation reuses :mod:`mfv_jsb.scenario`'s table-driven machinery: errors are
-:class:`~mfv_jsb.scenario.ScenarioError`, one line naming the file, the field and the line.
+Validation reuses :mod:`mfv_jsb.studies.scenario`'s table-driven machinery: errors are
+:class:`~mfv_jsb.studies.scenario.ScenarioError`, one line naming the file, the field and the line.
 """
 
 from __future__ import annotations
@@ -41,14 +41,14 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from mfv_jsb.faults import Bias
-from mfv_jsb.model import SCALE_NAMES
-from mfv_jsb.scenario import INFO, PLANTS, Study, load_study
-from mfv_jsb.schema import (AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, REQUIRED, ROOT, UNIT_INTERVAL,
+from mfv_jsb.mission.faults import Bias
+from mfv_jsb.vehicle.model import SCALE_NAMES
+from mfv_jsb.studies.scenario import INFO, PLANTS, Study, load_study
+from mfv_jsb.studies.schema import (AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, REQUIRED, ROOT, UNIT_INTERVAL,
                             Choice, Conv, F, Integer, Invalid, Loc, Number, Raw, Rule,
                             ScenarioError, Section, Text, YamlList, YamlMap, as_map, describe,
                             read_section, read_yaml, suggest, tree)
-from mfv_jsb.simulate import RunSpec
+from mfv_jsb.loop.simulate import RunSpec
 
 __all__ = ["Campaign", "Fixed", "Normal", "Pick", "Uniform", "PARAMETERS", "apply_draws", "load_campaign",
            "parse_campaign", "sample_seed"]
@@ -327,7 +327,7 @@ def _dispersions(value: Any, loc: Loc) -> tuple[tuple[str, Distribution], ...]:
     if not node:
         raise Invalid(loc, "expected at least one dispersed parameter; valid: " + ", ".join(PARAMETERS))
     section = Section(dict, {name: F(_Dist(p.value), default=None) for name, p in PARAMETERS.items()},
-                      hint="see mfv_jsb.campaign_spec.PARAMETERS")
+                      hint="see mfv_jsb.campaign.spec.PARAMETERS")
     read = read_section(section, node, loc)
     return tuple((name, d) for name, d in read.items() if d is not None)
 
@@ -350,7 +350,7 @@ def parse_campaign(data: Any, source: str | Path, plant_override: str | None = N
     Parameters
     ----------
     data
-        The campaign as plain data (``yaml.safe_load`` output or :func:`mfv_jsb.scenario.read_yaml`'s).
+        The campaign as plain data (``yaml.safe_load`` output or :func:`mfv_jsb.studies.scenario.read_yaml`'s).
     source
         The campaign file: names it in errors, and ``base`` is relative to its folder.
     plant_override

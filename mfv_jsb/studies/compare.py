@@ -50,13 +50,13 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from mfv_jsb.metrics import metric_at
-from mfv_jsb.plots import (Panel, draw_envelope, draw_faults, draw_limits, new_figure, run_colours,
+from mfv_jsb.results.metrics import metric_at
+from mfv_jsb.results.plots import (Panel, draw_envelope, draw_faults, draw_limits, new_figure, run_colours,
                            single_line, write_png)
-from mfv_jsb.report import atomic_write_text, fmt_number, markdown_table, to_json
-from mfv_jsb.scenario import Study
-from mfv_jsb.simulate import RunResult, run
-from mfv_jsb.study import StudyOutcome, metrics_of
+from mfv_jsb.results.report import atomic_write_text, fmt_number, markdown_table, to_json
+from mfv_jsb.studies.scenario import Study
+from mfv_jsb.loop.simulate import RunResult, run
+from mfv_jsb.studies.study import StudyOutcome, metrics_of
 
 __all__ = ["OVERLAYS", "SERIES", "TIMESTEP_METRICS", "TRACKING_METRICS", "compare_main",
            "compare_outcomes", "compare_runs", "overlay_figure", "timestep_main", "timestep_study",
@@ -265,7 +265,7 @@ def compare_outcomes(jsbsim: StudyOutcome, reduced: StudyOutcome, out_dir: Path)
     Parameters
     ----------
     jsbsim, reduced : StudyOutcome
-        The same study flown on each plant (:func:`mfv_jsb.study.fly_study`). Runs are paired
+        The same study flown on each plant (:func:`mfv_jsb.studies.study.fly_study`). Runs are paired
         by name; runs on one plant only are listed, not compared.
     out_dir : Path
         Folder of the comparison (created if needed); figures go to ``out_dir/figures`` as

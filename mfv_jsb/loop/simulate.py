@@ -22,26 +22,26 @@ from typing import Any, Literal, NamedTuple
 
 import numpy as np
 
-from mfv_jsb import aero as aero_mod
-from mfv_jsb import disturbances as disturbances_mod
-from mfv_jsb import faults as faults_mod
-from mfv_jsb import model as model_mod
-from mfv_jsb import morphing as morphing_mod
-from mfv_jsb import references as references_mod
-from mfv_jsb.metrics import H_ERR_LATE_T_S
-from mfv_jsb.aero import linear_range_max_kernel
+from mfv_jsb.vehicle import aero as aero_mod
+from mfv_jsb.mission import disturbances as disturbances_mod
+from mfv_jsb.mission import faults as faults_mod
+from mfv_jsb.vehicle import model as model_mod
+from mfv_jsb.mission import morphing as morphing_mod
+from mfv_jsb.mission import references as references_mod
+from mfv_jsb.results.metrics import H_ERR_LATE_T_S
+from mfv_jsb.vehicle.aero import linear_range_max_kernel
 from mfv_jsb.control import CONTROLLERS, smc, smc_ppc, smc_rl
 from mfv_jsb.control import guidance as guidance_mod
 from mfv_jsb.control.guidance import GuidanceState, guidance_kernel, initial_guidance_state
 from mfv_jsb.control.ppc import (DELTA_HI, DELTA_LO, ENVELOPE_FIELDS, KAPPA, MU0, MU_INF,
                                  PerformanceEnvelope, mu_derivs_kernel)
-from mfv_jsb.disturbances import Disturbance, disturbance_kernel
-from mfv_jsb.faults import ActuatorLimits, FaultSet, fault_events
+from mfv_jsb.mission.disturbances import Disturbance, disturbance_kernel
+from mfv_jsb.mission.faults import ActuatorLimits, FaultSet, fault_events
 from mfv_jsb.jit import kernel
-from mfv_jsb.model import ReducedModel, Trim, TrimError, subsystems_kernel
-from mfv_jsb.morphing import MorphingSchedule, xi_at, xi_kernel
+from mfv_jsb.vehicle.model import ReducedModel, Trim, TrimError, subsystems_kernel
+from mfv_jsb.mission.morphing import MorphingSchedule, xi_at, xi_kernel
 from mfv_jsb.plants.reduced import rk4_kernel
-from mfv_jsb.references import (AltitudeProfile, SpeedReference, altitude_at, altitude_kernel,
+from mfv_jsb.mission.references import (AltitudeProfile, SpeedReference, altitude_at, altitude_kernel,
                                 speed_at, speed_kernel)
 
 #: Time-series columns, in order (design.md contract first, then controller internals).
@@ -84,7 +84,7 @@ class RunSpec:
         (:func:`mfv_jsb.control.ppc.transform`) and records the breach as an event.
     plant_scales
         Uncertainty factors of the plant's aerodynamic terms as ``(name, factor)`` pairs,
-        names from :data:`mfv_jsb.model.SCALE_NAMES` (default: none, the nominal aircraft).
+        names from :data:`mfv_jsb.vehicle.model.SCALE_NAMES` (default: none, the nominal aircraft).
         Both plants honour them; the controller's design model stays nominal.
     V0_offset, h0_offset
         Offsets (m/s, m) of the initial trim from the references' initial speed and altitude
@@ -364,7 +364,7 @@ def fly_reduced(A, p, s, log, acc):
     """A whole run on the reduced plant (RK4 of the plant block ``p[PLANT:]``), from ``s``.
 
     ``acc`` (empty, or ACC_FIELDS long) accumulates the streamed metrics of every logged control
-    step (every ``log_every``-th), the samples :func:`mfv_jsb.metrics.compute_metrics` sees.
+    step (every ``log_every``-th), the samples :func:`mfv_jsb.results.metrics.compute_metrics` sees.
     Returns (status code, last step index).
     """
     n_steps, n_sub, dt = int(p[N_STEPS]), int(p[N_SUB]), p[DT_PLANT]
@@ -388,7 +388,7 @@ def fly_reduced(A, p, s, log, acc):
 
 
 #: Streamed metrics of a run (over every control step that logged a row): sums, extremes and
-#: counts; :func:`mfv_jsb.batch.metrics_of` turns them into RMS values and fractions.
+#: counts; :func:`mfv_jsb.loop.batch.metrics_of` turns them into RMS values and fractions.
 ACC_FIELDS = ("n", "sum_e1sq", "sum_e2sq", "max_abs_e1_deg", "max_abs_e2", "in_mu1", "in_mu2",
               "in_band1", "in_band2", "de_min_deg", "de_max_deg", "throttle_min", "throttle_max",
               "alpha_min_deg", "alpha_max_deg", "q_min_dps", "q_max_dps", "max_abs_h_err",

@@ -2,7 +2,7 @@
 
 Per run (``DIR/<study>/<run>/``): ``timeseries.csv``, ``metrics.json``,
 ``scenario.resolved.yaml``, ``events.json``. Per study (``DIR/<study>/``): ``summary.md``,
-``summary.json`` and ``figures/*.png`` (:mod:`mfv_jsb.plots`).
+``summary.json`` and ``figures/*.png`` (:mod:`mfv_jsb.results.plots`).
 
 Every file goes through :func:`atomic_write_bytes`: the bytes are written to a temporary
 file in the target's folder and moved over the target with ``os.replace``, so an
@@ -27,9 +27,9 @@ import numpy as np
 import yaml
 
 import mfv_jsb
-from mfv_jsb.faults import BIAS, LOE
-from mfv_jsb.metrics import paper_comparison
-from mfv_jsb.simulate import COLUMNS, RunResult
+from mfv_jsb.mission.faults import BIAS, LOE
+from mfv_jsb.results.metrics import paper_comparison
+from mfv_jsb.loop.simulate import COLUMNS, RunResult
 
 __all__ = [
     "SCENARIO2_CONTROLLERS",
@@ -157,7 +157,7 @@ def write_run(
     result : RunResult
         The run (its ``series`` and ``events`` are written).
     metrics : mapping
-        From :func:`mfv_jsb.metrics.compute_metrics`.
+        From :func:`mfv_jsb.results.metrics.compute_metrics`.
     resolved_run : mapping
         The fully resolved run description (defaults filled in) for
         ``scenario.resolved.yaml``. ``package_version``, ``jsbsim_version`` and ``seed``
@@ -301,9 +301,9 @@ def summary(
     results : sequence of RunResult
         The study's runs, in the order the tables list them.
     metrics_by_run : mapping run name -> metrics dict
-        From :func:`mfv_jsb.metrics.compute_metrics`, one per run of ``results``.
+        From :func:`mfv_jsb.results.metrics.compute_metrics`, one per run of ``results``.
     paper_rows : sequence of dict, optional
-        Rows of :func:`mfv_jsb.metrics.paper_comparison` (``quantity``, ``paper``,
+        Rows of :func:`mfv_jsb.results.metrics.paper_comparison` (``quantity``, ``paper``,
         ``this_study``). None: built from the runs when :func:`study_kind` recognises
         the study (scenario 2 roles are taken from the run controllers); otherwise no table.
     notes : sequence of str
@@ -342,7 +342,7 @@ def summary(
                       for r in results])
     md += ["", "Fractions are of logged samples. Guaranteed band: (-delta_lo mu, delta_hi mu). "
            f"Recovery: seconds after each fault onset; {_MISSING} = not recovered before the next "
-           "event or the end of the run (criterion in mfv_jsb/metrics.py)."]
+           "event or the end of the run (criterion in mfv_jsb/results/metrics.py)."]
     if paper_rows:
         md += ["", "## Paper reports / this study", ""]
         md += markdown_table(("quantity", "paper reports", "this study"),
@@ -395,7 +395,7 @@ def write_study(
         As for :func:`summary`.
     figures : sequence of path-like, optional
         Figure files already written. None (default): draw them now with
-        :func:`mfv_jsb.plots.study_figures` into ``study_dir/figures``, numbered as
+        :func:`mfv_jsb.results.plots.study_figures` into ``study_dir/figures``, numbered as
         :func:`study_kind` says. Pass ``()`` for no figures.
 
     Returns
@@ -405,7 +405,7 @@ def write_study(
     """
     study_dir = Path(study_dir)
     if figures is None:
-        from mfv_jsb.plots import study_figures
+        from mfv_jsb.results.plots import study_figures
         figures = study_figures(results, study_dir / "figures", study_kind(results),
                                 study_name=study_name)
     rel = [os.path.relpath(Path(f), study_dir) for f in figures]

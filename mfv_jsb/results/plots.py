@@ -2,12 +2,12 @@
 
 Table-driven: :data:`FIGURES` holds one :class:`FigureSpec` per figure (its panels: which
 columns, labels with units, reference, envelope, actuator limits), and one drawing function
-renders any of them for a list of :class:`~mfv_jsb.simulate.RunResult`. One colour per run
+renders any of them for a list of :class:`~mfv_jsb.loop.simulate.RunResult`. One colour per run
 (legend = run name); a reference shared by every run is drawn once in black, otherwise
 dashed in each run's colour; grey vertical lines mark fault onsets.
 
 Matplotlib is used through :class:`matplotlib.figure.Figure` objects and the Agg canvas
-only (no ``pyplot``, no global state). PNGs are written atomically (:mod:`mfv_jsb.report`).
+only (no ``pyplot``, no global state). PNGs are written atomically (:mod:`mfv_jsb.results.report`).
 """
 
 from __future__ import annotations
@@ -25,8 +25,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from mfv_jsb.report import atomic_write_bytes
-from mfv_jsb.simulate import RunResult
+from mfv_jsb.results.report import atomic_write_bytes
+from mfv_jsb.loop.simulate import RunResult
 
 __all__ = ["DPI", "FIGURES", "NUMBERING", "FigureSpec", "Panel", "figure", "figure_name",
            "study_figures"]

@@ -1,6 +1,6 @@
 """The aircraft's data read back from ``aircraft/mfv/mfv.xml``: one source of truth for both plants.
 
-The reduced model never sees :mod:`mfv_jsb.aerogen`; it parses the same XML JSBSim loads and
+The reduced model never sees :mod:`mfv_jsb.vehicle.aerogen`; it parses the same XML JSBSim loads and
 interpolates the tables by JSBSim's rule (linear in each variable, clamped at the edges).
 """
 
@@ -14,7 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from mfv_jsb import paths, units
+from mfv_jsb.vehicle import paths
+from mfv_jsb.vehicle import units
 from mfv_jsb.jit import kernel
 
 #: xi-scheduled linear terms, in the order :meth:`AeroData.coefficients` returns them.
@@ -165,7 +166,7 @@ def _value(root: ET.Element, path: str, unit: str) -> float:
 def parse_aircraft(xml_text: str) -> AeroData:
     """Read mass, geometry and the aerodynamic tables from the aircraft XML text.
 
-    The XML is the one :mod:`mfv_jsb.aerogen` writes: English units (converted here with
+    The XML is the one :mod:`mfv_jsb.vehicle.aerogen` writes: English units (converted here with
     JSBSim's constants), named tables ``aero/coefficient/<name>`` over ``aero/alpha-rad`` and
     ``morph/xi``.
     """

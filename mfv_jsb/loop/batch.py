@@ -3,10 +3,10 @@
     result = run_batch([spec] * 1000, scales={"CL": k_CL, "Cm": k_Cm})   # k_*: arrays (N,)
 
 Every run is packed once into a row of one (N, PARAM_SIZE) float64 array
-(:data:`mfv_jsb.simulate.PARAM_NAMES` names its columns, so a Monte Carlo can also write
+(:data:`mfv_jsb.loop.simulate.PARAM_NAMES` names its columns, so a Monte Carlo can also write
 sampled values into ``params`` directly and call :func:`run_packed`). One compiled loop flies
 all rows, spread over the cores with numba's ``prange``; each run goes through the same kernel
-as :func:`mfv_jsb.simulate.run` on the reduced plant, so a run of a batch equals its single run
+as :func:`mfv_jsb.loop.simulate.run` on the reduced plant, so a run of a batch equals its single run
 bitwise. Instead of full logs a run returns its status, the first time of each once-only
 event and metrics streamed over every control step (max/RMS errors, envelope fractions, input
 and state ranges); decimated logs are optional (``log_every``).
@@ -21,11 +21,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mfv_jsb import aero as aero_mod
-from mfv_jsb import simulate as sim
+from mfv_jsb.vehicle import aero as aero_mod
+from mfv_jsb.loop import simulate as sim
 from mfv_jsb.control.guidance import initial_guidance_state
 from mfv_jsb.jit import kernel, prange
-from mfv_jsb.model import SCALE_NAMES
+from mfv_jsb.vehicle.model import SCALE_NAMES
 from mfv_jsb.plants.reduced import ReducedPlant
 
 #: Event times returned per run (NaN: never happened), from the run state.
@@ -44,7 +44,7 @@ class BatchResult:
     params
         The packed parameters, shape (N, PARAM_SIZE).
     status
-        Run statuses (:data:`mfv_jsb.simulate.STATUSES`), shape (N,).
+        Run statuses (:data:`mfv_jsb.loop.simulate.STATUSES`), shape (N,).
     steps
         Index of the last control step flown, shape (N,).
     metrics
@@ -54,7 +54,7 @@ class BatchResult:
     final
         (t, V, alpha, theta, q, h) at the last control step, shape (N, 6).
     logs
-        Decimated series by column (:data:`mfv_jsb.simulate.COLUMNS`), shape (N, rows),
+        Decimated series by column (:data:`mfv_jsb.loop.simulate.COLUMNS`), shape (N, rows),
         NaN past a run's last logged row; None unless ``log_every`` was given.
     wall_s
         Wall time of the batch (packing and trims included).
@@ -78,13 +78,13 @@ class BatchResult:
 
 @kernel(parallel=True)
 def fly_batch(A, P, S, logs, acc, codes, steps):
-    """:func:`mfv_jsb.simulate.fly_reduced` for every row of ``P``, the rows spread over the cores."""
+    """:func:`mfv_jsb.loop.simulate.fly_reduced` for every row of ``P``, the rows spread over the cores."""
     for i in prange(P.shape[0]):
         codes[i], steps[i] = sim.fly_reduced(A, P[i], S[i], logs[i], acc[i])
 
 
 def metrics_of(acc: np.ndarray) -> dict[str, np.ndarray]:
-    """Metrics from the streamed sums (ACC_FIELDS rows): names as :func:`mfv_jsb.metrics.compute_metrics`.
+    """Metrics from the streamed sums (ACC_FIELDS rows): names as :func:`mfv_jsb.results.metrics.compute_metrics`.
 
     RMS values and fractions are over the control steps that logged a row (NaN for none).
     """
@@ -107,7 +107,7 @@ def pack_batch(specs: Sequence[sim.RunSpec], scales: Mapping[str, object] | None
                aero: aero_mod.AeroData | None = None):
     """(params (N, PARAM_SIZE), states (N, len(STATE_FIELDS))) of reduced-plant runs.
 
-    ``scales`` maps :data:`mfv_jsb.model.SCALE_NAMES` to a number or an array (N,): the plant's
+    ``scales`` maps :data:`mfv_jsb.vehicle.model.SCALE_NAMES` to a number or an array (N,): the plant's
     uncertainty factors per run (the controller's design model stays nominal), over the
     specs' own ``plant_scales``. Each run starts
     trimmed on its own plant; identical (spec, scales) pairs are packed and trimmed once.
@@ -145,7 +145,7 @@ def run_packed(specs: Sequence[sim.RunSpec], P: np.ndarray, S: np.ndarray, log_e
 
     ``log_every`` > 0 keeps every ``log_every``-th control step of every run (it overrides the
     specs' own ``log_every``, for the log and the streamed metrics alike); 0 keeps no log and the
-    metrics over each spec's own logged steps, as :func:`mfv_jsb.simulate.run` would.
+    metrics over each spec's own logged steps, as :func:`mfv_jsb.loop.simulate.run` would.
     """
     wall0 = time.perf_counter()
     aero = aero or aero_mod.load_aircraft()

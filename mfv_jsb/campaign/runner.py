@@ -4,9 +4,9 @@
     outcome = fly_campaign(campaign, Path("runs"), workers=2)          # runs/<name>/results.csv
 
 A task is a chunk of samples; each sample flies every arm (run of the base study). On the
-reduced plant a chunk is one batch of :func:`mfv_jsb.batch.run_packed` (a batched run equals
+reduced plant a chunk is one batch of :func:`mfv_jsb.loop.batch.run_packed` (a batched run equals
 its single run bitwise); on JSBSim the runs of a chunk fly one after another through
-:func:`mfv_jsb.simulate.run`. The parent process alone writes ``results.csv``: one row per
+:func:`mfv_jsb.loop.simulate.run`. The parent process alone writes ``results.csv``: one row per
 (sample, arm), appended and flushed as each chunk finishes, in completion order.
 
 [choice] CSV, not Parquet: rows are appended as they arrive (Parquet files are written whole or
@@ -15,12 +15,12 @@ interruption is detectable and droppable, and any tool reads it; no new dependen
 written with ``repr`` (they read back exactly), missing values as empty fields, and messages on
 one line, so one row is one line.
 
-Statuses: those of :data:`mfv_jsb.simulate.STATUSES`, or ``error`` when a sample raised (its
+Statuses: those of :data:`mfv_jsb.loop.simulate.STATUSES`, or ``error`` when a sample raised (its
 message is the exception): a failed sample is a row, never the end of the campaign.
 
 Output folder ``OUT/<campaign>/``: ``results.csv``, ``campaign.yaml`` and ``base.yaml``
 (verbatim copies: ``--resume`` and ``rerun`` read them), ``manifest.json``, then the summary
-(:mod:`mfv_jsb.campaign_summary`).
+(:mod:`mfv_jsb.campaign.summary`).
 """
 
 from __future__ import annotations
@@ -40,14 +40,14 @@ from typing import Any, TextIO
 import numpy as np
 
 import mfv_jsb
-from mfv_jsb import report
-from mfv_jsb.campaign_spec import Campaign, apply_draws, load_campaign, sample_seed
+from mfv_jsb.results import report
+from mfv_jsb.campaign.spec import Campaign, apply_draws, load_campaign, sample_seed
 from mfv_jsb.progress import progress_bar
-from mfv_jsb.simulate import RunSpec
+from mfv_jsb.loop.simulate import RunSpec
 
 RESULTS, MANIFEST, CAMPAIGN_COPY, BASE_COPY = "results.csv", "manifest.json", "campaign.yaml", "base.yaml"
 ERROR = "error"
-#: Metric columns of every row (:func:`mfv_jsb.metrics.compute_metrics` names; ``frac_*``: the
+#: Metric columns of every row (:func:`mfv_jsb.results.metrics.compute_metrics` names; ``frac_*``: the
 #: fraction of logged steps inside +-mu (plotted) or the guaranteed band).
 METRICS = ("t_end_s", "steps", "max_abs_e1_deg", "max_abs_e2", "rms_e1_deg", "rms_e2",
            "frac_plotted_e1", "frac_plotted_e2", "frac_guaranteed_e1", "frac_guaranteed_e2",
@@ -90,8 +90,8 @@ def _row(campaign: Campaign, index: int, spec: RunSpec, draws: dict[str, float],
 
 
 def _metrics_of_run(result) -> dict[str, Any]:
-    """The METRICS of a flown :class:`~mfv_jsb.simulate.RunResult` (JSBSim path, reruns)."""
-    from mfv_jsb.study import metrics_of
+    """The METRICS of a flown :class:`~mfv_jsb.loop.simulate.RunResult` (JSBSim path, reruns)."""
+    from mfv_jsb.studies.study import metrics_of
 
     m = metrics_of(result)
     out = {k: m[k] for k in METRICS if k in m}
@@ -105,8 +105,8 @@ def _metrics_of_run(result) -> dict[str, Any]:
 
 def _fly_reduced(campaign: Campaign, jobs: list[tuple[int, RunSpec, dict]]) -> list[dict[str, Any]]:
     """Rows of reduced-plant runs: each packed (and trimmed) alone, then one batch."""
-    from mfv_jsb import batch
-    from mfv_jsb.aero import load_aircraft
+    from mfv_jsb.loop import batch
+    from mfv_jsb.vehicle.aero import load_aircraft
 
     aero = load_aircraft()
     rows: list[dict[str, Any]] = []
@@ -121,7 +121,7 @@ def _fly_reduced(campaign: Campaign, jobs: list[tuple[int, RunSpec, dict]]) -> l
         P.append(p[0])
         S.append(s[0])
     if packed:
-        from mfv_jsb.simulate import STATUSES, stop_message
+        from mfv_jsb.loop.simulate import STATUSES, stop_message
 
         S = np.array(S)                               # run_packed leaves each run's last state here
         res = batch.run_packed([s for _, s, _ in packed], np.array(P), S, aero=aero)
@@ -134,8 +134,8 @@ def _fly_reduced(campaign: Campaign, jobs: list[tuple[int, RunSpec, dict]]) -> l
 
 
 def _fly_one_by_one(campaign: Campaign, jobs: list[tuple[int, RunSpec, dict]]) -> list[dict[str, Any]]:
-    """Rows of runs flown one at a time through :func:`mfv_jsb.simulate.run` (JSBSim)."""
-    from mfv_jsb.simulate import run
+    """Rows of runs flown one at a time through :func:`mfv_jsb.loop.simulate.run` (JSBSim)."""
+    from mfv_jsb.loop.simulate import run
 
     rows = []
     for index, spec, draws in jobs:
@@ -313,7 +313,7 @@ def fly_campaign(campaign: Campaign, out_dir: Path, *, workers: int | None = Non
     Parameters
     ----------
     campaign
-        From :func:`mfv_jsb.campaign_spec.load_campaign`.
+        From :func:`mfv_jsb.campaign.spec.load_campaign`.
     out_dir
         Output root; the campaign's folder is ``out_dir / campaign.name``.
     workers
@@ -435,7 +435,7 @@ def rerun(campaign_dir: Path, sample: int, out_dir: Path | None = None) -> Rerun
     """Fly one sample of a campaign folder again, in full detail, and compare with its rows.
 
     Writes ``OUT/sample-<N>/`` (default OUT = ``campaign_dir/rerun``) with the normal per-run
-    files and the study summary and figures (:func:`mfv_jsb.study.fly_study`), plus
+    files and the study summary and figures (:func:`mfv_jsb.studies.study.fly_study`), plus
     ``rerun.json``: the sample's seed, draws and the differences found. The rows are compared
     cell by cell with the campaign's (the same computation, in a fresh process), and the
     metrics of the full time series with the rows (:data:`EXACT` exactly, the rest to
@@ -446,8 +446,8 @@ def rerun(campaign_dir: Path, sample: int, out_dir: Path | None = None) -> Rerun
     CampaignError
         Not a campaign folder, a sample outside the campaign, or one without rows yet.
     """
-    from mfv_jsb.scenario import Study
-    from mfv_jsb.study import fly_study
+    from mfv_jsb.studies.scenario import Study
+    from mfv_jsb.studies.study import fly_study
 
     d = Path(campaign_dir)
     campaign = load_stored(d)

@@ -1,0 +1,1 @@
+"""Monte Carlo campaigns: the campaign file, the runner, the summary."""

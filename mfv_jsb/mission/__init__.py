@@ -1,0 +1,1 @@
+"""What happens to the vehicle: faults, disturbances, the morphing schedule, references."""

@@ -1,0 +1,1 @@
+"""Scenario files and what is flown from them: schema, scenarios, studies, plant comparison, modes."""

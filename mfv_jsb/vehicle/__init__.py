@@ -1,0 +1,1 @@
+"""The aircraft and its data: table generator, tables, atmosphere, units, the reduced model."""
