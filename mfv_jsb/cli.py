@@ -131,6 +131,7 @@ def _campaign(args: argparse.Namespace) -> int:
     from mfv_jsb.campaign.runner import campaign_progress, fly_campaign, read_results, columns
     from mfv_jsb.campaign.spec import load_campaign
     from mfv_jsb.campaign.summary import write_summary
+    from mfv_jsb.results.breaches import BREACHED, FLEW
 
     campaign = load_campaign(_scenario_path(args.file), plant_override=args.plant)
     try:
@@ -143,9 +144,10 @@ def _campaign(args: argparse.Namespace) -> int:
         return 130
     rows, _ = read_results(outcome.campaign_dir / "results.csv", columns(campaign))
     write_summary(campaign, outcome.campaign_dir, rows)
-    failed = sum(r["status"] != "ok" for r in rows)
+    failed = sum(r["status"] not in FLEW for r in rows)
+    breached = sum(r["status"] == BREACHED for r in rows)
     print(f"{campaign.name}: {outcome.done}/{outcome.total} samples, {len(rows)} rows "
-          f"({outcome.written} now, {failed} did not fly their whole duration)")
+          f"({outcome.written} now, {failed} did not fly their whole duration, {breached} breached)")
     if not outcome.complete:
         print(f"{outcome.total - outcome.done} samples to go: continue with --resume")
     print(f"summary: {outcome.campaign_dir / 'summary.md'}")

@@ -142,7 +142,8 @@ def test_breach_rule_saturate_keeps_flying():
     r = run(RunSpec(name="strict", plant="reduced", controller="smc_ppc", params=strict,
                     envelopes=(strict.attitude, strict.velocity), faults=paper_case(2),
                     breach_rule="saturate", duration_s=30.0))
-    assert r.status == OK
+    assert r.status == "breached"       # flew its whole duration, through a breach: not ok (issue 10)
+    assert r.series["t"][-1] == pytest.approx(30.0)
     assert all(np.isfinite(r.series[c]).all() for c in COLUMNS)
     breaches = [e for e in r.events if e.kind == "funnel_breach"]
     assert breaches and 13.0 < breaches[0].t < 14.5      # recorded (measured 13.61 s), flown through

@@ -44,6 +44,7 @@ from mfv_jsb.results import report
 from mfv_jsb.campaign.spec import Campaign, apply_draws, load_campaign, sample_seed
 from mfv_jsb.progress import progress_bar
 from mfv_jsb.loop.simulate import RunSpec
+from mfv_jsb.results.breaches import BREACHED, FLEW
 
 RESULTS, MANIFEST, CAMPAIGN_COPY, BASE_COPY = "results.csv", "manifest.json", "campaign.yaml", "base.yaml"
 ERROR = "error"
@@ -121,14 +122,15 @@ def _fly_reduced(campaign: Campaign, jobs: list[tuple[int, RunSpec, dict]]) -> l
         P.append(p[0])
         S.append(s[0])
     if packed:
-        from mfv_jsb.loop.simulate import STATUSES, stop_message
+        from mfv_jsb.loop.simulate import OK, STATUSES, stop_message
 
         S = np.array(S)                               # run_packed leaves each run's last state here
         res = batch.run_packed([s for _, s, _ in packed], np.array(P), S, aero=aero)
         for k, (index, spec, draws) in enumerate(packed):
             m = {name: v[k].item() for name, v in res.metrics.items()}
             m["t_end_s"], m["steps"] = float(res.final[k, 0]), int(res.steps[k])
-            message = stop_message(STATUSES.index(res.status[k]), S[k], spec, aero)
+            code = STATUSES.index(OK if res.status[k] == BREACHED else res.status[k])
+            message = stop_message(code, S[k], spec, aero)
             rows.append(_row(campaign, index, spec, draws, str(res.status[k]), message, m))
     return rows
 
@@ -345,7 +347,7 @@ def fly_campaign(campaign: Campaign, out_dir: Path, *, workers: int | None = Non
     todo = [i for i in range(campaign.samples) if have.get(i, set()) != arms]
     if max_samples is not None:
         todo = todo[:max_samples]
-    failed = sum(r["status"] != "ok" for r in done_rows)
+    failed = sum(r["status"] not in FLEW for r in done_rows)
     missing = sum(have.get(i, set()) != arms for i in range(campaign.samples))
     done, written = campaign.samples - missing, 0
     if not todo:
@@ -368,7 +370,7 @@ def fly_campaign(campaign: Campaign, out_dir: Path, *, workers: int | None = Non
                 rows = [r for r in rows if r["arm"] not in have.get(r["sample"], ())]
                 _append(fh, header, rows)
                 written += len(rows)
-                failed += sum(r["status"] != "ok" for r in rows)
+                failed += sum(r["status"] not in FLEW for r in rows)
                 done += len(futures[fut].samples)
                 if progress:
                     progress(done, campaign.samples, failed)

@@ -3,16 +3,17 @@
 ``OUT/<campaign>/summary.md`` and ``summary.json`` (keys: ``campaign``, ``samples``,
 ``samples_done``, ``seed``, ``plant``, ``dispersions``, ``arms.<arm>.{rows, statuses,
 compliance.<band>.<channel>.{k, n, rate, ci95}, percentiles.<metric>.<p>, worst.<metric>}``,
-``failures``, ``figures``) and ``figures/``: ``max_errors_hist.png`` (histograms of the maximum
+``failures``, ``breached``, ``figures``) and ``figures/``: ``max_errors_hist.png`` (histograms of the maximum
 errors per arm) and ``vs_<parameter>.png`` (maximum errors against each dispersed parameter).
 
 Compliance of a row [choice]: the run flew its whole duration (status ``ok``) and its error
 stayed inside the band at every logged step: ``plotted`` = +-mu(t), the paper's envelope;
 ``guaranteed`` = (-delta_lo mu, delta_hi mu), the PPC guarantee. Channel ``both`` asks it of
 e1 and e2 together. Rows with status ``error`` (the sample could not be set up, e.g. no trim
-exists) are left out of the denominators and counted apart. The interval is Wilson's score
+exists) are left out of the denominators and counted apart; rows with status ``breached`` (flown
+to the end through a funnel breach, ``breach_rule: saturate``) count as not compliant. The interval is Wilson's score
 interval at 95 % (z = 1.96), which stays inside [0, 1] and is sound for rates near 0 or 1.
-Percentiles are over the rows that flew their whole duration.
+Percentiles are over the rows that flew their whole duration (``ok`` and ``breached``).
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from matplotlib.figure import Figure
 
 from mfv_jsb.campaign.runner import ERROR, KEYS
 from mfv_jsb.campaign.spec import Campaign, Fixed
+from mfv_jsb.results.breaches import BREACHED, FLEW
 from mfv_jsb.results.plots import new_figure, write_png
 from mfv_jsb.results.report import atomic_write_text, plain_data
 
@@ -81,7 +83,7 @@ def _arm(rows: list[dict[str, Any]], parameters: Sequence[str]) -> dict[str, Any
             k, n = sum(_compliant(r, band, chans) for r in judged), len(judged)
             compliance[band][name] = {"k": k, "n": n, "rate": k / n if n else math.nan,
                                       "ci95": wilson(k, n)}
-    flown = [r for r in rows if r["status"] == "ok"]
+    flown = [r for r in rows if r["status"] in FLEW]
     percentiles = {m: {f"p{p}": float(np.percentile([r[m] for r in flown], p)) if flown else math.nan
                        for p in PERCENTILES} for m, _ in ERRORS}
     worst = {m: [{k: r[k] for k in ("sample", "seed", "status", m, *parameters)}
@@ -95,7 +97,8 @@ def summarize(campaign: Campaign, rows: Sequence[Mapping[str, str]]) -> dict[str
     """The summary.json content of a campaign's rows (see the module docstring)."""
     typed_rows = sorted((typed(r) for r in rows), key=lambda r: (r["sample"], r["arm"]))
     by_arm = {arm: [r for r in typed_rows if r["arm"] == arm] for arm in campaign.arms}
-    failures = [{k: r[k] for k in KEYS} for r in typed_rows if r["status"] != "ok"]
+    failures = [{k: r[k] for k in KEYS} for r in typed_rows if r["status"] not in FLEW]
+    breached = [{k: r[k] for k in KEYS} for r in typed_rows if r["status"] == BREACHED]
     return {
         "campaign": campaign.name, "description": campaign.description,
         "samples": campaign.samples, "samples_done": len({r["sample"] for r in typed_rows}),
@@ -104,6 +107,7 @@ def summarize(campaign: Campaign, rows: Sequence[Mapping[str, str]]) -> dict[str
         "dispersions": {name: d.describe() for name, d in campaign.dispersions},
         "arms": {arm: _arm(rs, campaign.parameters) for arm, rs in by_arm.items()},
         "failures": failures,
+        "breached": breached,
     }
 
 
@@ -138,7 +142,7 @@ def render(s: Mapping[str, Any], figures: Sequence[str]) -> str:
         lines.append(f"| {arm} | {a['rows']} | {status} | {_rate(c['plotted']['both'])} | "
                      f"{_rate(c['plotted']['e1'])} | {_rate(c['plotted']['e2'])} | "
                      f"{_rate(c['guaranteed']['both'])} |")
-    lines += ["", "## Maximum errors (runs that flew their whole duration)", "",
+    lines += ["", "## Maximum errors (runs that flew their whole duration, breached or not)", "",
               "| arm | metric | " + " | ".join(f"p{p}" if p < 100 else "max" for p in PERCENTILES) + " |",
               "|---|---|" + "---|" * len(PERCENTILES)]
     for arm, a in s["arms"].items():
@@ -153,13 +157,15 @@ def render(s: Mapping[str, Any], figures: Sequence[str]) -> str:
             keys = list(worst[0])
             lines += [f"{arm}, by {label}:", "", "| " + " | ".join(keys) + " |", "|" + "---|" * len(keys),
                       *["| " + " | ".join(_g(w[k]) for k in keys) + " |" for w in worst], ""]
-    if s["failures"]:
-        lines += [f"## Runs that did not fly their whole duration ({len(s['failures'])})", "",
-                  "| sample | arm | status | message |", "|---|---|---|---|",
-                  *[f"| {f['sample']} | {f['arm']} | {f['status']} | {f['message']} |"
-                    for f in s["failures"][:20]], ""]
-        if len(s["failures"]) > 20:
-            lines += [f"... and {len(s['failures']) - 20} more in summary.json.", ""]
+    for key, title in (("failures", "Runs that did not fly their whole duration"),
+                       ("breached", "Runs flown through a funnel breach (status `breached`, not compliant)")):
+        listed = s.get(key, [])
+        if listed:
+            lines += [f"## {title} ({len(listed)})", "", "| sample | arm | status | message |",
+                      "|---|---|---|---|", *[f"| {f['sample']} | {f['arm']} | {f['status']} | "
+                                            f"{f['message']} |" for f in listed[:20]], ""]
+            if len(listed) > 20:
+                lines += [f"... and {len(listed) - 20} more in summary.json.", ""]
     lines += ["## Figures", "", *[f"![{f}](figures/{f})" for f in figures], ""]
     return "\n".join(lines)
 
@@ -174,7 +180,7 @@ def figures(campaign: Campaign, rows: Sequence[Mapping[str, Any]], out: Path) ->
     """Histograms of the maximum errors per arm; maximum errors against each dispersed parameter."""
     palette = colormaps["tab10"].colors
     colour = {arm: palette[i % len(palette)] for i, arm in enumerate(campaign.arms)}
-    flown = {arm: [r for r in rows if r["arm"] == arm and r["status"] == "ok"] for arm in campaign.arms}
+    flown = {arm: [r for r in rows if r["arm"] == arm and r["status"] in FLEW] for arm in campaign.arms}
     fig, axes = _panels(len(ERRORS), f"{campaign.name}: maximum errors per arm (runs that flew)")
     for ax, (m, label) in zip(axes, ERRORS):
         values = np.array([r[m] for rs in flown.values() for r in rs])
@@ -199,8 +205,8 @@ def figures(campaign: Campaign, rows: Sequence[Mapping[str, Any]], out: Path) ->
         for ax, (m, label) in zip(axes, ERRORS):
             for arm in campaign.arms:
                 rs = [r for r in rows if r["arm"] == arm and r["status"] != ERROR]
-                ok = [r for r in rs if r["status"] == "ok"]
-                bad = [r for r in rs if r["status"] != "ok"]
+                ok = [r for r in rs if r["status"] in FLEW]
+                bad = [r for r in rs if r["status"] not in FLEW]
                 ax.scatter([r[name] for r in ok], [r[m] for r in ok], s=6, color=colour[arm], label=arm)
                 ax.scatter([r[name] for r in bad], [r[m] for r in bad], s=14, marker="x", color=colour[arm])
             ax.set_xlabel(name)

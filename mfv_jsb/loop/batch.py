@@ -23,6 +23,7 @@ import numpy as np
 
 from mfv_jsb.vehicle import aero as aero_mod
 from mfv_jsb.loop import simulate as sim
+from mfv_jsb.results.breaches import flown_status
 from mfv_jsb.control.guidance import initial_guidance_state
 from mfv_jsb.jit import kernel, prange
 from mfv_jsb.vehicle.model import SCALE_NAMES
@@ -72,7 +73,7 @@ class BatchResult:
 
     @property
     def ok(self) -> np.ndarray:
-        """True for the runs that flew their whole duration."""
+        """True for the runs that flew their whole duration without a funnel breach."""
         return self.status == sim.OK
 
 
@@ -163,7 +164,9 @@ def run_packed(specs: Sequence[sim.RunSpec], P: np.ndarray, S: np.ndarray, log_e
     fly_batch(aero.packed, P, S, logs, acc, codes, steps)
     final = S[:, [sim.S_T, sim.S_V, sim.S_ALPHA, sim.S_THETA, sim.S_Q, sim.S_H]].copy()
     return BatchResult(
-        specs=tuple(specs), params=P, status=np.array(sim.STATUSES, dtype=object)[codes],
+        specs=tuple(specs), params=P, status=np.array(
+            [flown_status(sim.STATUSES[c], S[i, [sim.S_T_BREACH1, sim.S_T_BREACH2]])
+             for i, c in enumerate(codes)], dtype=object),
         steps=steps, metrics=metrics_of(acc),
         event_times={name: S[:, i].copy() for name, i in EVENT_TIMES.items()}, final=final,
         logs={c: logs[:, :, i] for i, c in enumerate(sim.COLUMNS)} if rows else None,

@@ -28,6 +28,7 @@ from mfv_jsb.mission import faults as faults_mod
 from mfv_jsb.vehicle import model as model_mod
 from mfv_jsb.mission import morphing as morphing_mod
 from mfv_jsb.mission import references as references_mod
+from mfv_jsb.results.breaches import breach_message, flown_status
 from mfv_jsb.results.metrics import H_ERR_LATE_T_S
 from mfv_jsb.vehicle.aero import linear_range_max_kernel
 from mfv_jsb.control import CONTROLLERS, smc, smc_ppc, smc_rl
@@ -144,7 +145,7 @@ class RunResult:
 
     @property
     def ok(self) -> bool:
-        """True when the run flew its whole duration."""
+        """True when the run flew its whole duration without a funnel breach."""
         return self.status == OK
 
 
@@ -442,7 +443,8 @@ def stop_message(code: int, s: np.ndarray, spec: RunSpec, aero: aero_mod.AeroDat
     t, V, alpha = s[S_T], s[S_V], s[S_ALPHA]
     deg = 180.0 / math.pi
     if code == C_OK:
-        return f"flew {spec.duration_s:g} s"
+        return (f"flew {spec.duration_s:g} s"
+                + breach_message({"e1": s[S_T_BREACH1], "e2": s[S_T_BREACH2]}))
     if code == C_DIVERGED:
         return f"non-finite state at t = {t:.3f} s"
     if code == C_GROUND:
@@ -508,7 +510,8 @@ def run(spec: RunSpec, aero: aero_mod.AeroData | None = None) -> RunResult:
             for j in range(1, n_sub):
                 advance(u_e, u_t, *exogenous(p, t + j * dtp))
     message = stop_message(code, s, spec, aero)
+    status = flown_status(STATUSES[code], (s[S_T_BREACH1], s[S_T_BREACH2]))
     rows = log[: int(s[S_ROWS])].T.copy()
     series = {c: rows[i] for i, c in enumerate(COLUMNS)}
-    return RunResult(spec, STATUSES[code], message, run_events(spec, code, message, s), series,
+    return RunResult(spec, status, message, run_events(spec, code, message, s), series,
                      k, time.perf_counter() - wall0, tr0)

@@ -28,6 +28,7 @@ import yaml
 
 import mfv_jsb
 from mfv_jsb.mission.faults import BIAS, LOE
+from mfv_jsb.results.breaches import guaranteed_bands, interval_event, outside_intervals
 from mfv_jsb.results.metrics import paper_comparison
 from mfv_jsb.loop.simulate import COLUMNS, RunResult
 
@@ -178,6 +179,9 @@ def write_run(
     resolved.setdefault("jsbsim_version", jsbsim.__version__)
     resolved.setdefault("seed", seed)
     events = [{"t": float(e.t), "kind": e.kind, "detail": e.detail} for e in result.events]
+    events += [interval_event(iv) for iv in
+               outside_intervals(result.series, guaranteed_bands(result.spec))]
+    events.sort(key=lambda e: e["t"])           # stable: at equal times the run's events first
     files = {
         "timeseries.csv": _timeseries_csv(result.series),
         "metrics.json": to_json(metrics),

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from mfv_jsb.results import report
+from mfv_jsb.results.breaches import FLEW, band_notes, guaranteed_bands
 from mfv_jsb.mission.disturbances import max_abs
 from mfv_jsb.mission.faults import fault_events
 from mfv_jsb.results.metrics import compute_metrics
@@ -29,17 +30,15 @@ class StudyOutcome:
 
     @property
     def all_ok(self) -> bool:
-        """True when every run flew its whole duration."""
+        """True when every run flew its whole duration without a funnel breach."""
         return all(r.ok for r in self.results)
 
 
 def metrics_of(result: RunResult) -> dict[str, Any]:
     """The metrics.json content of one run (bands and fault events from its spec)."""
-    env1, env2 = result.spec.envelopes
     faults = [e for e in fault_events(result.spec.faults) if e.t <= result.spec.duration_s]
     return compute_metrics(
-        result.series, status=result.status,
-        bands={"e1": (env1.delta_lo, env1.delta_hi), "e2": (env2.delta_lo, env2.delta_hi)},
+        result.series, status=result.status, bands=guaranteed_bands(result.spec),
         events=faults, steps=result.steps, wall_s=result.wall_s)
 
 
@@ -64,8 +63,12 @@ def switching_conditions(spec) -> list[tuple[str, float, float]]:
 
 
 def comparison_notes(results: tuple[RunResult, ...], metrics: dict[str, dict[str, Any]]) -> list[str]:
-    """Plain-language findings: failed runs, and the controller ordering against the paper's."""
-    notes = [f"Run {r.spec.name} ended early: {r.status} ({r.message})." for r in results if not r.ok]
+    """Plain-language findings: failed and breached runs, time outside ±mu and the guaranteed band,
+    and the controller ordering against the paper's."""
+    notes = [f"Run {r.spec.name} ended early: {r.status} ({r.message})." for r in results
+             if r.status not in FLEW]
+    for r in results:       # every breach, and every run outside its bands, with how long
+        notes += band_notes(r.spec.name, r.status, r.series, guaranteed_bands(r.spec))
     unmet = sorted({f"{r.spec.controller} {ch} (gain {g:.3g} <= bound {b:.3g})"
                     for r in results for ch, g, b in switching_conditions(r.spec) if g <= b})
     if unmet:
