@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 from mfv_jsb.campaign.runner import CampaignError
+from mfv_jsb.results.outdir import FolderError, check_folder
 from mfv_jsb.vehicle.model import TrimError
 from mfv_jsb.studies.scenario import ScenarioError
 
@@ -43,12 +44,13 @@ def _run(args: argparse.Namespace) -> int:
 
     plants = ("jsbsim", "reduced") if args.plant == "both" else (args.plant,)
     studies = [_load(args, p) for p in plants]      # validate everything before writing
-    for study in studies:
+    outs = [Path(args.out) / plant if args.plant == "both" else Path(args.out) for plant in plants]
+    for study, out in zip(studies, outs):
         check_start(study)
+        check_folder(out / study.name, "study", args.force)
     code, outcomes = 0, []
-    for plant, study in zip(plants, studies):
-        out = Path(args.out) / plant if args.plant == "both" else Path(args.out)
-        outcome = fly_study(study, out, progress=terminal_progress())
+    for out, study in zip(outs, studies):
+        outcome = fly_study(study, out, progress=terminal_progress(), force=args.force)
         outcomes.append(outcome)
         for r in outcome.results:
             m = outcome.metrics[r.spec.name]
@@ -128,9 +130,8 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def _campaign(args: argparse.Namespace) -> int:
-    from mfv_jsb.campaign.runner import campaign_progress, fly_campaign, read_results, columns
+    from mfv_jsb.campaign.runner import campaign_progress, finish_campaign, fly_campaign
     from mfv_jsb.campaign.spec import load_campaign
-    from mfv_jsb.campaign.summary import write_summary
     from mfv_jsb.results.breaches import BREACHED, FLEW
 
     campaign = load_campaign(_scenario_path(args.file), plant_override=args.plant)
@@ -142,8 +143,7 @@ def _campaign(args: argparse.Namespace) -> int:
         print(f"mfv-jsb campaign: interrupted; the rows written are kept in {Path(args.out) / campaign.name}: "
               "continue with --resume", file=sys.stderr)
         return 130
-    rows, _ = read_results(outcome.campaign_dir / "results.csv", columns(campaign))
-    write_summary(campaign, outcome.campaign_dir, rows)
+    rows = finish_campaign(campaign, outcome)     # summary, then complete.json when complete
     failed = sum(r["status"] not in FLEW for r in rows)
     breached = sum(r["status"] == BREACHED for r in rows)
     print(f"{campaign.name}: {outcome.done}/{outcome.total} samples, {len(rows)} rows "
@@ -183,6 +183,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--plant", choices=("jsbsim", "reduced", "both"), default=None,
                    help="override every run's plant (both: fly each run on both plants)")
     r.add_argument("--out", default="runs", help="output folder (default runs/)")
+    r.add_argument("--force", action="store_true",
+                   help="replace the files of an OUT/<study> folder that is not marked as a study's")
     r.set_defaults(func=_run)
 
     v = sub.add_parser("validate", help="check a scenario or campaign file without flying it")
@@ -257,7 +259,7 @@ def main(argv: list[str] | None = None) -> int:
     except ScenarioError as exc:
         print(f"mfv-jsb {args.command}: {exc}", file=sys.stderr)
         return 2
-    except (TrimError, CampaignError) as exc:     # bad input found past the schema; other errors
+    except (TrimError, CampaignError, FolderError) as exc:   # bad input past the schema; other errors
         print(f"mfv-jsb {args.command}: {exc}", file=sys.stderr)   # are bugs and keep their traceback
         return 2
 

@@ -31,6 +31,8 @@ import json
 import math
 import os
 import sys
+import threading
+import time
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -45,6 +47,7 @@ from mfv_jsb.campaign.spec import Campaign, apply_draws, load_campaign, sample_s
 from mfv_jsb.progress import progress_bar
 from mfv_jsb.loop.simulate import RunSpec
 from mfv_jsb.results.breaches import BREACHED, FLEW
+from mfv_jsb.results.outdir import claim, read_complete, write_complete
 
 RESULTS, MANIFEST, CAMPAIGN_COPY, BASE_COPY = "results.csv", "manifest.json", "campaign.yaml", "base.yaml"
 ERROR = "error"
@@ -219,6 +222,29 @@ def _append(fh: TextIO, header: Sequence[str], rows: Iterable[dict[str, Any]]) -
 
 # --------------------------------------------------------------------------- executors
 
+def exit_with_parent(parent: int, poll_s: float = 0.5) -> None:
+    """Worker initializer: the worker exits when ``parent`` (the campaign process) dies.
+
+    On Linux the kernel kills it at once (``prctl(PR_SET_PDEATHSIG, SIGKILL)``); everywhere a
+    daemon thread polls ``os.getppid()`` every ``poll_s`` and exits when the worker has been
+    re-parented (the fallback, and the guard for a parent that died before ``prctl`` ran).
+    """
+    if sys.platform.startswith("linux"):
+        import ctypes
+        import signal
+        try:
+            ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL))   # 1: PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(poll_s)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
+
+
 def make_executor(workers: int | None, scheduler: str | None) -> tuple[Executor, int, Callable[[], None]]:
     """(executor, worker count, close) for local processes or a Dask cluster at ``scheduler``.
 
@@ -241,7 +267,8 @@ def make_executor(workers: int | None, scheduler: str | None) -> tuple[Executor,
     import multiprocessing
     n = workers or os.cpu_count() or 1
     # [choice] spawn: the parent has numba threads; a forked child would inherit their locks.
-    ex = ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn"))
+    ex = ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn"),
+                             initializer=exit_with_parent, initargs=(os.getpid(),))
     return ex, n, lambda: ex.shutdown(wait=True, cancel_futures=True)
 
 
@@ -338,6 +365,14 @@ def fly_campaign(campaign: Campaign, out_dir: Path, *, workers: int | None = Non
         The folder holds another campaign, or an existing one without ``resume``; no executor.
     """
     d = Path(out_dir) / campaign.name
+    with claim(d, "campaign", campaign.name):     # one writer; no complete.json until finished
+        return _fly_claimed(campaign, d, workers, scheduler, resume, max_samples, plant, progress)
+
+
+def _fly_claimed(campaign: Campaign, d: Path, workers: int | None, scheduler: str | None,
+                 resume: bool, max_samples: int | None, plant: str | None,
+                 progress: Callable[[int, int, int], None] | None) -> CampaignOutcome:
+    """:func:`fly_campaign` in its claimed folder ``d``."""
     header = columns(campaign)
     done_rows = _prepare(campaign, d, resume, plant)
     have: dict[int, set[str]] = {}
@@ -377,6 +412,29 @@ def fly_campaign(campaign: Campaign, out_dir: Path, *, workers: int | None = Non
     finally:
         close()
     return CampaignOutcome(d, written, done, campaign.samples)
+
+
+def finish_campaign(campaign: Campaign, outcome: CampaignOutcome) -> list[dict[str, str]]:
+    """Write the campaign's summary and figures, then, if every sample has its rows, ``complete.json``.
+
+    The completion record (written last, under the folder's lock) gives the samples, rows and
+    statuses counted from ``results.csv``; a campaign flown in part (``--max-samples``, an
+    interruption) has none until ``--resume`` completes it. Returns the rows.
+    """
+    from mfv_jsb.campaign.summary import write_summary
+
+    d = outcome.campaign_dir
+    with claim(d, "campaign", campaign.name):
+        rows, _ = read_results(d / RESULTS, columns(campaign))
+        write_summary(campaign, d, rows)
+        if outcome.complete:
+            statuses: dict[str, int] = {}
+            for r in rows:
+                statuses[r["status"]] = statuses.get(r["status"], 0) + 1
+            write_complete(d, "campaign", campaign.name, {
+                "samples": campaign.samples, "samples_done": outcome.done, "rows": len(rows),
+                "arms": list(campaign.arms), "statuses": statuses, "seed": campaign.seed})
+    return rows
 
 
 def campaign_progress(stream: TextIO = sys.stderr) -> Callable[[int, int, int], None] | None:
@@ -470,6 +528,7 @@ def rerun(campaign_dir: Path, sample: int, out_dir: Path | None = None) -> Rerun
         arm = result.spec.name
         mismatches += _differences(arm, stored[arm], fresh[arm], _metrics_of_run(result))
     report.atomic_write_text(outcome.study_dir / "rerun.json", json.dumps(
-        {"campaign": campaign.name, "sample": sample, "seed": seed, "draws": draws,
+        {"campaign": campaign.name, "campaign_complete": read_complete(d) is not None,
+         "sample": sample, "seed": seed, "draws": draws,
          "matches": not mismatches, "mismatches": mismatches}, indent=2) + "\n")
     return RerunOutcome(outcome.study_dir, outcome, tuple(mismatches))

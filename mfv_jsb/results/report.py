@@ -33,6 +33,7 @@ from mfv_jsb.results.metrics import paper_comparison
 from mfv_jsb.loop.simulate import COLUMNS, RunResult
 
 __all__ = [
+    "RUN_FILES",
     "SCENARIO2_CONTROLLERS",
     "atomic_write_bytes",
     "atomic_write_text",
@@ -42,6 +43,8 @@ __all__ = [
     "write_study",
 ]
 
+#: The files of one run's folder (:func:`write_run`).
+RUN_FILES = ("timeseries.csv", "metrics.json", "scenario.resolved.yaml", "events.json")
 #: The three controllers of the paper's Scenario 2 comparison.
 SCENARIO2_CONTROLLERS = ("smc_ppc", "smc", "smc_rl")
 _MISSING = "—"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import shutil
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -11,6 +12,7 @@ from typing import Any, TextIO
 
 from mfv_jsb.results import report
 from mfv_jsb.results.breaches import FLEW, band_notes, guaranteed_bands
+from mfv_jsb.results.outdir import COMPLETE, LOCK, MARKER, claim, utc_now, write_complete
 from mfv_jsb.mission.disturbances import max_abs
 from mfv_jsb.mission.faults import fault_events
 from mfv_jsb.results.metrics import compute_metrics
@@ -112,9 +114,34 @@ def check_start(study: Study) -> None:
                                 f"cannot start on the {spec.plant} plant: {problem}")
 
 
+#: What a study writes into its folder, besides one folder per run (cleared when it starts again).
+STUDY_FILES = ("summary.md", "summary.json", "figures", "rerun.json", COMPLETE)
+
+
+def clear_previous(study_dir: Path) -> None:
+    """Remove a previous study's files from ``study_dir`` (its runs, summary, figures, record).
+
+    [choice] Only what a study writes goes: the names of :data:`STUDY_FILES`, interrupted
+    writes (``.*.tmp``) and folders holding a run's files (:data:`mfv_jsb.results.report.RUN_FILES`);
+    anything else a user put there stays.
+    """
+    for p in Path(study_dir).iterdir():
+        if p.name in (LOCK, MARKER):
+            continue
+        run_dir = p.is_dir() and any((p / f).exists() for f in report.RUN_FILES)
+        if p.name in STUDY_FILES or run_dir or (p.name.startswith(".") and p.name.endswith(".tmp")):
+            shutil.rmtree(p) if p.is_dir() else p.unlink()
+
+
 def fly_study(study: Study, out_dir: Path,
-              progress: Callable[[int, int, RunResult], None] | None = None) -> StudyOutcome:
+              progress: Callable[[int, int, RunResult], None] | None = None,
+              force: bool = False) -> StudyOutcome:
     """Fly every run of ``study``, write its files under ``out_dir/<study>`` and return them.
+
+    The folder is claimed first (:func:`mfv_jsb.results.outdir.claim`: refused if it belongs to
+    a campaign, to another process still writing it, or, without ``force``, holds files that
+    are not a study's), cleared of a previous study's files, and ``complete.json`` is written
+    last: a folder without it is not a finished study.
 
     Parameters
     ----------
@@ -124,23 +151,38 @@ def fly_study(study: Study, out_dir: Path,
         Output root (``runs/`` by default on the command line).
     progress
         Called after each run with (index, count, result).
+    force
+        Replace an unmarked folder's files (``--force``).
+
+    Raises
+    ------
+    FolderError
+        The folder may not be written now (one line; exit code 2 on the command line).
     """
     study_dir = Path(out_dir) / study.name
     res = resolved(study)
     shared = {k: v for k, v in res.items() if k != "runs"}
     results, metrics = [], {}
-    for i, (spec, run_res) in enumerate(zip(study.runs, res["runs"])):
-        result = run(spec)
-        m = metrics_of(result)
-        report.write_run(study_dir / spec.name, result, m, {**shared, "run": run_res},
-                         seed=study.seed)
-        results.append(result)
-        metrics[spec.name] = m
-        if progress:
-            progress(i + 1, len(study.runs), result)
-    results_t = tuple(results)
-    report.write_study(study_dir, study.name, results_t, metrics,
-                       notes=comparison_notes(results_t, metrics))
+    with claim(study_dir, "study", study.name, force=force):
+        started = utc_now()
+        clear_previous(study_dir)
+        for i, (spec, run_res) in enumerate(zip(study.runs, res["runs"])):
+            result = run(spec)
+            m = metrics_of(result)
+            report.write_run(study_dir / spec.name, result, m, {**shared, "run": run_res},
+                             seed=study.seed)
+            results.append(result)
+            metrics[spec.name] = m
+            if progress:
+                progress(i + 1, len(study.runs), result)
+        results_t = tuple(results)
+        report.write_study(study_dir, study.name, results_t, metrics,
+                           notes=comparison_notes(results_t, metrics))
+        write_complete(study_dir, "study", study.name, {
+            "source": str(study.source) if study.source else None, "seed": study.seed,
+            "runs": {r.spec.name: {"plant": r.spec.plant, "controller": r.spec.controller,
+                                   "status": r.status, "message": r.message} for r in results_t},
+            "all_ok": all(r.ok for r in results_t), "started_utc": started})
     return StudyOutcome(study_dir, results_t, metrics)
 
 
