@@ -92,7 +92,9 @@ def test_study_figures_are_real_pngs(tmp_path, scenario2, numbering, expected):
     for p in paths:
         assert p.is_file()
         _assert_real_png(p)
-    assert sorted(os.listdir(tmp_path / "figures")) == sorted(p.name for p in paths)
+        assert p.with_suffix(".pdf").read_bytes()[:5] == b"%PDF-"      # the vector copy beside it
+    assert sorted(os.listdir(tmp_path / "figures")) == sorted(
+        f"{p.stem}{ext}" for p in paths for ext in (".png", ".pdf"))
 
 
 def test_runs_have_their_own_colours(scenario2):
@@ -103,7 +105,8 @@ def test_runs_have_their_own_colours(scenario2):
                    if line.get_linestyle() == "-" and len(line.get_xdata()) == len(results[0].series["t"])}
     assert len(run_colours) >= len(results)
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
-    assert [r.spec.name for r in results] == labels[:len(results)]
+    # display names, not the code names the runs are called by
+    assert labels[:len(results)] == ["SMC+PPC", "SMC", "SMC-RL"]
     assert any("guaranteed band" in s for s in labels) and any("mu" in s for s in labels)
     assert "Fig. 10" in fig.get_suptitle()
 
@@ -112,7 +115,9 @@ def test_error_axis_keeps_the_plotted_band_readable(scenario1):
     # paper-scenario1 has delta ~ 100: the guaranteed band is far wider than +-mu
     results, _ = scenario1
     fig = plots.figure("errors", results)
-    for ax, env in zip(fig.axes, results[0].spec.envelopes):
+    full = [ax for ax in fig.axes if ax.get_label().endswith(":full")]     # left: full range
+    assert len(full) == 2
+    for ax, env in zip(full, results[0].spec.envelopes):
         lo, hi = ax.get_ylim()
         assert hi >= env.mu0 and hi < 2.0 * env.mu0
         assert "beyond the axis" in ax.get_title(loc="left")

@@ -1,13 +1,21 @@
 """A study's figures, after the paper's Figures 3-15 (paper-model.md section 11).
 
 Table-driven: :data:`FIGURES` holds one :class:`FigureSpec` per figure (its panels: which
-columns, labels with units, reference, envelope, actuator limits), and one drawing function
-renders any of them for a list of :class:`~mfv_jsb.loop.simulate.RunResult`. One colour per run
-(legend = run name); a reference shared by every run is drawn once in black, otherwise
-dashed in each run's colour; grey vertical lines mark fault onsets.
+columns, labels with units, reference, envelope, actuator limits, and a layout), and one
+drawing function renders any of them for a list of :class:`~mfv_jsb.loop.simulate.RunResult`.
+One colour per run (legend = the run's display name, :mod:`mfv_jsb.results.labels`); a
+reference shared by every run is drawn once in black, otherwise dashed in each run's colour;
+grey vertical lines mark fault onsets, labelled with the fault on the top panels.
 
-Matplotlib is used through :class:`matplotlib.figure.Figure` objects and the Agg canvas
-only (no ``pyplot``, no global state). PNGs are written atomically (:mod:`mfv_jsb.results.report`).
+Readable scales: error figures have the full range (``+-mu(0)``) on the left and, on the right,
+the same errors zoomed to the errors and the envelope's final width (:func:`zoom_limit`);
+input axes are scaled to the signals, the actuator limits drawn as lines or, when off-scale,
+named at the axis edge; sliding surfaces get one column of axes per unit (SMC+PPC's surfaces
+on the transformed errors are not in the units of SMC's).
+
+Every figure is written by :func:`write_figure`: a PNG and its vector copy (PDF) beside it,
+both atomically. Matplotlib is used through :class:`matplotlib.figure.Figure` objects and the
+Agg canvas only (no ``pyplot``, no global state).
 """
 
 from __future__ import annotations
@@ -16,7 +24,7 @@ import io
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 from matplotlib import colormaps
@@ -25,17 +33,27 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from mfv_jsb.results.report import atomic_write_bytes
 from mfv_jsb.loop.simulate import RunResult
+from mfv_jsb.results.atomic import atomic_write_bytes
+from mfv_jsb.results.labels import controller_label, fault_onsets, run_name
 
-__all__ = ["DPI", "FIGURES", "NUMBERING", "FigureSpec", "Panel", "figure", "figure_name",
-           "study_figures"]
+__all__ = ["DPI", "FIGURES", "NUMBERING", "VECTOR_FORMAT", "FigureFiles", "FigureSpec", "Panel",
+           "draw_envelope", "draw_faults", "draw_limits", "figure", "figure_name", "new_figure",
+           "run_colours", "run_label", "study_figures", "write_figure", "zoom_limit"]
 
 DPI = 130
+#: [choice] PDF, not SVG: a third of the size for these line plots (zlib-compressed streams),
+#: taken as is by LaTeX (\includegraphics) for a paper, and shown by every browser.
+VECTOR_FORMAT = "pdf"
 _REF, _ENV, _LIMIT, _FAULT = "0.1", "0.25", "0.35", "0.6"   # greys of the non-run lines
-#: [choice] The error axes show at most this many times the largest mu(t): a diverging run
-#: must not squash the envelope the paper judges against.
+#: [choice] The full-range error axes show at most this many times the largest mu(t): a
+#: diverging run must not squash the envelope the paper judges against.
 ERROR_AXIS_CAP = 4.0
+#: [choice] The zoomed error axes bracket the runs whose largest error is within this many
+#: times the envelope's final value mu_inf (the others are named as leaving the axis).
+ZOOM_CAP = 2.0
+_MARGIN = 1.15                               # axis half-height over the largest value shown
+_ERRORS = (("e1_deg", "e1", "deg"), ("e2", "e2", "m/s"))   # per envelope channel
 
 
 @dataclass(frozen=True, slots=True)
@@ -54,7 +72,7 @@ class Panel:
         Draw the prescribed envelope of channel 0 (attitude, deg) or 1 (velocity, m/s):
         ``+-mu`` dashed and the guaranteed band ``(-delta_lo mu, delta_hi mu)`` dotted.
     limits : {"elevator", "throttle"}, optional
-        Draw that actuator's physical limits.
+        Draw that actuator's physical limits; the axis is scaled to the signals.
     """
 
     ylabel: str
@@ -66,11 +84,18 @@ class Panel:
 
 @dataclass(frozen=True, slots=True)
 class FigureSpec:
-    """A figure: its key (the file name's stem), title and panels, top to bottom."""
+    """A figure: its key (the file name's stem), title, panels (top to bottom) and layout.
+
+    ``layout``: ``"column"`` one column of panels; ``"zoom"`` the panels on the left and the
+    same panels zoomed to the errors on the right (:func:`zoom_limit`); ``"surfaces"`` one
+    column per sliding-surface unit (:func:`mfv_jsb.results.labels.controller_label`), the
+    panels' columns being ``s1`` and ``s2``.
+    """
 
     key: str
     title: str
     panels: tuple[Panel, ...]
+    layout: Literal["column", "zoom", "surfaces"] = "column"
 
 
 def single_line(column: str) -> tuple[tuple[str, str, str], ...]:
@@ -83,7 +108,7 @@ FIGURES: tuple[FigureSpec, ...] = (
     FigureSpec("xi", "Span deformation", (Panel("xi [-]", single_line("xi")),)),
     FigureSpec("errors", "Tracking errors and prescribed envelopes", (
         Panel("e1 = theta - theta_d [deg]", single_line("e1_deg"), envelope=0),
-        Panel("e2 = V - V_d [m/s]", single_line("e2"), envelope=1))),
+        Panel("e2 = V - V_d [m/s]", single_line("e2"), envelope=1)), layout="zoom"),
     FigureSpec("V_h", "Speed and altitude", (
         Panel("V [m/s]", single_line("V"), reference="V_d"),
         Panel("h [m]", single_line("h"), reference="h_d"))),
@@ -92,10 +117,9 @@ FIGURES: tuple[FigureSpec, ...] = (
     FigureSpec("alpha_q", "Angle of attack and pitch rate", (
         Panel("alpha [deg]", single_line("alpha_deg")),
         Panel("q [deg/s]", single_line("q_dps")))),
-    FigureSpec("sliding", "Sliding surfaces (each controller's own: SMC+PPC on eps [1/s], "
-               "SMC on e [rad/s])", (
-        Panel("s1 [controller units]", single_line("s1")),
-        Panel("s2 [controller units]", single_line("s2")))),
+    FigureSpec("sliding", "Sliding surfaces, each controller's own (one column per unit)", (
+        Panel("s1", single_line("s1")),
+        Panel("s2", single_line("s2"))), layout="surfaces"),
     FigureSpec("inputs", "Control inputs: applied (solid) and commanded (dashed)", (
         Panel("delta_e [deg]", (("de_deg", "-", "applied"), ("de_cmd_deg", "--", "commanded")),
               limits="elevator"),
@@ -129,8 +153,19 @@ def run_colours(n: int) -> list:
     return [palette[i % len(palette)] for i in range(n)]
 
 
+def run_label(result: RunResult) -> str:
+    """A run's legend text: its display name (:func:`mfv_jsb.results.labels.run_name`)."""
+    return run_name(result.spec.name, result.spec.controller)
+
+
 def _series(result: RunResult, column: str) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(result.series["t"], float), np.asarray(result.series[column], float)
+
+
+def _finite(results: Sequence[RunResult], columns: Sequence[str]) -> np.ndarray:
+    """Every finite value of ``columns`` over ``results``, as one array."""
+    data = [np.asarray(r.series[c], float) for r in results for c in columns]
+    return np.concatenate([d[np.isfinite(d)] for d in data] + [np.empty(0)])
 
 
 def _shared(results: Sequence[RunResult], column: str) -> RunResult | None:
@@ -154,9 +189,38 @@ def _draw_reference(ax: Axes, results, colours, column: str) -> list:
     return [Line2D([], [], ls="--", color=_REF, label=f"{column.removesuffix('_deg')} (reference, dashed)")]
 
 
-def draw_envelope(ax: Axes, results, colours, channel: int) -> list:
-    """+-mu dashed, guaranteed band dotted, per distinct envelope; y clipped to the data and
-    +-mu (at most ERROR_AXIS_CAP mu) so the plotted band stays readable."""
+def zoom_limit(results: Sequence[RunResult], channel: int) -> tuple[float, list[tuple[RunResult, float]]]:
+    """Half-height of the zoomed error axis of ``channel`` (0: e1 [deg], 1: e2 [m/s]).
+
+    The axis brackets the envelope's final value ``mu_inf`` and the largest error of every
+    run whose largest error is at most :data:`ZOOM_CAP` ``mu_inf`` (if no run is, the smallest
+    run's largest error), with a 15 % margin: the error traces and the settled envelope fill
+    the axis instead of being flattened by ``mu(0)``.
+
+    Returns
+    -------
+    limit : float
+        The axis is ``(-limit, limit)``.
+    outside : list of (RunResult, float)
+        The runs whose largest error lies beyond it, with that error.
+    """
+    column = _ERRORS[channel][0]
+    mu_inf = max(r.spec.envelopes[channel].mu_inf for r in results)
+    peaks = [(r, float(np.abs(x).max())) for r in results
+             for x in [_finite([r], [column])] if x.size]
+    inside = [p for _, p in peaks if p <= ZOOM_CAP * mu_inf]
+    largest = max(inside) if inside else min((p for _, p in peaks), default=0.0)
+    limit = _MARGIN * max(mu_inf, largest)
+    return limit, [(r, p) for r, p in peaks if p > limit]
+
+
+def draw_envelope(ax: Axes, results, colours, channel: int, *, zoom: bool = False) -> list:
+    """+-mu dashed and the guaranteed band dotted, once per distinct envelope; returns the
+    legend handles.
+
+    ``zoom=False``: y spans the data and +-mu(0), at most :data:`ERROR_AXIS_CAP` mu. ``zoom``:
+    y as :func:`zoom_limit` says. Either way a note above the axes says what lies beyond it.
+    """
     groups: dict = {}
     for r, c in zip(results, colours):
         groups.setdefault(r.spec.envelopes[channel], c)
@@ -169,24 +233,38 @@ def draw_envelope(ax: Axes, results, colours, channel: int) -> list:
         ax.plot(t, mu, t, -mu, ls="--", lw=1.0, color=colour, zorder=2)
         ax.plot(t, env.delta_hi * mu, t, -env.delta_lo * mu, ls=":", lw=1.2, color=colour, zorder=2)
         mu_max = max(mu_max, float(mu.max()))
-        band_max = max(band_max, max(env.delta_lo, env.delta_hi) * float(mu.max()))
-    column = ("e1_deg", "e2")[channel]
-    e_max = max((float(np.nanmax(np.abs(r.series[column]))) for r in results
-                 if np.isfinite(r.series[column]).any()), default=0.0)
-    lim = 1.15 * max(mu_max, min(e_max, ERROR_AXIS_CAP * mu_max))
+        band_max = max(band_max, max(env.delta_lo, env.delta_hi) * min(env.mu_inf, float(mu.max()))
+                       if zoom else max(env.delta_lo, env.delta_hi) * float(mu.max()))
+    column, name, unit = _ERRORS[channel]
+    values = _finite(results, [column])
+    e_max = float(np.abs(values).max()) if values.size else 0.0
+    notes = []
+    if zoom:
+        lim, outside = zoom_limit(results, channel)
+        if outside:
+            peaks = ", ".join(f"{run_label(r)} {p:.3g}" for r, p in outside)
+            notes.append(f"beyond this axis: max |{name}| {peaks} {unit} (left)")
+        if mu_max > lim:
+            notes.append(f"mu(0) = {mu_max:.3g} {unit} (left)")
+        title = "zoomed to the errors"
+    else:
+        lim = _MARGIN * max(mu_max, min(e_max, ERROR_AXIS_CAP * mu_max))
+        if e_max > lim:
+            notes.append("errors beyond the axis are cut")
+        title = "full range"
     ax.set_ylim(-lim, lim)
     deltas = ", ".join(f"-{e.delta_lo:g} mu, {e.delta_hi:g} mu" for e in groups)
     band = f"guaranteed band ({deltas})"
-    notes = []
     if band_max > lim:
         band += ": beyond the axis"
-        notes.append(f"guaranteed band up to {band_max / mu_max:.3g}x mu lies beyond the axis")
-    if e_max > lim:
-        notes.append("errors beyond the axis are cut")
-    if notes:
-        ax.set_title("y axis clipped to +-mu: " + "; ".join(notes), fontsize=8, loc="left")
-    return [Line2D([], [], ls="--", color=_ENV, label="+-mu(t) (paper's envelope)"),
+        if not zoom:
+            notes.append(f"guaranteed band up to {band_max / mu_max:.3g}x mu beyond the axis")
+    ax.set_title(title + (": " + "; ".join(notes) if notes else ""), fontsize=8, loc="left")
+    return [Line2D([], [], ls="--", color=_ENV, label="±mu(t) (paper's envelope)"),
             Line2D([], [], ls=":", color=_ENV, label=band)]
+
+
+_UNITS = {"elevator": "deg", "throttle": ""}
 
 
 def _limits(result: RunResult, actuator: str) -> tuple[float, float]:
@@ -197,30 +275,48 @@ def _limits(result: RunResult, actuator: str) -> tuple[float, float]:
 
 
 def draw_limits(ax: Axes, results, actuator: str, columns: Sequence[str]) -> list:
-    """The actuator limits; y clipped to the limits plus 25 % of their span."""
+    """The actuator limits, with y scaled to the signals in ``columns``; returns the legend handle.
+
+    y spans the signals (a signal beyond the limits by more than a quarter of their span is
+    cut there), plus an 8 % margin. Each limit on the axis is a dash-dotted line; the legend
+    entry gives the limits' values and says which are off-scale.
+    """
     bounds = sorted({b for r in results for b in _limits(r, actuator)})
-    for b in bounds:
-        ax.axhline(b, ls="-.", lw=1.0, color=_LIMIT, zorder=1)
     lo, hi = bounds[0], bounds[-1]
     pad = 0.25 * (hi - lo)
-    data = [np.asarray(r.series[c], float) for r in results for c in columns]
-    finite = np.concatenate([d[np.isfinite(d)] for d in data] + [np.array([lo, hi])])
-    span = 0.05 * (hi - lo)
-    ax.set_ylim(max(float(finite.min()), lo - pad) - span, min(float(finite.max()), hi + pad) + span)
-    return [Line2D([], [], ls="-.", color=_LIMIT, label=f"{actuator} limits")]
+    data = _finite(results, columns)
+    if not data.size:
+        data = np.array([lo, hi])
+    v_lo, v_hi = max(float(data.min()), lo - pad), min(float(data.max()), hi + pad)
+    margin = max(0.08 * (v_hi - v_lo), 0.01 * (hi - lo))
+    y0, y1 = v_lo - margin, v_hi + margin
+    ax.set_ylim(y0, y1)
+    shown = [b for b in bounds if y0 <= b <= y1]
+    for b in shown:
+        ax.axhline(b, ls="-.", lw=1.0, color=_LIMIT, zorder=1)
+    off = [f"{b:g}" for b in bounds if b not in shown]
+    label = f"{actuator} limits [{', '.join(f'{b:g}' for b in bounds)}] {_UNITS[actuator]}".rstrip()
+    if off:
+        label += ": off-scale" if not shown else f": {', '.join(off)} off-scale"
+    return [Line2D([], [], ls="-.", color=_LIMIT, label=label)]
 
 
-def draw_faults(ax: Axes, results) -> list:
-    """Grey vertical lines at the fault onsets of ``results``; returns legend handles."""
-    onsets = sorted({e.t for r in results for e in r.events if e.kind == "fault"})
-    for t in onsets:
-        ax.axvline(t, lw=0.9, color=_FAULT, alpha=0.8, zorder=0)
-    return [Line2D([], [], lw=0.9, color=_FAULT, label="fault onset")] if onsets else []
+def draw_faults(ax: Axes, results, *, labelled: bool = False) -> None:
+    """Grey vertical lines at the fault onsets of ``results``; with ``labelled``, each named
+    with its fault at the top of the axes (:func:`mfv_jsb.results.labels.fault_onsets`)."""
+    for t, label in fault_onsets(results):
+        ax.axvline(t, lw=0.9, color=_FAULT, alpha=0.8, zorder=0, label=label)
+        if labelled:
+            ax.annotate(label, xy=(t, 1.0), xycoords=("data", "axes fraction"), xytext=(-2, -4),
+                        textcoords="offset points", rotation=90, ha="right", va="top", fontsize=7,
+                        color="0.25", gid="fault", zorder=5,
+                        bbox={"boxstyle": "square,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.75})
 
 
-def _draw_panel(ax: Axes, panel: Panel, results: Sequence[RunResult], colours, first: bool) -> None:
-    handles = [Line2D([], [], color=c, lw=1.6, label=r.spec.name)
-               for r, c in zip(results, colours)] if first else []
+def _draw_panel(ax: Axes, panel: Panel, results: Sequence[RunResult], colours, *,
+                legend: bool, top: bool, zoom: bool = False, ylabel: str | None = None) -> None:
+    handles = [Line2D([], [], color=c, lw=1.6, label=run_label(r))
+               for r, c in zip(results, colours)] if legend else []
     for r, c in zip(results, colours):
         for column, ls, _ in panel.lines:
             ax.plot(*_series(r, column), ls=ls, lw=1.3 if ls == "-" else 1.0, color=c, zorder=4)
@@ -229,13 +325,26 @@ def _draw_panel(ax: Axes, panel: Panel, results: Sequence[RunResult], colours, f
     if panel.reference:
         handles += _draw_reference(ax, results, colours, panel.reference)
     if panel.envelope is not None:
-        handles += draw_envelope(ax, results, colours, panel.envelope)
+        handles += draw_envelope(ax, results, colours, panel.envelope, zoom=zoom)
     if panel.limits:
         handles += draw_limits(ax, results, panel.limits, [c for c, _, _ in panel.lines])
-    handles += draw_faults(ax, results)
-    ax.set_ylabel(panel.ylabel)
+    draw_faults(ax, results, labelled=top)
+    ax.set_ylabel(ylabel or panel.ylabel)
     ax.grid(True, lw=0.4, alpha=0.5)
-    ax.legend(handles=handles, fontsize=7.5, loc="best", framealpha=0.85)
+    if handles and not zoom:
+        ax.legend(handles=handles, fontsize=7.5, loc="best", framealpha=0.85)
+
+
+def _surface_groups(results: Sequence[RunResult]) -> list[tuple]:
+    """Runs grouped by their sliding surfaces' definitions and units: [(ControllerLabel,
+    [run index, ...]), ...] in the order of first appearance; an unknown controller is its
+    own group."""
+    groups: dict = {}
+    for i, r in enumerate(results):
+        label = controller_label(r.spec.controller)
+        key = (label.surfaces, label.s1, label.s2) if label.surfaces else (r.spec.controller,)
+        groups.setdefault(key, (label, []))[1].append(i)
+    return list(groups.values())
 
 
 def figure(key: str, results: Sequence[RunResult], *, number: int | None = None,
@@ -248,7 +357,7 @@ def figure(key: str, results: Sequence[RunResult], *, number: int | None = None,
         ``"xi"``, ``"errors"``, ``"V_h"``, ``"theta"``, ``"alpha_q"``, ``"sliding"`` or
         ``"inputs"``.
     results : sequence of RunResult
-        One colour per run, legend = run name.
+        One colour per run, legend = the run's display name.
     number : int, optional
         The paper's figure number, shown in the title.
     study_name : str, optional
@@ -258,22 +367,58 @@ def figure(key: str, results: Sequence[RunResult], *, number: int | None = None,
     -------
     matplotlib.figure.Figure
         With an Agg canvas attached (``fig.savefig`` works; nothing is registered with pyplot).
+        Each axes' label (``ax.get_label()``) says what it shows: the panel's first column,
+        then ``:full`` / ``:zoom`` (errors) or ``:<controller>`` (sliding surfaces, the
+        column's first controller).
     """
     if not results:
         raise ValueError("no runs to plot")
     spec = _BY_KEY[key]
     n = len(spec.panels)
-    fig = new_figure(10.0, 2.0 + 3.2 * n)
-    axes = fig.subplots(n, 1, sharex=True, squeeze=False)[:, 0]
     colours = run_colours(len(results))
-    for i, (ax, panel) in enumerate(zip(axes, spec.panels)):
-        _draw_panel(ax, panel, results, colours, first=i == 0)
-    axes[-1].set_xlabel("t [s]")
-    axes[-1].set_xlim(left=0.0)
+    if spec.layout == "surfaces":
+        columns = _surface_groups(results)
+    elif spec.layout == "zoom":
+        columns = [("full", list(range(len(results)))), ("zoom", list(range(len(results))))]
+    else:
+        columns = [(None, list(range(len(results))))]
+    fig = new_figure(10.0 if len(columns) == 1 else 14.0, 2.0 + 3.2 * n)
+    axes = fig.subplots(n, len(columns), sharex=True, squeeze=False)
+    for j, (what, idx) in enumerate(columns):
+        runs, cols = [results[i] for i in idx], [colours[i] for i in idx]
+        for i, (ax, panel) in enumerate(zip(axes[:, j], spec.panels)):
+            column = panel.lines[0][0]
+            ylabel = None
+            if spec.layout == "surfaces":
+                ylabel = getattr(what, column)
+                ax.set_label(f"{column}:{runs[0].spec.controller}")
+                if i == 0:
+                    ax.set_title(f"{', '.join(run_label(r) for r in runs)}: "
+                                 f"{what.surfaces or 'surfaces in the controller’s units'}",
+                                 fontsize=9, loc="left")
+            elif spec.layout == "zoom":
+                ax.set_label(f"{column}:{what}")
+            else:
+                ax.set_label(column)
+            _draw_panel(ax, panel, runs, cols, legend=i == 0, top=i == 0,
+                        zoom=what == "zoom", ylabel=ylabel)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+        ax.set_xlim(left=0.0)
     head = f"Fig. {number}: " if number is not None else ""
     tail = f" ({study_name})" if study_name else ""
     fig.suptitle(f"{head}{spec.title}{tail}", fontsize=11)
     return fig
+
+
+# ---------------------------------------------------------------------------
+# Writing
+
+class FigureFiles(NamedTuple):
+    """The two files of one figure: the PNG and its vector copy beside it."""
+
+    png: Path
+    vector: Path
 
 
 def new_figure(width: float, height: float) -> Figure:
@@ -283,11 +428,31 @@ def new_figure(width: float, height: float) -> Figure:
     return fig
 
 
-def write_png(fig: Figure, path: Path | str, dpi: int = DPI) -> Path:
-    """Render ``fig`` to PNG and write it atomically to ``path``."""
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
-    return atomic_write_bytes(path, buf.getvalue())
+def write_figure(fig: Figure, path: Path | str, dpi: int = DPI) -> FigureFiles:
+    """Write ``fig`` as PNG to ``path`` and as :data:`VECTOR_FORMAT` beside it, both atomically.
+
+    Parameters
+    ----------
+    fig : Figure
+    path : path-like
+        The PNG (``.png``); the vector copy has the same stem (``fig10_errors.pdf``).
+    dpi : int
+        Of the PNG.
+
+    Returns
+    -------
+    FigureFiles
+        (png, vector) paths.
+    """
+    path = Path(path)
+    files = FigureFiles(path, path.with_suffix(f".{VECTOR_FORMAT}"))
+    for target, fmt, extra in ((files.png, "png", {"dpi": dpi}),
+                               # no creation date: the same figure gives the same bytes
+                               (files.vector, VECTOR_FORMAT, {"metadata": {"CreationDate": None}})):
+        buf = io.BytesIO()
+        fig.savefig(buf, format=fmt, **extra)
+        atomic_write_bytes(target, buf.getvalue())
+    return files
 
 
 def study_figures(
@@ -297,14 +462,14 @@ def study_figures(
     *,
     study_name: str | None = None,
 ) -> list[Path]:
-    """Write every figure of :data:`FIGURES` for a study as PNG into ``out_dir``.
+    """Write every figure of :data:`FIGURES` for a study into ``out_dir``, PNG and PDF.
 
     Parameters
     ----------
     results : sequence of RunResult
         The study's runs.
     out_dir : path-like
-        Folder of the PNGs (created if needed), typically ``DIR/<study>/figures``.
+        Folder of the figures (created if needed), typically ``DIR/<study>/figures``.
     numbering : {"scenario1", "scenario2"} or None
         The paper's numbering for the file names and titles: Scenario 1 is Figs. 3-9
         (``fig03_xi.png`` ... ``fig09_inputs.png``), Scenario 2 Figs. 10-15 (its xi figure,
@@ -315,12 +480,13 @@ def study_figures(
     Returns
     -------
     list of Path
-        The files written, in the paper's order. Each is written atomically.
+        The PNGs written, in the paper's order; each has its vector copy beside it (same
+        stem, :data:`VECTOR_FORMAT`). Every file is written atomically.
     """
     out_dir = Path(out_dir)
     paths = []
     for spec in FIGURES:
         number = NUMBERING.get(numbering or "", {}).get(spec.key)
         fig = figure(spec.key, results, number=number, study_name=study_name)
-        paths.append(write_png(fig, out_dir / figure_name(spec.key, numbering)))
+        paths.append(write_figure(fig, out_dir / figure_name(spec.key, numbering)).png)
     return paths

@@ -4,9 +4,8 @@ Per run (``DIR/<study>/<run>/``): ``timeseries.csv``, ``metrics.json``,
 ``scenario.resolved.yaml``, ``events.json``. Per study (``DIR/<study>/``): ``summary.md``,
 ``summary.json`` and ``figures/*.png`` (:mod:`mfv_jsb.results.plots`).
 
-Every file goes through :func:`atomic_write_bytes`: the bytes are written to a temporary
-file in the target's folder and moved over the target with ``os.replace``, so an
-interrupted run leaves either the previous file or none, never a truncated one that looks
+Every file goes through :func:`~mfv_jsb.results.atomic.atomic_write_bytes` (re-exported here):
+an interrupted run leaves either the previous file or none, never a truncated one that looks
 complete.
 """
 
@@ -18,7 +17,6 @@ import io
 import json
 import math
 import os
-import secrets
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, Literal
@@ -28,6 +26,7 @@ import yaml
 
 import mfv_jsb
 from mfv_jsb.mission.faults import BIAS, LOE
+from mfv_jsb.results.atomic import atomic_write_bytes, atomic_write_text
 from mfv_jsb.results.metrics import paper_comparison
 from mfv_jsb.loop.simulate import COLUMNS, RunResult
 
@@ -45,54 +44,6 @@ __all__ = [
 SCENARIO2_CONTROLLERS = ("smc_ppc", "smc", "smc_rl")
 _MISSING = "—"
 _SHORT_KINDS = {LOE: "LOE", BIAS: "bias"}
-
-
-# ---------------------------------------------------------------------------
-# Atomic writes
-
-def atomic_write_bytes(path: Path | str, data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically (temporary file in the same folder + ``os.replace``).
-
-    Parameters
-    ----------
-    path : path-like
-        Target file; its folder is created if needed.
-    data : bytes
-        The whole content.
-
-    Returns
-    -------
-    Path
-        The target path.
-
-    Notes
-    -----
-    On any error the temporary file is removed and the target is left as it was (absent
-    or with its previous content).
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    # not tempfile.mkstemp: its files are private (0600); these get the usual umask modes
-    tmp = path.parent / f".{path.name}.{secrets.token_hex(6)}.tmp"
-    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-    return path
-
-
-def atomic_write_text(path: Path | str, text: str) -> Path:
-    """Write ``text`` (UTF-8) to ``path`` atomically; see :func:`atomic_write_bytes`."""
-    return atomic_write_bytes(path, text.encode("utf-8"))
 
 
 # ---------------------------------------------------------------------------
