@@ -279,8 +279,10 @@ def test_shipped_campaign_finishes_with_its_summary(big):
         assert len(a["worst"]["max_abs_e2"]) == 5
     # SMC+PPC keeps e1 inside +-mu1 in the paper's Scenario 2; under these dispersions too.
     assert s["arms"]["smc_ppc"]["compliance"]["plotted"]["e1"]["rate"] > 0.95
-    figs = {p.name for p in (d / "figures").iterdir()}
+    figs = {p.name for p in (d / "figures").glob("*.png")}
     assert "max_errors_hist.png" in figs and "vs_uncertainty.CL.png" in figs and len(figs) == 17
+    # each PNG has its vector copy beside it, and nothing else is there
+    assert {p.name for p in (d / "figures").iterdir()} == figs | {f[:-4] + ".pdf" for f in figs}
     md = (d / "summary.md").read_text()
     assert "Wilson" in md and "## Worst samples" in md
 

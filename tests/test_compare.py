@@ -98,7 +98,8 @@ def test_overlay_figures_valid_and_not_blank(compared):
             img = imread(path)[..., :3]
             assert img.shape[0] > 500 and img.shape[1] > 1000
             assert np.mean(img.min(axis=2) < 0.9) > 0.01, path    # more than 1 % of pixels drawn
-            assert f in md.read_text()
+            assert f"![{path.stem}]({f})" in md.read_text()            # embedded, not linked
+            assert path.with_suffix(".pdf").read_bytes()[:5] == b"%PDF-"  # its vector copy
 
 
 def test_early_stop_compares_the_overlap(compared):

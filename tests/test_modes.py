@@ -112,6 +112,7 @@ def test_modes_main_writes_its_files(tmp_path, capsys):
     assert doc["xis"] == [0.0, 1.0]
     assert doc["max_abs_modes_rel_diff"]["phugoid"]["omega_rad_s"] < MODE_RTOL
     assert (tmp_path / "modes.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (tmp_path / "modes.pdf").read_bytes()[:5] == b"%PDF-"          # its vector copy
     assert not list(tmp_path.glob(".*.tmp"))
 
 

@@ -4,7 +4,8 @@
 ``samples_done``, ``seed``, ``plant``, ``dispersions``, ``arms.<arm>.{rows, statuses,
 compliance.<band>.<channel>.{k, n, rate, ci95}, percentiles.<metric>.<p>, worst.<metric>}``,
 ``failures``, ``figures``) and ``figures/``: ``max_errors_hist.png`` (histograms of the maximum
-errors per arm) and ``vs_<parameter>.png`` (maximum errors against each dispersed parameter).
+errors per arm) and ``vs_<parameter>.png`` (maximum errors against each dispersed parameter),
+each with its PDF copy beside it; summary.md embeds the PNGs.
 
 Compliance of a row [choice]: the run flew its whole duration (status ``ok``) and its error
 stayed inside the band at every logged step: ``plotted`` = +-mu(t), the paper's envelope;
@@ -29,7 +30,8 @@ from matplotlib.figure import Figure
 
 from mfv_jsb.campaign.runner import ERROR, KEYS
 from mfv_jsb.campaign.spec import Campaign, Fixed
-from mfv_jsb.results.plots import new_figure, write_png
+from mfv_jsb.results.labels import run_name
+from mfv_jsb.results.plots import markdown_figure, new_figure, write_figure
 from mfv_jsb.results.report import atomic_write_text, plain_data
 
 Z95 = 1.959963984540054
@@ -160,7 +162,7 @@ def render(s: Mapping[str, Any], figures: Sequence[str]) -> str:
                     for f in s["failures"][:20]], ""]
         if len(s["failures"]) > 20:
             lines += [f"... and {len(s['failures']) - 20} more in summary.json.", ""]
-    lines += ["## Figures", "", *[f"![{f}](figures/{f})" for f in figures], ""]
+    lines += ["## Figures", "", *[line for f in figures for line in markdown_figure(f"figures/{f}")]]
     return "\n".join(lines)
 
 
@@ -171,9 +173,13 @@ def _panels(n: int, title: str) -> tuple[Figure, Any]:
 
 
 def figures(campaign: Campaign, rows: Sequence[Mapping[str, Any]], out: Path) -> list[Path]:
-    """Histograms of the maximum errors per arm; maximum errors against each dispersed parameter."""
+    """Histograms of the maximum errors per arm; maximum errors against each dispersed parameter.
+
+    Returns every file written: each figure's PNG and its PDF (:func:`~mfv_jsb.results.plots.write_figure`).
+    """
     palette = colormaps["tab10"].colors
     colour = {arm: palette[i % len(palette)] for i, arm in enumerate(campaign.arms)}
+    label = {r.name: run_name(r.name, r.controller) for r in campaign.study.runs}
     flown = {arm: [r for r in rows if r["arm"] == arm and r["status"] == "ok"] for arm in campaign.arms}
     fig, axes = _panels(len(ERRORS), f"{campaign.name}: maximum errors per arm (runs that flew)")
     for ax, (m, label) in zip(axes, ERRORS):
@@ -186,11 +192,11 @@ def figures(campaign: Campaign, rows: Sequence[Mapping[str, Any]], out: Path) ->
         elif values.size:
             bins = np.histogram_bin_edges(values, bins=40)
         for arm, rs in flown.items():
-            ax.hist([r[m] for r in rs], bins=bins, histtype="step", color=colour[arm], label=arm)
+            ax.hist([r[m] for r in rs], bins=bins, histtype="step", color=colour[arm], label=label[arm])
         ax.set_xlabel(label)
         ax.set_ylabel("runs")
     axes[0].legend(fontsize=8)
-    paths = [write_png(fig, out / "max_errors_hist.png", dpi=DPI)]
+    paths = [*write_figure(fig, out / "max_errors_hist.png", dpi=DPI)]
     for name, dist in campaign.dispersions:
         if isinstance(dist, Fixed):
             continue
@@ -201,12 +207,12 @@ def figures(campaign: Campaign, rows: Sequence[Mapping[str, Any]], out: Path) ->
                 rs = [r for r in rows if r["arm"] == arm and r["status"] != ERROR]
                 ok = [r for r in rs if r["status"] == "ok"]
                 bad = [r for r in rs if r["status"] != "ok"]
-                ax.scatter([r[name] for r in ok], [r[m] for r in ok], s=6, color=colour[arm], label=arm)
+                ax.scatter([r[name] for r in ok], [r[m] for r in ok], s=6, color=colour[arm], label=label[arm])
                 ax.scatter([r[name] for r in bad], [r[m] for r in bad], s=14, marker="x", color=colour[arm])
             ax.set_xlabel(name)
             ax.set_ylabel(label)
         axes[0].legend(fontsize=8)
-        paths.append(write_png(fig, out / f"vs_{name}.png", dpi=DPI))
+        paths += write_figure(fig, out / f"vs_{name}.png", dpi=DPI)
     return paths
 
 
@@ -215,7 +221,7 @@ def write_summary(campaign: Campaign, campaign_dir: Path, rows: Sequence[Mapping
     d = Path(campaign_dir)
     s = summarize(campaign, rows)
     figs = figures(campaign, [typed(r) for r in rows], d / "figures")
-    s["figures"] = [p.name for p in figs]
+    s["figures"] = [p.name for p in figs if p.suffix == ".png"]
     return [atomic_write_text(d / "summary.json", json.dumps(plain_data(s), indent=2, allow_nan=False) + "\n"),
             atomic_write_text(d / "summary.md", render(s, s["figures"])), *figs]
 

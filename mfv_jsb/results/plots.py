@@ -38,7 +38,7 @@ from mfv_jsb.results.atomic import atomic_write_bytes
 from mfv_jsb.results.labels import controller_label, fault_onsets, run_name
 
 __all__ = ["DPI", "FIGURES", "NUMBERING", "VECTOR_FORMAT", "FigureFiles", "FigureSpec", "Panel",
-           "draw_envelope", "draw_faults", "draw_limits", "figure", "figure_name", "new_figure",
+           "draw_envelope", "draw_faults", "draw_limits", "figure", "figure_name", "markdown_figure", "new_figure",
            "run_colours", "run_label", "study_figures", "write_figure", "zoom_limit"]
 
 DPI = 130
@@ -49,8 +49,8 @@ _REF, _ENV, _LIMIT, _FAULT = "0.1", "0.25", "0.35", "0.6"   # greys of the non-r
 #: [choice] The full-range error axes show at most this many times the largest mu(t): a
 #: diverging run must not squash the envelope the paper judges against.
 ERROR_AXIS_CAP = 4.0
-#: [choice] The zoomed error axes bracket the runs whose largest error is within this many
-#: times the envelope's final value mu_inf (the others are named as leaving the axis).
+#: [choice] The zoomed error axes bracket the runs whose error stays within this many times
+#: the plotted envelope mu(t) (the others are named as leaving the axis).
 ZOOM_CAP = 2.0
 _MARGIN = 1.15                               # axis half-height over the largest value shown
 _ERRORS = (("e1_deg", "e1", "deg"), ("e2", "e2", "m/s"))   # per envelope channel
@@ -189,52 +189,66 @@ def _draw_reference(ax: Axes, results, colours, column: str) -> list:
     return [Line2D([], [], ls="--", color=_REF, label=f"{column.removesuffix('_deg')} (reference, dashed)")]
 
 
-def zoom_limit(results: Sequence[RunResult], channel: int) -> tuple[float, list[tuple[RunResult, float]]]:
+def zoom_limit(results: Sequence[RunResult], channel: int) -> tuple[float, list[tuple[int, float]]]:
     """Half-height of the zoomed error axis of ``channel`` (0: e1 [deg], 1: e2 [m/s]).
 
-    The axis brackets the envelope's final value ``mu_inf`` and the largest error of every
-    run whose largest error is at most :data:`ZOOM_CAP` ``mu_inf`` (if no run is, the smallest
-    run's largest error), with a 15 % margin: the error traces and the settled envelope fill
-    the axis instead of being flattened by ``mu(0)``.
+    The axis brackets the envelope at the end of the runs, ``mu(t_end)`` (``mu_inf`` once it
+    has converged), and the largest error of every run that stays within :data:`ZOOM_CAP`
+    times its plotted envelope (``|e(t)| <= ZOOM_CAP mu(t)`` at every logged time; if no run
+    does, the run with the smallest largest error), with a 15 % margin: the error traces and
+    the settled envelope fill the axis instead of being flattened by ``mu(0)``.
 
     Returns
     -------
     limit : float
         The axis is ``(-limit, limit)``.
-    outside : list of (RunResult, float)
-        The runs whose largest error lies beyond it, with that error.
+    outside : list of (int, float)
+        The runs (index in ``results``) whose largest error lies beyond it, with that error.
     """
     column = _ERRORS[channel][0]
-    mu_inf = max(r.spec.envelopes[channel].mu_inf for r in results)
-    peaks = [(r, float(np.abs(x).max())) for r in results
-             for x in [_finite([r], [column])] if x.size]
-    inside = [p for _, p in peaks if p <= ZOOM_CAP * mu_inf]
-    largest = max(inside) if inside else min((p for _, p in peaks), default=0.0)
-    limit = _MARGIN * max(mu_inf, largest)
-    return limit, [(r, p) for r, p in peaks if p > limit]
+    mu_end, peaks, kept = 0.0, [], []
+    for i, r in enumerate(results):
+        env = r.spec.envelopes[channel]
+        t, e = _series(r, column)
+        ok = np.isfinite(e)
+        if not ok.any():
+            continue
+        mu = (env.mu0 - env.mu_inf) * np.exp(-env.kappa * t[ok]) + env.mu_inf   # Eq. 19
+        mu_end = max(mu_end, float(mu[-1]))
+        peak = float(np.abs(e[ok]).max())
+        peaks.append((i, peak))
+        if np.all(np.abs(e[ok]) <= ZOOM_CAP * mu):
+            kept.append(peak)
+    largest = max(kept) if kept else min((p for _, p in peaks), default=0.0)
+    limit = _MARGIN * max(mu_end, largest) if peaks else 1.0
+    return limit, [(i, p) for i, p in peaks if p > limit]
 
 
-def draw_envelope(ax: Axes, results, colours, channel: int, *, zoom: bool = False) -> list:
+def draw_envelope(ax: Axes, results, colours, channel: int, *, zoom: bool = False,
+                  names: Sequence[str] | None = None) -> list:
     """+-mu dashed and the guaranteed band dotted, once per distinct envelope; returns the
     legend handles.
 
     ``zoom=False``: y spans the data and +-mu(0), at most :data:`ERROR_AXIS_CAP` mu. ``zoom``:
-    y as :func:`zoom_limit` says. Either way a note above the axes says what lies beyond it.
+    y as :func:`zoom_limit` says. Either way a note above the axes says what lies beyond it,
+    naming runs by ``names`` (default: :func:`run_label`).
     """
+    names = names or [run_label(r) for r in results]
     groups: dict = {}
     for r, c in zip(results, colours):
         groups.setdefault(r.spec.envelopes[channel], c)
     t_end = max((float(np.nanmax(r.series["t"])) for r in results if len(r.series["t"])), default=1.0)
     t = np.linspace(0.0, t_end, 600)
-    mu_max, band_max = 0.0, 0.0
+    mu_max, band_far, band_near = 0.0, 0.0, 0.0
     for env, c in groups.items():
         colour = _ENV if len(groups) == 1 else c
         mu = np.array([env.mu(x) for x in t])
         ax.plot(t, mu, t, -mu, ls="--", lw=1.0, color=colour, zorder=2)
         ax.plot(t, env.delta_hi * mu, t, -env.delta_lo * mu, ls=":", lw=1.2, color=colour, zorder=2)
         mu_max = max(mu_max, float(mu.max()))
-        band_max = max(band_max, max(env.delta_lo, env.delta_hi) * min(env.mu_inf, float(mu.max()))
-                       if zoom else max(env.delta_lo, env.delta_hi) * float(mu.max()))
+        delta = max(env.delta_lo, env.delta_hi)
+        band_far = max(band_far, delta * float(mu.max()))      # the band at its widest, t = 0
+        band_near = max(band_near, delta * float(mu.min()))    # and at its narrowest, the end
     column, name, unit = _ERRORS[channel]
     values = _finite(results, [column])
     e_max = float(np.abs(values).max()) if values.size else 0.0
@@ -242,23 +256,21 @@ def draw_envelope(ax: Axes, results, colours, channel: int, *, zoom: bool = Fals
     if zoom:
         lim, outside = zoom_limit(results, channel)
         if outside:
-            peaks = ", ".join(f"{run_label(r)} {p:.3g}" for r, p in outside)
-            notes.append(f"beyond this axis: max |{name}| {peaks} {unit} (left)")
+            peaks = ", ".join(f"{names[i]} {p:.3g}" for i, p in outside)
+            notes.append(f"off-scale: max |{name}| {peaks} {unit}")
         if mu_max > lim:
-            notes.append(f"mu(0) = {mu_max:.3g} {unit} (left)")
+            notes.append(f"mu(0) = {mu_max:.3g} {unit}")
         title = "zoomed to the errors"
     else:
         lim = _MARGIN * max(mu_max, min(e_max, ERROR_AXIS_CAP * mu_max))
         if e_max > lim:
             notes.append("errors beyond the axis are cut")
+        if band_far > lim:
+            notes.append(f"guaranteed band up to {band_far / mu_max:.3g}x mu beyond the axis")
         title = "full range"
     ax.set_ylim(-lim, lim)
     deltas = ", ".join(f"-{e.delta_lo:g} mu, {e.delta_hi:g} mu" for e in groups)
-    band = f"guaranteed band ({deltas})"
-    if band_max > lim:
-        band += ": beyond the axis"
-        if not zoom:
-            notes.append(f"guaranteed band up to {band_max / mu_max:.3g}x mu beyond the axis")
+    band = f"guaranteed band ({deltas})" + (": beyond the axis" if band_near > lim else "")
     ax.set_title(title + (": " + "; ".join(notes) if notes else ""), fontsize=8, loc="left")
     return [Line2D([], [], ls="--", color=_ENV, label="±mu(t) (paper's envelope)"),
             Line2D([], [], ls=":", color=_ENV, label=band)]
@@ -453,6 +465,24 @@ def write_figure(fig: Figure, path: Path | str, dpi: int = DPI) -> FigureFiles:
         fig.savefig(buf, format=fmt, **extra)
         atomic_write_bytes(target, buf.getvalue())
     return files
+
+
+def markdown_figure(png: str) -> list[str]:
+    """Markdown lines embedding a figure written by :func:`write_figure`.
+
+    Parameters
+    ----------
+    png : str
+        The PNG's path relative to the Markdown file (forward slashes).
+
+    Returns
+    -------
+    list of str
+        The image (``![stem](png)``) and a line linking its vector copy, then a blank line.
+    """
+    stem = png.rsplit("/", 1)[-1].rsplit(".", 1)[0]
+    vector = png.rsplit(".", 1)[0] + f".{VECTOR_FORMAT}"
+    return [f"![{stem}]({png})", "", f"Vector copy: [{stem}.{VECTOR_FORMAT}]({vector})", ""]
 
 
 def study_figures(

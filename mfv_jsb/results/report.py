@@ -2,7 +2,7 @@
 
 Per run (``DIR/<study>/<run>/``): ``timeseries.csv``, ``metrics.json``,
 ``scenario.resolved.yaml``, ``events.json``. Per study (``DIR/<study>/``): ``summary.md``,
-``summary.json`` and ``figures/*.png`` (:mod:`mfv_jsb.results.plots`).
+``summary.json`` and ``figures/*.png`` with a PDF copy of each (:mod:`mfv_jsb.results.plots`).
 
 Every file goes through :func:`~mfv_jsb.results.atomic.atomic_write_bytes` (re-exported here):
 an interrupted run leaves either the previous file or none, never a truncated one that looks
@@ -260,12 +260,14 @@ def summary(
     notes : sequence of str
         Free-text findings, one paragraph each (e.g. where the results contradict the paper).
     figures : sequence of path-like
-        Figure files to list (as given, typically relative to the study folder).
+        Figure PNGs to embed (as given, typically relative to the study folder), each with
+        a link to its vector copy (:func:`mfv_jsb.results.plots.markdown_figure`).
 
     Returns
     -------
     markdown : str
-        ``summary.md``: runs, metrics tables, "paper reports / this study", notes, figures.
+        ``summary.md``: runs, metrics tables, "paper reports / this study", notes, figures
+        (embedded as Markdown images).
     data : dict
         ``summary.json``: study, kind, runs (controller, plant, status, message, metrics),
         paper_comparison, notes, figures.
@@ -304,7 +306,9 @@ def summary(
             md += [note, ""]
         md.pop()
     if figures:
-        md += ["", "## Figures", ""] + [f"- [{Path(f).name}]({f})" for f in figures]
+        from mfv_jsb.results.plots import markdown_figure   # matplotlib only where figures are
+        md += ["", "## Figures", ""]
+        md += [line for f in figures for line in markdown_figure(Path(f).as_posix())][:-1]
     markdown = "\n".join(md) + "\n"
 
     data = {

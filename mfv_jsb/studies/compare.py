@@ -28,7 +28,7 @@ is compared, the tracking metrics of *both* runs are recomputed over that overla
     ``metrics``: {metric: {``jsbsim``, ``reduced``, ``diff``}} for :data:`TRACKING_METRICS`
     (dotted paths into ``metrics.json``) and ``recovery_s@<t>s <actuator> <kind>`` per fault
     event (None where a value is None),
-    ``figures``: overlay PNGs relative to the folder}};
+    ``figures``: overlay PNGs relative to the folder, each with its PDF beside it}};
 - ``only_on``: {plant: run names flown on that plant only}.
 
 :func:`timestep_study` flies every run of a study at dt, dt/2, dt/4 (plant and control step
@@ -52,7 +52,7 @@ from matplotlib.lines import Line2D
 
 from mfv_jsb.results.metrics import metric_at
 from mfv_jsb.results.plots import (Panel, draw_envelope, draw_faults, draw_limits, new_figure, run_colours,
-                           single_line, write_png)
+                                   markdown_figure, run_label, single_line, write_figure)
 from mfv_jsb.results.report import atomic_write_text, fmt_number, markdown_table, to_json
 from mfv_jsb.studies.scenario import Study
 from mfv_jsb.loop.simulate import RunResult, run
@@ -195,23 +195,24 @@ def overlay_figure(key: str, jsbsim: RunResult, reduced: RunResult) -> Figure:
     fig = new_figure(13.0, 1.6 + 2.6 * len(panels))
     axes = fig.subplots(len(panels), 2, sharex=True, squeeze=False,
                         gridspec_kw={"width_ratios": (3, 2)})
-    for (ax, ax_diff), panel in zip(axes, panels):
+    for row, ((ax, ax_diff), panel) in enumerate(zip(axes, panels)):
         column = panel.lines[0][0]
         handles = []
         for plant, r, c in zip(PLANTS, results, colours):
             ls, label = _STYLE[plant]
             ax.plot(_t(r), np.asarray(r.series[column], float), ls=ls, lw=1.3, color=c, zorder=4)
             handles.append(Line2D([], [], ls=ls, color=c, label=label))
-        if panel.envelope is not None:
-            handles += draw_envelope(ax, results, colours, panel.envelope)
+        if panel.envelope is not None:   # [choice] zoomed: the plants differ at the errors' scale
+            handles += draw_envelope(ax, results, colours, panel.envelope, zoom=True,
+                                     names=("JSBSim", "reduced"))
         if panel.limits:
             handles += draw_limits(ax, results, panel.limits, [column])
-        handles += draw_faults(ax, results)
         ax.set_ylabel(panel.ylabel)
         ax.legend(handles=handles, fontsize=7, loc="best", framealpha=0.85)
         ax_diff.plot(grid, _on_grid(jsbsim, column, grid) - _on_grid(reduced, column, grid),
                      lw=1.0, color="0.2")
-        draw_faults(ax_diff, results)
+        for a in (ax, ax_diff):
+            draw_faults(a, results, labelled=row == 0)
         name, unit = panel.ylabel.split(" = ")[0].split(" [")[0], panel.ylabel[panel.ylabel.rfind("["):]
         ax_diff.set_ylabel(f"Δ {name} {unit}")
         for a in (ax, ax_diff):
@@ -220,7 +221,7 @@ def overlay_figure(key: str, jsbsim: RunResult, reduced: RunResult) -> Figure:
     for a in axes[-1]:
         a.set_xlabel("t [s]")
         a.set_xlim(left=0.0)
-    fig.suptitle(f"{title}: {jsbsim.spec.name}, JSBSim vs reduced model", fontsize=11)
+    fig.suptitle(f"{title}: {run_label(jsbsim)}, JSBSim vs reduced model", fontsize=11)
     return fig
 
 
@@ -255,7 +256,7 @@ def _compare_md(doc: Mapping[str, Any]) -> str:
     if notes:
         md += ["", "## Notes", "", *(f"- {x}" for x in notes)]
     md += ["", "## Figures", "", "JSBSim solid, reduced dashed; right column the difference.", ""]
-    md += [f"![{f}]({f})" for n in names for f in runs[n]["figures"]]
+    md += [line for n in names for f in runs[n]["figures"] for line in markdown_figure(f)]
     return "\n".join(md) + "\n"
 
 
@@ -269,7 +270,8 @@ def compare_outcomes(jsbsim: StudyOutcome, reduced: StudyOutcome, out_dir: Path)
         by name; runs on one plant only are listed, not compared.
     out_dir : Path
         Folder of the comparison (created if needed); figures go to ``out_dir/figures`` as
-        ``<run>_states.png``, ``<run>_errors.png``, ``<run>_inputs.png``. The command line
+        ``<run>_states.png``, ``<run>_errors.png``, ``<run>_inputs.png``, each with its PDF
+        copy (:func:`mfv_jsb.results.plots.write_figure`). The command line
         uses ``OUT/compare/<study>``.
 
     Returns
@@ -286,7 +288,7 @@ def compare_outcomes(jsbsim: StudyOutcome, reduced: StudyOutcome, out_dir: Path)
     for name in names:
         pair = (by_plant["jsbsim"][name], by_plant["reduced"][name])
         entry = compare_runs(*pair)
-        pngs = [write_png(overlay_figure(key, *pair), out_dir / "figures" / f"{name}_{key}.png")
+        pngs = [write_figure(overlay_figure(key, *pair), out_dir / "figures" / f"{name}_{key}.png").png
                 for key, _, _ in OVERLAYS]
         entry["figures"] = [os.path.relpath(f, out_dir) for f in pngs]
         runs[name] = entry

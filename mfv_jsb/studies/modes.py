@@ -30,7 +30,7 @@ from mfv_jsb.vehicle import units
 from mfv_jsb.vehicle.aero import AeroData, load_aircraft
 from mfv_jsb.vehicle.model import G_PAPER, ReducedModel, Trim, TrimError
 from mfv_jsb.plants import jsbsim as jsb
-from mfv_jsb.results.plots import new_figure, write_png
+from mfv_jsb.results.plots import new_figure, write_figure
 from mfv_jsb.results.report import atomic_write_text, markdown_table
 
 __all__ = [
@@ -293,7 +293,8 @@ def _mode_series(points: Sequence[dict], plant: str, mode: str, q: str) -> list[
 
 
 def modes_figure(points: Sequence[dict], path: Path | str) -> Path:
-    """PNG: short-period and phugoid frequency and damping vs xi for both plants (atomic write)."""
+    """PNG (and its PDF beside it): short-period and phugoid frequency and damping vs xi for
+    both plants (atomic writes, :func:`mfv_jsb.results.plots.write_figure`); returns the PNG."""
     fig = new_figure(9.0, 6.5)
     xi = [p["xi"] for p in points]
     axes = fig.subplots(2, 2, sharex=True)
@@ -309,7 +310,7 @@ def modes_figure(points: Sequence[dict], path: Path | str) -> Path:
     for ax in axes[1]:
         ax.set_xlabel("span deformation ξ")
     axes[0][0].legend(fontsize="small")
-    return write_png(fig, path, dpi=120)
+    return write_figure(fig, path, dpi=120).png
 
 
 def modes_main(out_dir: Path, xis: Sequence[float] = DEFAULT_XIS, V: float = 50.0,
