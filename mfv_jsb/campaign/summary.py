@@ -179,7 +179,7 @@ def figures(campaign: Campaign, rows: Sequence[Mapping[str, Any]], out: Path) ->
     """
     palette = colormaps["tab10"].colors
     colour = {arm: palette[i % len(palette)] for i, arm in enumerate(campaign.arms)}
-    label = {r.name: run_name(r.name, r.controller) for r in campaign.study.runs}
+    shown = {r.name: run_name(r.name, r.controller) for r in campaign.study.runs}   # legend names
     flown = {arm: [r for r in rows if r["arm"] == arm and r["status"] == "ok"] for arm in campaign.arms}
     fig, axes = _panels(len(ERRORS), f"{campaign.name}: maximum errors per arm (runs that flew)")
     for ax, (m, label) in zip(axes, ERRORS):
@@ -192,7 +192,7 @@ def figures(campaign: Campaign, rows: Sequence[Mapping[str, Any]], out: Path) ->
         elif values.size:
             bins = np.histogram_bin_edges(values, bins=40)
         for arm, rs in flown.items():
-            ax.hist([r[m] for r in rs], bins=bins, histtype="step", color=colour[arm], label=label[arm])
+            ax.hist([r[m] for r in rs], bins=bins, histtype="step", color=colour[arm], label=shown[arm])
         ax.set_xlabel(label)
         ax.set_ylabel("runs")
     axes[0].legend(fontsize=8)
@@ -207,7 +207,7 @@ def figures(campaign: Campaign, rows: Sequence[Mapping[str, Any]], out: Path) ->
                 rs = [r for r in rows if r["arm"] == arm and r["status"] != ERROR]
                 ok = [r for r in rs if r["status"] == "ok"]
                 bad = [r for r in rs if r["status"] != "ok"]
-                ax.scatter([r[name] for r in ok], [r[m] for r in ok], s=6, color=colour[arm], label=label[arm])
+                ax.scatter([r[name] for r in ok], [r[m] for r in ok], s=6, color=colour[arm], label=shown[arm])
                 ax.scatter([r[name] for r in bad], [r[m] for r in bad], s=14, marker="x", color=colour[arm])
             ax.set_xlabel(name)
             ax.set_ylabel(label)
