@@ -117,7 +117,7 @@ FIGURES: tuple[FigureSpec, ...] = (
     FigureSpec("alpha_q", "Angle of attack and pitch rate", (
         Panel("alpha [deg]", single_line("alpha_deg")),
         Panel("q [deg/s]", single_line("q_dps")))),
-    FigureSpec("sliding", "Sliding surfaces, each controller's own (one column per unit)", (
+    FigureSpec("sliding", "Sliding surfaces (each controller's own, in its own units)", (
         Panel("s1", single_line("s1")),
         Panel("s2", single_line("s2"))), layout="surfaces"),
     FigureSpec("inputs", "Control inputs: applied (solid) and commanded (dashed)", (
@@ -405,7 +405,8 @@ def figure(key: str, results: Sequence[RunResult], *, number: int | None = None,
                 ylabel = getattr(what, column)
                 ax.set_label(f"{column}:{runs[0].spec.controller}")
                 if i == 0:
-                    ax.set_title(f"{', '.join(run_label(r) for r in runs)}: "
+                    names = dict.fromkeys(controller_label(r.spec.controller).name for r in runs)
+                    ax.set_title(f"{', '.join(names)}: "
                                  f"{what.surfaces or 'surfaces in the controller’s units'}",
                                  fontsize=9, loc="left")
             elif spec.layout == "zoom":
