@@ -130,7 +130,8 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def _campaign(args: argparse.Namespace) -> int:
-    from mfv_jsb.campaign.runner import campaign_progress, finish_campaign, fly_campaign
+    from mfv_jsb.campaign.runner import campaign_progress, fly_campaign
+    from mfv_jsb.campaign.summary import finish_campaign
     from mfv_jsb.campaign.spec import load_campaign
     from mfv_jsb.results.breaches import BREACHED, FLEW
 

@@ -47,7 +47,7 @@ from mfv_jsb.campaign.spec import Campaign, apply_draws, load_campaign, sample_s
 from mfv_jsb.progress import progress_bar
 from mfv_jsb.loop.simulate import RunSpec
 from mfv_jsb.results.breaches import BREACHED, FLEW
-from mfv_jsb.results.outdir import claim, read_complete, write_complete
+from mfv_jsb.results.outdir import claim, read_complete
 
 RESULTS, MANIFEST, CAMPAIGN_COPY, BASE_COPY = "results.csv", "manifest.json", "campaign.yaml", "base.yaml"
 ERROR = "error"
@@ -412,29 +412,6 @@ def _fly_claimed(campaign: Campaign, d: Path, workers: int | None, scheduler: st
     finally:
         close()
     return CampaignOutcome(d, written, done, campaign.samples)
-
-
-def finish_campaign(campaign: Campaign, outcome: CampaignOutcome) -> list[dict[str, str]]:
-    """Write the campaign's summary and figures, then, if every sample has its rows, ``complete.json``.
-
-    The completion record (written last, under the folder's lock) gives the samples, rows and
-    statuses counted from ``results.csv``; a campaign flown in part (``--max-samples``, an
-    interruption) has none until ``--resume`` completes it. Returns the rows.
-    """
-    from mfv_jsb.campaign.summary import write_summary
-
-    d = outcome.campaign_dir
-    with claim(d, "campaign", campaign.name):
-        rows, _ = read_results(d / RESULTS, columns(campaign))
-        write_summary(campaign, d, rows)
-        if outcome.complete:
-            statuses: dict[str, int] = {}
-            for r in rows:
-                statuses[r["status"]] = statuses.get(r["status"], 0) + 1
-            write_complete(d, "campaign", campaign.name, {
-                "samples": campaign.samples, "samples_done": outcome.done, "rows": len(rows),
-                "arms": list(campaign.arms), "statuses": statuses, "seed": campaign.seed})
-    return rows
 
 
 def campaign_progress(stream: TextIO = sys.stderr) -> Callable[[int, int, int], None] | None:

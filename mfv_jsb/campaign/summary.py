@@ -29,11 +29,12 @@ import numpy as np
 from matplotlib import colormaps
 from matplotlib.figure import Figure
 
-from mfv_jsb.campaign.runner import ERROR, KEYS
+from mfv_jsb.campaign.runner import (ERROR, KEYS, RESULTS, CampaignOutcome, columns, read_results)
 from mfv_jsb.campaign.spec import Campaign, Fixed
 from mfv_jsb.results.breaches import BREACHED, FLEW
 from mfv_jsb.results.labels import run_name
 from mfv_jsb.results.plots import markdown_figure, new_figure, write_figure
+from mfv_jsb.results.outdir import claim, write_complete
 from mfv_jsb.results.report import atomic_write_text, plain_data
 
 Z95 = 1.959963984540054
@@ -234,3 +235,24 @@ def write_summary(campaign: Campaign, campaign_dir: Path, rows: Sequence[Mapping
 
 __all__ = ["PERCENTILES", "Z95", "figures", "render", "summarize", "typed", "wilson",
            "write_summary"]
+
+
+def finish_campaign(campaign: Campaign, outcome: CampaignOutcome) -> list[dict[str, str]]:
+    """Write the campaign's summary and figures, then, if every sample has its rows, ``complete.json``.
+
+    The completion record (written last, under the folder's lock) gives the samples, rows and
+    statuses counted from ``results.csv``; a campaign flown in part (``--max-samples``, an
+    interruption) has none until ``--resume`` completes it. Returns the rows.
+    """
+    d = outcome.campaign_dir
+    with claim(d, "campaign", campaign.name):
+        rows, _ = read_results(d / RESULTS, columns(campaign))
+        write_summary(campaign, d, rows)
+        if outcome.complete:
+            statuses: dict[str, int] = {}
+            for r in rows:
+                statuses[r["status"]] = statuses.get(r["status"], 0) + 1
+            write_complete(d, "campaign", campaign.name, {
+                "samples": campaign.samples, "samples_done": outcome.done, "rows": len(rows),
+                "arms": list(campaign.arms), "statuses": statuses, "seed": campaign.seed})
+    return rows
