@@ -18,6 +18,9 @@ defaults:
   controller: smc_ppc            # (required, here or per run) smc_ppc | smc | smc_rl
   preset: paper-scenario2        # default paper-scenario2 (Table 5; every controller has it).
                                  # smc_ppc also: paper-scenario1, strict
+                                 # or a preset file ending .yaml/.yml, relative to this file,
+                                 # e.g. runs/tune-smc-ppc-strict/tuned.yaml from `mfv-jsb tune`:
+                                 #   {controller, base: a preset name, description, gains: {...}}
 
   # Optional overrides of single controller parameters; omitted ones keep the preset's.
   # Every gain must be > 0. The keys depend on the controller:

@@ -51,7 +51,7 @@ from mfv_jsb.studies.schema import (AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, REQUIR
 from mfv_jsb.loop.simulate import RunSpec
 
 __all__ = ["Campaign", "Fixed", "Normal", "Pick", "Uniform", "PARAMETERS", "apply_draws", "load_campaign",
-           "parse_campaign", "sample_seed"]
+           "parse_campaign", "read_dispersions", "sample_seed"]
 
 
 # --------------------------------------------------------------------------- distributions
@@ -322,7 +322,14 @@ def apply_draws(spec: RunSpec, draws: Mapping[str, float]) -> RunSpec:
     return spec
 
 
-def _dispersions(value: Any, loc: Loc) -> tuple[tuple[str, Distribution], ...]:
+def read_dispersions(value: Any, loc: Loc) -> tuple[tuple[str, Distribution], ...]:
+    """The ``dispersions`` mapping at ``loc`` (parameter -> distribution), in PARAMETERS order.
+
+    Raises
+    ------
+    Invalid
+        An unknown parameter, a bad distribution, or one whose support leaves the parameter's range.
+    """
     node = as_map(value, loc)
     if not node:
         raise Invalid(loc, "expected at least one dispersed parameter; valid: " + ", ".join(PARAMETERS))
@@ -371,7 +378,7 @@ def parse_campaign(data: Any, source: str | Path, plant_override: str | None = N
             raise Invalid(ROOT, "the file is empty; expected a mapping with keys " + ", ".join(_TOP.fields))
         root = tree(data, ROOT)
         top = read_section(_TOP, root, ROOT)
-        dispersions = _dispersions(*top["dispersions"])
+        dispersions = read_dispersions(*top["dispersions"])
         base_value, base_loc = top["base"]
         base_path = Path(base) if base is not None else \
             source.parent / Text().read(base_value, base_loc, None)

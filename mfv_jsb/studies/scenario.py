@@ -54,8 +54,8 @@ from mfv_jsb.studies.schema import (AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, REQUIR
                             dump_section, merge, read_section, read_yaml, tree)
 from mfv_jsb.loop.simulate import RunSpec
 
-__all__ = ["ScenarioError", "Study", "list_presets", "load_study", "parse_study", "read_yaml", "resolved",
-           "PLANTS", "FAULT_CASES", "DEFAULT_PRESET"]
+__all__ = ["ScenarioError", "Study", "dump_gains", "list_presets", "load_preset_file", "load_study", "parse_study",
+           "read_yaml", "resolved", "PLANTS", "FAULT_CASES", "DEFAULT_PRESET", "PRESET_FILE_SUFFIXES"]
 
 
 def _literal(cls: type, attr: str) -> tuple[str, ...]:
@@ -69,6 +69,8 @@ BREACH_RULES = _literal(RunSpec, "breach_rule")
 FAULT_CASES = (1, 2, 3, 4, 5)
 #: The preset a run gets when it names none: Table 5's, defined for every controller.
 DEFAULT_PRESET = "paper-scenario2"
+#: A ``preset`` ending so is a preset file (e.g. ``mfv-jsb tune``'s tuned.yaml), relative to the scenario file.
+PRESET_FILE_SUFFIXES = (".yaml", ".yml")
 _WHOLE = frozenset({"faults", "envelope"})  # run settings replaced whole, not merged
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*\Z")
 
@@ -290,15 +292,65 @@ def _located(raw: Located | None, fallback: Loc) -> tuple[Any, Loc]:
     return (None, fallback) if raw is None else raw
 
 
-def _run(node: YamlMap, loc: Loc) -> RunSpec:
-    """One run's merged settings -> RunSpec (controller-dependent parts checked here)."""
+_PRESET_FILE = Section(dict, {
+    "controller": F(Choice(tuple(CONTROLLERS), "controller"), default=REQUIRED),
+    "base": F(Raw(), default=REQUIRED),           # the named preset the gains are over
+    "description": F(Text(), default=""),
+    "gains": F(Raw(), default=None),
+}, hint="a preset file: controller, base (a preset name), description, gains")
+
+
+def _named_preset(controller: str, name: Any, loc: Loc) -> Any:
+    presets = CONTROLLERS[controller][1]
+    return presets[Choice(tuple(presets), "preset", f" for controller {controller!r}").read(name, loc, None)]
+
+
+def load_preset_file(path: str | Path) -> tuple[str, Any]:
+    """(controller, parameters) of a preset file: ``controller``, ``base`` (a preset name) and
+    ``gains`` over it (the scenario ``gains`` keys), as ``mfv-jsb tune`` writes ``tuned.yaml``.
+
+    Raises
+    ------
+    ScenarioError
+        Missing file, YAML syntax or a bad field, naming the preset file.
+    """
+    path = Path(path)
+    data = read_yaml(path)
+    try:
+        if data is None:
+            raise Invalid(ROOT, "the file is empty; expected a mapping with keys " + ", ".join(_PRESET_FILE.fields))
+        top = read_section(_PRESET_FILE, tree(data, ROOT), ROOT)
+        controller = top["controller"]
+        params = _named_preset(controller, *top["base"])
+        gains, gains_loc = _located(top["gains"], ROOT.child("gains"))
+        if gains is not None:
+            params = read_section(_GAINS[controller], gains, gains_loc, base=params)
+    except Invalid as exc:
+        raise ScenarioError(str(path), exc.loc.path or "(top level)", exc.problem, exc.loc.line) from None
+    return controller, params
+
+
+def dump_gains(controller: str, params: Any) -> dict[str, Any]:
+    """The complete ``gains`` mapping of ``params`` (the inverse of reading them), e.g. for a preset file."""
+    return dump_section(_GAINS[controller], params)
+
+
+def _run(node: YamlMap, loc: Loc, folder: Path) -> RunSpec:
+    """One run's merged settings -> RunSpec (controller-dependent parts checked here);
+    a preset file is relative to ``folder``."""
     s = read_section(_RUN, node, loc)
     controller = s["controller"]
-    presets = CONTROLLERS[controller][1]
     preset, preset_loc = _located(s["preset"], loc.child("preset"))
     preset = DEFAULT_PRESET if preset is None else preset
-    known = Choice(tuple(presets), "preset", f" for controller {controller!r}")
-    params = presets[known.read(preset, preset_loc, None)]
+    if isinstance(preset, str) and preset.endswith(PRESET_FILE_SUFFIXES):
+        path = folder / preset
+        if not path.is_file():
+            raise Invalid(preset_loc, f"no such preset file {str(path)!r} (relative to the scenario file)")
+        owner, params = load_preset_file(path)
+        if owner != controller:
+            raise Invalid(preset_loc, f"preset file {preset!r} is for controller {owner!r}, not {controller!r}")
+    else:
+        params = _named_preset(controller, preset, preset_loc)
     gains, gains_loc = _located(s["gains"], loc)
     if gains is not None:
         params = read_section(_GAINS[controller], gains, gains_loc, base=params)
@@ -334,7 +386,7 @@ def _read_envelope(value: Any, loc: Loc) -> _Envelopes:
     return read_section(_ENVELOPES, value, loc)
 
 
-def _study(root: Any, plant_override: str | None) -> Study:
+def _study(root: Any, plant_override: str | None, folder: Path) -> Study:
     if root is None:
         raise Invalid(ROOT, "the file is empty; expected a mapping with keys " + ", ".join(_TOP.fields))
     top = read_section(_TOP, root, ROOT)
@@ -350,7 +402,7 @@ def _study(root: Any, plant_override: str | None) -> Study:
     first: dict[str, int] = {}
     for i, item in enumerate(runs):
         node = as_map(item, runs.loc[i])
-        spec = _run(merge(defaults, node, _WHOLE), runs.loc[i])
+        spec = _run(merge(defaults, node, _WHOLE), runs.loc[i], folder)
         if spec.name in first:
             raise Invalid(node.loc.get("name", runs.loc[i]),
                            f"duplicate run name {spec.name!r} (also runs[{first[spec.name]}].name)")
@@ -368,7 +420,8 @@ def parse_study(data: Any, source: str = "<data>", plant_override: str | None = 
     data : dict
         The study as plain data (as ``yaml.safe_load`` gives, or :func:`resolved` returns).
     source : str
-        Name of the origin, used as the file in error messages.
+        Name of the origin, used as the file in error messages; a ``preset`` file is relative
+        to its folder.
     plant_override : {"jsbsim", "reduced"} or None
         Replaces every run's plant.
 
@@ -385,7 +438,7 @@ def parse_study(data: Any, source: str = "<data>", plant_override: str | None = 
     try:
         if plant_override is not None:
             Choice(PLANTS, "plant").read(plant_override, Loc("plant override", None), None)
-        return _study(tree(data, ROOT), plant_override)
+        return _study(tree(data, ROOT), plant_override, Path(source).parent)
     except Invalid as exc:
         raise ScenarioError(source, exc.loc.path or "(top level)", exc.problem, exc.loc.line) from None
 
@@ -422,7 +475,7 @@ def _dump_run(spec: RunSpec) -> dict[str, Any]:
     f = _RUN.fields
     return {
         "name": spec.name, "plant": spec.plant, "controller": spec.controller, "preset": preset,
-        "gains": dump_section(_GAINS[spec.controller], spec.params),
+        "gains": dump_gains(spec.controller, spec.params),
         "envelope": dump_section(_ENVELOPES, _Envelopes(*spec.envelopes)),
         **{key: f[key].conv.dump(getattr(spec, key))
            for key in ("faults", "limits", "disturbance", "morphing")},

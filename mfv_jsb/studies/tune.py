@@ -1,0 +1,410 @@
+"""Controller tuning on the batched reduced model, checked on held-out samples and on JSBSim.
+
+    tuning = load_tuning("scenarios/tune-smc-ppc-strict.yaml")
+    outcome = tune(tuning, Path("runs"), workers=2)          # runs/<name>/tune.json, tuned.yaml, ...
+
+Each generation, CMA-ES proposes ``population`` candidate gain sets on the unit cube of the
+gains (:class:`~mfv_jsb.studies.tune_spec.Gain`); every candidate flies every training sample of
+every training case: one campaign whose arms are (candidate, case), flown by the campaign
+runner's tasks (:func:`mfv_jsb.campaign.runner.fly_task`: on the reduced plant one batch a
+task) on local processes or a Dask cluster. The objective of a candidate is the weighted sum of
+its terms (:data:`~mfv_jsb.studies.tune_spec.TERMS`) over its rows.
+
+[choice] CMA-ES (the ``cma`` package) rather than scipy's differential evolution: ask/tell hands
+one generation to the batch at a time, and the whole optimizer state pickles, so a killed
+tuning resumes exactly where it stopped. Its normal draws come from a numpy ``Generator``
+seeded by the file's seed and carried in that state (cma's default is numpy's global RNG).
+
+Reproducible: a run equals itself bitwise whatever the batch it is in, the draws depend only on
+(seed, sample, parameter), and the objective is a sum in a fixed order, so the same file gives
+the same gains whatever the worker count; after every generation ``state.pkl`` is replaced
+atomically, and ``--resume`` continues from the last completed generation exactly.
+
+Output folder ``OUT/<name>/``: ``tune.json`` (``baseline`` and ``best`` {gains, objective,
+terms}, ``history`` per generation), ``tuned.yaml`` (a preset file a scenario loads with
+``preset: path/to/tuned.yaml``), ``convergence.png``, ``summary.md`` (baseline vs tuned on
+the held-out samples, reduced plant and a JSBSim subset), ``state.pkl`` and verbatim copies of
+the tuning and scenario files (``--resume`` checks them).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import pickle
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
+from concurrent.futures import Executor
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from mfv_jsb.campaign.runner import CampaignError, Task, fly_task, make_executor
+from mfv_jsb.campaign.spec import Campaign
+from mfv_jsb.campaign.summary import wilson
+from mfv_jsb.loop.simulate import RunSpec
+from mfv_jsb.results.plots import new_figure, write_png
+from mfv_jsb.results.report import atomic_write_bytes, atomic_write_text, markdown_table, to_json
+from mfv_jsb.control import CONTROLLERS
+from mfv_jsb.studies.scenario import Study, dump_gains
+from mfv_jsb.studies.tune_spec import TERMS, Tuning, gain_of, with_gains
+
+STATE, RECORD, PRESET, FIGURE, SUMMARY = "state.pkl", "tune.json", "tuned.yaml", "convergence.png", "summary.md"
+TUNING_COPY, SCENARIO_COPY = "tune.yaml", "scenario.yaml"
+#: Objective of a term no run could measure (every row failed to start).
+UNMEASURED = 1e6
+
+
+class TuneError(CampaignError):
+    """A tuning that cannot start or continue (one line; exit code 2)."""
+
+
+# --------------------------------------------------------------------------- candidates
+
+def gains_at(tuning: Tuning, u: Sequence[float]) -> dict[str, float]:
+    """The gains at unit-cube point ``u``."""
+    return {g.path: g.value(x) for g, x in zip(tuning.gains, u)}
+
+
+def start_gains(tuning: Tuning) -> dict[str, float]:
+    """The searched gains' start values."""
+    return {g.path: gain_of(tuning.start, g.path) for g in tuning.gains}
+
+
+def arms(tuning: Tuning, candidates: Sequence[Mapping[str, float]], tags: Sequence[str],
+         plant: str | None = None) -> tuple[RunSpec, ...]:
+    """Every training case flown with every candidate's gains, named ``<tag>.<case>``."""
+    return tuple(replace(spec, name=f"{tag}.{spec.name}", params=with_gains(tuning.start, gains),
+                         plant=plant or spec.plant)
+                 for gains, tag in zip(candidates, tags) for spec in tuning.runs)
+
+
+@dataclass(frozen=True)
+class Score:
+    """A candidate's objective and its terms (each a mean over its rows)."""
+
+    objective: float
+    terms: dict[str, float]
+
+
+def score(tuning: Tuning, rows: Sequence[Mapping[str, Any]], specs: Mapping[str, RunSpec]) -> Score:
+    """The objective of one candidate from its campaign rows (``specs`` by arm)."""
+    terms = {}
+    for name, _ in tuning.objective:
+        values = [v for v in (TERMS[name].value(r, specs[r["arm"]]) for r in rows) if math.isfinite(v)]
+        terms[name] = math.fsum(values) / len(values) if values else UNMEASURED
+    return Score(math.fsum(w * terms[k] for k, w in tuning.objective), terms)
+
+
+# --------------------------------------------------------------------------- flying
+
+@dataclass(frozen=True)
+class Workers:
+    """Where tasks fly: an executor (local processes, Dask) or, with None, this process."""
+
+    executor: Executor | None
+    slots: int
+    threads: int
+
+    def rows(self, campaign: Campaign, samples: Sequence[int]) -> list[dict[str, Any]]:
+        """Campaign rows of ``samples`` (every arm), in task order."""
+        jsbsim = any(r.plant == "jsbsim" for r in campaign.study.runs)
+        size = 1 if jsbsim else max(1, math.ceil(len(samples) / (2 * self.slots)))
+        tasks = [Task(campaign, tuple(samples[k:k + size]), self.threads)
+                 for k in range(0, len(samples), size)]
+        if self.executor is None:
+            done = [fly_task(t) for t in tasks]
+        else:
+            done = [f.result() for f in [self.executor.submit(fly_task, t) for t in tasks]]
+        return [r for rs in done for r in rs]
+
+
+@contextmanager
+def open_workers(workers: int | None, scheduler: str | None) -> Iterator[Workers]:
+    """:class:`Workers` for ``--workers`` / ``--scheduler``; one worker flies in this process.
+
+    [choice] ``workers=1`` uses no pool: one batch in this process, with every numba thread.
+    """
+    n = workers or os.cpu_count() or 1
+    if not scheduler and n == 1:
+        yield Workers(None, 1, 0)
+        return
+    executor, slots, close = make_executor(n, scheduler)
+    try:
+        yield Workers(executor, slots, 1 if scheduler else max(1, (os.cpu_count() or 1) // slots))
+    finally:
+        close()
+
+
+def evaluate(tuning: Tuning, pool: Workers, candidates: Sequence[Mapping[str, float]]) -> list[Score]:
+    """Each candidate's score on the training samples (one campaign: candidates x cases arms)."""
+    tags = [f"c{j:04d}" for j in range(len(candidates))]
+    study = Study(tuning.training.name, tuning.description, arms(tuning, candidates, tags))
+    campaign = replace(tuning.training, study=study)
+    rows = pool.rows(campaign, range(campaign.samples))
+    specs = {s.name: s for s in study.runs}
+    return [score(tuning, [r for r in rows if r["arm"].split(".", 1)[0] == tag], specs) for tag in tags]
+
+
+# --------------------------------------------------------------------------- the optimizer
+
+class StandardNormal:
+    """cma's ``randn`` option from a seeded numpy Generator (picklable, so resume is exact)."""
+
+    def __init__(self, seed: int) -> None:
+        self.rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(0x7E57,)))
+
+    def __call__(self, *shape: int) -> np.ndarray:
+        return self.rng.standard_normal(shape)
+
+
+def _strategy(tuning: Tuning, x0: Sequence[float]):
+    import cma
+
+    opts = {"seed": math.nan, "randn": StandardNormal(tuning.seed), "bounds": [0.0, 1.0],
+            "popsize": tuning.optimizer.population, "verbose": -9, "maxiter": 10 ** 9,
+            "tolflatfitness": 10 ** 9}    # [choice] a flat generation is data, not a reason to stop
+    return cma.CMAEvolutionStrategy(list(x0), tuning.optimizer.sigma0, opts)
+
+
+@dataclass
+class State:
+    """Everything a tuning needs to continue: the optimizer, generations done, records."""
+
+    es: Any
+    generation: int
+    baseline: dict[str, Any]
+    best: dict[str, Any]
+    history: list[dict[str, Any]]
+
+
+def _record(gains: Mapping[str, float], s: Score) -> dict[str, Any]:
+    return {"gains": dict(gains), "objective": s.objective, "terms": s.terms}
+
+
+def _sources(tuning: Tuning) -> dict[str, str]:
+    return {TUNING_COPY: tuning.source.read_text(encoding="utf-8"),
+            SCENARIO_COPY: tuning.scenario.read_text(encoding="utf-8")}
+
+
+def _load_state(tuning: Tuning, d: Path, resume: bool) -> State | None:
+    if not (d / STATE).exists():
+        if resume and d.exists() and any(d.iterdir()):
+            raise TuneError(f"{d} has no {STATE} to resume from; choose another --out")
+        return None
+    if not resume:
+        raise TuneError(f"{d} already holds a tuning; pass --resume to continue it, or choose another --out")
+    if any(not (d / n).is_file() or (d / n).read_text(encoding="utf-8") != t for n, t in _sources(tuning).items()):
+        raise TuneError(f"{d} holds a different tuning (tuning or scenario file changed); choose another --out")
+    return pickle.loads((d / STATE).read_bytes())   # noqa: S301 - our own file, written below
+
+
+def _save(d: Path, state: State) -> None:
+    atomic_write_bytes(d / STATE, pickle.dumps(state))
+
+
+def optimize(tuning: Tuning, d: Path, pool: Workers, generations: int, resume: bool,
+             progress: Callable[[int, int, float], None] | None = None) -> State:
+    """Run (or continue) the search to ``generations`` completed generations; the final state."""
+    state = _load_state(tuning, d, resume)
+    if state is None:
+        for name, text in _sources(tuning).items():
+            atomic_write_text(d / name, text)
+        start = start_gains(tuning)
+        base = _record(start, evaluate(tuning, pool, [start])[0])
+        x0 = [g.unit(start[g.path]) for g in tuning.gains]
+        state = State(_strategy(tuning, x0), 0, base, base, [])
+        _save(d, state)
+    while state.generation < generations and not state.es.stop():
+        X = state.es.ask()
+        candidates = [gains_at(tuning, x) for x in X]
+        scores = evaluate(tuning, pool, candidates)
+        state.es.tell(X, [s.objective for s in scores])
+        j = min(range(len(scores)), key=lambda i: scores[i].objective)
+        if scores[j].objective < state.best["objective"]:
+            state.best = _record(candidates[j], scores[j])
+        state.generation += 1
+        state.history.append({"generation": state.generation, "best": scores[j].objective,
+                              "median": float(np.median([s.objective for s in scores])),
+                              "best_so_far": state.best["objective"], "sigma": float(state.es.sigma)})
+        _save(d, state)
+        write_record(tuning, d, state)
+        if progress:
+            progress(state.generation, generations, state.best["objective"])
+    return state
+
+
+# --------------------------------------------------------------------------- validation
+
+def validate(tuning: Tuning, pool: Workers, best: Mapping[str, float]) -> dict[str, Any]:
+    """Baseline vs tuned on the held-out samples: reduced plant, and the first few on JSBSim.
+
+    Returns ``{plant: {"samples": n, "arms": {"baseline"|"tuned": {case: stats}}}}`` with stats
+    ``{rows, ok, compliant: {both, e1, e2}: {k, n, rate, ci95}, outside_time, max_abs_e2_p95, max_abs_e1_deg_p95}``.
+    """
+    out = {}
+    for plant, n in (("reduced", tuning.validation.samples), ("jsbsim", tuning.jsbsim_samples)):
+        if n == 0:
+            continue
+        specs = arms(tuning, [start_gains(tuning), best], ("baseline", "tuned"), plant)
+        campaign = replace(tuning.validation, study=Study(tuning.validation.name, "", specs))
+        rows = pool.rows(campaign, range(n))
+        by_arm = {s.name: s for s in specs}
+        result: dict[str, dict[str, Any]] = {"baseline": {}, "tuned": {}}
+        for s in specs:
+            tag, case = s.name.split(".", 1)
+            result[tag][case] = _stats([r for r in rows if r["arm"] == s.name], by_arm)
+        for tag in result:
+            result[tag]["all cases"] = _stats([r for r in rows if r["arm"].startswith(tag + ".")], by_arm)
+        out[plant] = {"samples": n, "arms": result}
+    return out
+
+
+def _stats(rows: Sequence[Mapping[str, Any]], specs: Mapping[str, RunSpec]) -> dict[str, Any]:
+    def rate(chans: tuple[str, ...]) -> dict[str, Any]:
+        k = sum(r["status"] == "ok" and all(r[f"frac_plotted_{c}"] == 1.0 for c in chans) for r in rows)
+        return {"k": k, "n": len(rows), "rate": k / len(rows) if rows else math.nan, "ci95": wilson(k, len(rows))}
+
+    ok = [r for r in rows if r["status"] == "ok"]
+    p95 = {m: float(np.percentile([r[m] for r in ok], 95)) if ok else math.nan
+           for m in ("max_abs_e1_deg", "max_abs_e2")}
+    return {"rows": len(rows), "ok": len(ok),
+            "compliant": {"both": rate(("e1", "e2")), "e1": rate(("e1",)), "e2": rate(("e2",))},
+            "outside_time": math.fsum(TERMS["outside_time"].value(r, specs[r["arm"]]) for r in rows)
+            / max(1, len(rows)),
+            "max_abs_e1_deg_p95": p95["max_abs_e1_deg"], "max_abs_e2_p95": p95["max_abs_e2"]}
+
+
+# --------------------------------------------------------------------------- outputs
+
+def write_record(tuning: Tuning, d: Path, state: State, validation: Mapping[str, Any] | None = None) -> Path:
+    """tune.json: the tuning's name, generations, baseline, best, history (and validation)."""
+    record = {"tune": tuning.name, "controller": tuning.controller, "preset": tuning.preset,
+              "seed": tuning.seed, "generations": state.generation,
+              "population": tuning.optimizer.population, "objective": dict(tuning.objective),
+              "baseline": state.baseline, "best": state.best, "history": state.history}
+    if validation is not None:
+        record["validation"] = validation
+    return atomic_write_text(d / RECORD, to_json(record))
+
+
+def preset_file(tuning: Tuning, best: Mapping[str, float]) -> str:
+    """tuned.yaml: a preset file (controller, base, gains complete) a scenario loads by path."""
+    presets = CONTROLLERS[tuning.controller][1]
+    base = tuning.preset if tuning.preset in presets else next(iter(presets))
+    data = {"controller": tuning.controller, "base": base,
+            "description": f"tuned by mfv-jsb tune {tuning.name} from {tuning.preset}",
+            "gains": dump_gains(tuning.controller, with_gains(tuning.start, best))}
+    head = (f"# Written by `mfv-jsb tune` ({tuning.name}). Load it in a scenario with\n"
+            f"#   preset: <path to this file>      (relative to the scenario file)\n")
+    return head + yaml.safe_dump(data, sort_keys=False)
+
+
+def convergence_figure(tuning: Tuning, state: State, path: Path) -> Path:
+    """Objective per generation: the generation's best and median, the best so far, the baseline."""
+    fig = new_figure(7.0, 3.6)
+    ax = fig.subplots()
+    g = [h["generation"] for h in state.history]
+    ax.plot(g, [h["best"] for h in state.history], "o-", ms=3, label="generation best")
+    ax.plot(g, [h["median"] for h in state.history], ".", color="0.6", label="generation median")
+    ax.step(g, [h["best_so_far"] for h in state.history], where="post", label="best so far")
+    ax.axhline(state.baseline["objective"], color="k", ls="--", lw=0.8, label="baseline (start)")
+    values = [h["median"] for h in state.history] + [state.baseline["objective"]]
+    if values and min(values) > 0 and max(values) > 20 * min(values):
+        ax.set_yscale("log")
+    ax.set_xlabel("generation")
+    ax.set_ylabel("objective J (lower is better)")
+    ax.set_title(f"{tuning.name}: CMA-ES, population {tuning.optimizer.population}", fontsize=10)
+    ax.legend(fontsize=8)
+    return write_png(fig, path)
+
+
+def _pct(c: Mapping[str, Any]) -> str:
+    lo, hi = c["ci95"]
+    return f"{c['k']}/{c['n']} = {100 * c['rate']:.1f} % [{100 * lo:.1f}, {100 * hi:.1f}]"
+
+
+def render(tuning: Tuning, state: State, validation: Mapping[str, Any]) -> str:
+    """summary.md: the search, the gains, and the validation table."""
+    gains = [[g.path, f"[{g.low:g}, {g.high:g}] {g.scale}", f"{state.baseline['gains'][g.path]:.5g}",
+              f"{state.best['gains'][g.path]:.5g}"] for g in tuning.gains]
+    terms = [[k, f"{w:g}", f"{state.baseline['terms'][k]:.5g}", f"{state.best['terms'][k]:.5g}", TERMS[k].doc]
+             for k, w in tuning.objective]
+    lines = [f"# Tuning {tuning.name}", "", tuning.description, "",
+             f"{tuning.controller} from preset `{tuning.preset}`; CMA-ES, population "
+             f"{tuning.optimizer.population}, {state.generation} generation(s), seed {tuning.seed}; "
+             f"training: {tuning.training.samples} samples (seed {tuning.training.seed}) x "
+             f"{len(tuning.runs)} case(s) of {tuning.scenario.name}.", "",
+             "## Gains", "", markdown_table(["gain", "bounds", "baseline", "tuned"], gains), "",
+             "## Objective on the training samples (J = sum of weight x term, lower is better)", "",
+             markdown_table(["term", "weight", "baseline", "tuned", "meaning"], terms), "",
+             f"J: baseline {state.baseline['objective']:.6g}, tuned {state.best['objective']:.6g}.", "",
+             "## Validation on held-out samples (other draws of the same dispersions)", "",
+             f"Seed {tuning.validation.seed}. Compliant: flew the whole run and stayed inside ±mu at every "
+             "logged step; 95 % Wilson intervals.", ""]
+    header = ["plant", "case", "gains", "inside ±mu (e1 and e2)", "e1", "e2", "time outside",
+              "p95 max|e1| deg", "p95 max|e2| m/s"]
+    rows = []
+    for plant, v in validation.items():
+        for case in v["arms"]["baseline"]:
+            for tag in ("baseline", "tuned"):
+                s = v["arms"][tag][case]
+                c = s["compliant"]
+                rows.append([f"{plant} ({v['samples']} samples)", case, tag, _pct(c["both"]), _pct(c["e1"]),
+                             _pct(c["e2"]), f"{100 * s['outside_time']:.2f} %",
+                             f"{s['max_abs_e1_deg_p95']:.3g}", f"{s['max_abs_e2_p95']:.3g}"])
+    lines += [markdown_table(header, rows), "", f"![convergence]({FIGURE})", ""]
+    return "\n".join(lines)
+
+
+@dataclass(frozen=True)
+class TuneOutcome:
+    """A finished tuning: its folder, final state and validation."""
+
+    tune_dir: Path
+    state: State
+    validation: dict[str, Any]
+
+
+def tune(tuning: Tuning, out_dir: Path, *, generations: int | None = None, resume: bool = False,
+         workers: int | None = None, scheduler: str | None = None,
+         progress: Callable[[int, int, float], None] | None = None) -> TuneOutcome:
+    """Tune, validate and write ``OUT/<name>/`` (module docstring).
+
+    Parameters
+    ----------
+    tuning
+        From :func:`mfv_jsb.studies.tune_spec.load_tuning`.
+    out_dir
+        Output root.
+    generations
+        Generations to complete in all (default: the file's ``optimizer.generations``).
+    resume
+        Continue the tuning in the folder (the same files) from its last completed generation.
+    workers, scheduler
+        Local worker processes (1: this process), or a Dask scheduler address.
+    progress
+        Called after each generation with (done, total, best objective).
+
+    Raises
+    ------
+    TuneError
+        The folder holds another tuning, or one without ``resume``; no executor.
+    """
+    d = Path(out_dir) / tuning.name
+    total = generations or tuning.optimizer.generations
+    with open_workers(workers, scheduler) as pool:
+        state = optimize(tuning, d, pool, total, resume, progress)
+        validation = validate(tuning, pool, state.best["gains"])
+    write_record(tuning, d, state, validation)
+    atomic_write_text(d / PRESET, preset_file(tuning, state.best["gains"]))
+    convergence_figure(tuning, state, d / FIGURE)
+    atomic_write_text(d / SUMMARY, render(tuning, state, validation))
+    return TuneOutcome(d, state, validation)
+
+
+__all__ = ["Score", "State", "TuneError", "TuneOutcome", "Workers", "arms", "evaluate", "gains_at",
+           "open_workers", "optimize", "score", "start_gains", "tune", "validate"]
