@@ -1,4 +1,4 @@
-"""The ``mfv-jsb`` command: run, validate, list, trim, modes, timestep, bench, campaign, rerun."""
+"""The ``mfv-jsb`` command: run, validate, list, trim, modes, timestep, bench, campaign, rerun, tune."""
 
 from __future__ import annotations
 
@@ -163,6 +163,32 @@ def _rerun(args: argparse.Namespace) -> int:
     return 0 if out.matches else 1
 
 
+def _tune(args: argparse.Namespace) -> int:
+    from mfv_jsb.progress import progress_bar
+    from mfv_jsb.studies.tune import tune
+    from mfv_jsb.studies.tune_spec import load_tuning
+
+    tuning = load_tuning(_scenario_path(args.file))
+    bar = progress_bar()
+    progress = None if bar is None else (lambda done, total, best: bar(done, total, f"generations, best J {best:.6g}"))
+    try:
+        out = tune(tuning, Path(args.out), generations=args.generations, resume=args.resume,
+                   workers=args.workers, scheduler=args.scheduler, progress=progress)
+    except KeyboardInterrupt:
+        print(f"mfv-jsb tune: interrupted; the completed generations are kept in {Path(args.out) / tuning.name}: "
+              "continue with --resume", file=sys.stderr)
+        return 130
+    s = out.state
+    print(f"{tuning.name}: {s.generation} generation(s); objective baseline {s.baseline['objective']:.6g}, "
+          f"tuned {s.best['objective']:.6g}")
+    for plant, v in out.validation.items():
+        c = {tag: v["arms"][tag]["all cases"]["compliant"]["both"] for tag in ("baseline", "tuned")}
+        print(f"  held-out {plant} ({v['samples']} samples): inside ±mu baseline {c['baseline']['k']}/"
+              f"{c['baseline']['n']}, tuned {c['tuned']['k']}/{c['tuned']['n']}")
+    print(f"summary: {out.tune_dir / 'summary.md'}; preset file: {out.tune_dir / 'tuned.yaml'}")
+    return 0
+
+
 def _positive_int(text: str) -> int:
     value = int(text)
     if value < 1:
@@ -236,6 +262,20 @@ def _parser() -> argparse.ArgumentParser:
     rr.add_argument("sample", type=int, help="sample index")
     rr.add_argument("--out", default=None, help="output folder (default DIR/rerun; files in OUT/sample-N/)")
     rr.set_defaults(func=_rerun)
+
+    tu = sub.add_parser("tune", help="tune a controller's gains on the batched reduced model over dispersed "
+                                     "training samples; validate on held-out samples and JSBSim")
+    tu.add_argument("file", help="tuning YAML (scenarios/tune-*.yaml)")
+    tu.add_argument("--out", default="runs", help="output folder (default runs/; files in OUT/<name>/)")
+    tu.add_argument("--generations", type=_positive_int, default=None, metavar="N",
+                    help="generations to complete in all (default: the file's optimizer.generations)")
+    tu.add_argument("--resume", action="store_true",
+                    help="continue a tuning in OUT/<name>/ from its last completed generation")
+    tu.add_argument("--workers", type=_positive_int, default=None,
+                    help="local worker processes (default: the cores; 1: this process)")
+    tu.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="a Dask distributed scheduler, e.g. tcp://host:8786 (pip install 'mfv-jsb[cluster]')")
+    tu.set_defaults(func=_tune)
 
     from mfv_jsb.bench import add_arguments as bench_arguments
     b = sub.add_parser("bench", help="measure speed side by side: JSBSim floor, closed loops, "

@@ -243,7 +243,8 @@ def validate(tuning: Tuning, pool: Workers, best: Mapping[str, float]) -> dict[s
     """Baseline vs tuned on the held-out samples: reduced plant, and the first few on JSBSim.
 
     Returns ``{plant: {"samples": n, "arms": {"baseline"|"tuned": {case: stats}}}}`` with stats
-    ``{rows, ok, compliant: {both, e1, e2}: {k, n, rate, ci95}, outside_time, max_abs_e2_p95, max_abs_e1_deg_p95}``.
+    ``{rows, ok, compliant: {both, e1, e2}: {k, n, rate, ci95}, outside_time, <metric>_p95}`` (p95 of
+    max_abs_e1_deg, max_abs_e2, max_abs_h_err over the runs that flew their whole duration).
     """
     out = {}
     for plant, n in (("reduced", tuning.validation.samples), ("jsbsim", tuning.jsbsim_samples)):
@@ -270,12 +271,12 @@ def _stats(rows: Sequence[Mapping[str, Any]], specs: Mapping[str, RunSpec]) -> d
 
     ok = [r for r in rows if r["status"] == "ok"]
     p95 = {m: float(np.percentile([r[m] for r in ok], 95)) if ok else math.nan
-           for m in ("max_abs_e1_deg", "max_abs_e2")}
+           for m in ("max_abs_e1_deg", "max_abs_e2", "max_abs_h_err")}
     return {"rows": len(rows), "ok": len(ok),
             "compliant": {"both": rate(("e1", "e2")), "e1": rate(("e1",)), "e2": rate(("e2",))},
             "outside_time": math.fsum(TERMS["outside_time"].value(r, specs[r["arm"]]) for r in rows)
             / max(1, len(rows)),
-            "max_abs_e1_deg_p95": p95["max_abs_e1_deg"], "max_abs_e2_p95": p95["max_abs_e2"]}
+            **{f"{m}_p95": v for m, v in p95.items()}}
 
 
 # --------------------------------------------------------------------------- outputs
@@ -338,15 +339,15 @@ def render(tuning: Tuning, state: State, validation: Mapping[str, Any]) -> str:
              f"{tuning.optimizer.population}, {state.generation} generation(s), seed {tuning.seed}; "
              f"training: {tuning.training.samples} samples (seed {tuning.training.seed}) x "
              f"{len(tuning.runs)} case(s) of {tuning.scenario.name}.", "",
-             "## Gains", "", markdown_table(["gain", "bounds", "baseline", "tuned"], gains), "",
+             "## Gains", "", *markdown_table(["gain", "bounds", "baseline", "tuned"], gains), "",
              "## Objective on the training samples (J = sum of weight x term, lower is better)", "",
-             markdown_table(["term", "weight", "baseline", "tuned", "meaning"], terms), "",
+             *markdown_table(["term", "weight", "baseline", "tuned", "meaning"], terms), "",
              f"J: baseline {state.baseline['objective']:.6g}, tuned {state.best['objective']:.6g}.", "",
              "## Validation on held-out samples (other draws of the same dispersions)", "",
              f"Seed {tuning.validation.seed}. Compliant: flew the whole run and stayed inside ±mu at every "
              "logged step; 95 % Wilson intervals.", ""]
     header = ["plant", "case", "gains", "inside ±mu (e1 and e2)", "e1", "e2", "time outside",
-              "p95 max|e1| deg", "p95 max|e2| m/s"]
+              "p95 max|e1| deg", "p95 max|e2| m/s", "p95 max|h - h_d| m"]
     rows = []
     for plant, v in validation.items():
         for case in v["arms"]["baseline"]:
@@ -355,8 +356,9 @@ def render(tuning: Tuning, state: State, validation: Mapping[str, Any]) -> str:
                 c = s["compliant"]
                 rows.append([f"{plant} ({v['samples']} samples)", case, tag, _pct(c["both"]), _pct(c["e1"]),
                              _pct(c["e2"]), f"{100 * s['outside_time']:.2f} %",
-                             f"{s['max_abs_e1_deg_p95']:.3g}", f"{s['max_abs_e2_p95']:.3g}"])
-    lines += [markdown_table(header, rows), "", f"![convergence]({FIGURE})", ""]
+                             f"{s['max_abs_e1_deg_p95']:.3g}", f"{s['max_abs_e2_p95']:.3g}",
+                             f"{s['max_abs_h_err_p95']:.3g}"])
+    lines += [*markdown_table(header, rows), "", f"![convergence]({FIGURE})", ""]
     return "\n".join(lines)
 
 
