@@ -36,11 +36,11 @@ objective:                                   # J = sum of weight x term; lexicog
   rms_e2: 1                   # m/s
   rms_e1_deg: 1               # deg
 
-optimizer: {method: cma-es, population: 10, generations: 12, sigma0: 0.25}
+optimizer: {method: cma-es, population: 12, generations: 30, sigma0: 0.25}
 seed: 14
 
 training:
-  samples: 12
+  samples: 20
   seed: 1
   dispersions:                # Table 4's cases keep their effectiveness and bias levels; onsets,
                               # disturbance, plant uncertainty and initial offsets are dispersed
@@ -58,6 +58,6 @@ training:
     initial.dh:             {uniform: {low: -5.0, high: 5.0}}
 
 validation:                   # held out: the same dispersions, other draws
-  samples: 100
+  samples: 200
   seed: 2
-  jsbsim_samples: 4           # the first 4 held-out samples x 5 cases x (baseline, tuned) on JSBSim
+  jsbsim_samples: 10          # the first 10 held-out samples x 5 cases x (baseline, tuned) on JSBSim
