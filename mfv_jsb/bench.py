@@ -12,6 +12,9 @@ Not a test: it measures and prints, absolute figures and ratios. Repetitions are
   for N runs of 140 s (packing and trim included).
 - ``study_wall_s``: scenario1 + scenario2 on JSBSim, files and figures included, through
   :func:`mfv_jsb.studies.study.fly_study` (left out, with the reason, if that API is missing).
+- ``tune_generation_s``: one generation of ``mfv-jsb tune`` on the shipped
+  ``tune-smc-ppc-strict.yaml`` widened to 10 candidates x 20 samples x 5 fault cases = 1000
+  reduced runs of 140 s (draws, packing, trims, flying and scoring), in this process.
 - ``batch_1000_peak_rss_mb``: peak resident memory of a fresh process flying a 1000-run batch.
 - ``compile_cold_s`` / ``compile_warm_s``: a fresh process's import + first reduced run, first
   JSBSim run and first batch, with an empty kernel cache and then with the cache it left.
@@ -93,6 +96,26 @@ def study_wall() -> float | str:
         return time.perf_counter() - t0
 
 
+TUNE_CANDIDATES, TUNE_SAMPLES = 10, 20
+
+
+def tune_generation() -> tuple[float, int]:
+    """(wall seconds, runs) of one tuning generation of >= 1000 reduced runs of 140 s."""
+    from dataclasses import replace
+
+    from mfv_jsb.studies.tune import Workers, evaluate, gains_at
+    from mfv_jsb.studies.tune_spec import load_tuning
+    from mfv_jsb.vehicle import paths
+
+    tuning = load_tuning(paths.project_root() / "scenarios" / "tune-smc-ppc-strict.yaml")
+    tuning = replace(tuning, training=replace(tuning.training, samples=TUNE_SAMPLES))
+    candidates = [gains_at(tuning, [(j + 0.5) / TUNE_CANDIDATES] * len(tuning.gains))
+                  for j in range(TUNE_CANDIDATES)]
+    t0 = time.perf_counter()
+    evaluate(tuning, Workers(None, 1, 0), candidates)
+    return time.perf_counter() - t0, TUNE_CANDIDATES * TUNE_SAMPLES * len(tuning.runs)
+
+
 _CHILD_BATCH = """
 import resource, sys
 from mfv_jsb.bench import _spec
@@ -157,6 +180,7 @@ def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bo
         "ratio_batch_1000_to_1": statistics.median(batch[1000]) / statistics.median(batch[1]),
     }
     out["study_wall_s"] = study_wall() if study else "not measured: --no-study"
+    out["tune_generation_s"], out["tune_generation_runs"] = tune_generation()
     out["batch_1000_peak_rss_mb"] = _child(_CHILD_BATCH)
     if compile_:
         out["compile_cold_s"], out["compile_warm_s"] = compile_times()
@@ -180,6 +204,8 @@ def format_report(r: dict) -> str:
     study = r["study_wall_s"]
     lines.append(f"  paper study (s1 + s2)      {study:8.2f} s" if isinstance(study, float)
                  else f"  paper study                {study}")
+    lines.append(f"  tune generation            {r['tune_generation_s']:8.2f} s    "
+                 f"({r['tune_generation_runs']} reduced runs of 140 s)")
     lines.append(f"  batch 1000 peak memory     {r['batch_1000_peak_rss_mb']:8.0f} MB (process RSS)")
     if "compile_cold_s" in r:
         lines.append(f"  start-up cold / warm cache {r['compile_cold_s']:8.2f} s / "

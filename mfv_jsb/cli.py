@@ -79,6 +79,12 @@ def _validate(args: argparse.Namespace) -> int:
         print(f"{args.file}: ok, campaign {c.name!r}: {c.samples} samples x {len(c.study.runs)} arm(s), "
               f"{len(c.dispersions)} dispersed parameter(s)")
         return 0
+    if isinstance(data, dict) and "tune" in data:
+        from mfv_jsb.studies.tune_spec import load_tuning
+        t = load_tuning(path)
+        print(f"{args.file}: ok, tuning {t.name!r}: {len(t.gains)} gain(s), {t.optimizer.population} candidates x "
+              f"{t.training.samples} samples x {len(t.runs)} case(s) a generation")
+        return 0
     study = _load(args)
     from mfv_jsb.studies.study import check_start
     check_start(study)
@@ -95,8 +101,10 @@ def _list(args: argparse.Namespace) -> int:
         print(f"  {ctrl}: {', '.join(names)}")
     import yaml
     files = sorted((project_root() / "scenarios").glob("*.yaml"))
-    campaigns = [p for p in files if "campaign" in (yaml.safe_load(p.read_text()) or {})]
-    for title, group in (("scenarios", [p for p in files if p not in campaigns]), ("campaigns", campaigns)):
+    kinds = {p: next((k for k in ("campaign", "tune") if k in (yaml.safe_load(p.read_text()) or {})), "")
+             for p in files}
+    for title, kind in (("scenarios", ""), ("campaigns", "campaign"), ("tunings", "tune")):
+        group = [p for p in files if kinds[p] == kind]
         print(f"{title}:")
         for p in group:
             print(f"  {p.name}")

@@ -188,7 +188,10 @@ def test_cli_refuses_a_bad_file_with_exit_2_and_writes_nothing(tmp_path):
 
 
 def test_shipped_tuning_file_validates():
-    tuning = load_tuning(Path(__file__).resolve().parent.parent / "scenarios" / "tune-smc-ppc-strict.yaml")
+    path = Path(__file__).resolve().parent.parent / "scenarios" / "tune-smc-ppc-strict.yaml"
+    proc = mfv("validate", str(path))
+    assert proc.returncode == 0 and "ok, tuning 'tune-smc-ppc-strict'" in proc.stdout, proc.stderr
+    tuning = load_tuning(path)
     assert tuning.controller == "smc_ppc" and tuning.preset == "strict"
     assert [r.name for r in tuning.runs] == [f"case{i}" for i in range(1, 6)]
     assert all(r.breach_rule == "saturate" and r.plant == "reduced" for r in tuning.runs)

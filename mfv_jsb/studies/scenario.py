@@ -54,7 +54,7 @@ from mfv_jsb.studies.schema import (AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, REQUIR
                             dump_section, merge, read_section, read_yaml, tree)
 from mfv_jsb.loop.simulate import RunSpec
 
-__all__ = ["ScenarioError", "Study", "dump_gains", "list_presets", "load_preset_file", "load_study", "parse_study",
+__all__ = ["ScenarioError", "Study", "dump_gains", "list_presets", "load_preset_file", "load_study", "parse_study", "preset_params",
            "read_yaml", "resolved", "PLANTS", "FAULT_CASES", "DEFAULT_PRESET", "PRESET_FILE_SUFFIXES"]
 
 
@@ -300,6 +300,28 @@ _PRESET_FILE = Section(dict, {
 }, hint="a preset file: controller, base (a preset name), description, gains")
 
 
+def preset_params(controller: str, value: Any, loc: Loc, folder: Path, relative_to: str = "the scenario file") -> Any:
+    """The parameters a ``preset`` value at ``loc`` names: a preset of ``controller``, or a preset
+    file (a name ending in :data:`PRESET_FILE_SUFFIXES`, relative to ``folder``) for it.
+
+    Raises
+    ------
+    Invalid
+        An unknown preset, a missing preset file or one for another controller.
+    ScenarioError
+        A bad preset file (named by its own file).
+    """
+    if isinstance(value, str) and value.endswith(PRESET_FILE_SUFFIXES):
+        path = folder / value
+        if not path.is_file():
+            raise Invalid(loc, f"no such preset file {str(path)!r} (relative to {relative_to})")
+        owner, params = load_preset_file(path)
+        if owner != controller:
+            raise Invalid(loc, f"preset file {value!r} is for controller {owner!r}, not {controller!r}")
+        return params
+    return _named_preset(controller, value, loc)
+
+
 def _named_preset(controller: str, name: Any, loc: Loc) -> Any:
     presets = CONTROLLERS[controller][1]
     return presets[Choice(tuple(presets), "preset", f" for controller {controller!r}").read(name, loc, None)]
@@ -342,15 +364,7 @@ def _run(node: YamlMap, loc: Loc, folder: Path) -> RunSpec:
     controller = s["controller"]
     preset, preset_loc = _located(s["preset"], loc.child("preset"))
     preset = DEFAULT_PRESET if preset is None else preset
-    if isinstance(preset, str) and preset.endswith(PRESET_FILE_SUFFIXES):
-        path = folder / preset
-        if not path.is_file():
-            raise Invalid(preset_loc, f"no such preset file {str(path)!r} (relative to the scenario file)")
-        owner, params = load_preset_file(path)
-        if owner != controller:
-            raise Invalid(preset_loc, f"preset file {preset!r} is for controller {owner!r}, not {controller!r}")
-    else:
-        params = _named_preset(controller, preset, preset_loc)
+    params = preset_params(controller, preset, preset_loc, folder)
     gains, gains_loc = _located(s["gains"], loc)
     if gains is not None:
         params = read_section(_GAINS[controller], gains, gains_loc, base=params)

@@ -45,8 +45,7 @@ from mfv_jsb.campaign.spec import Campaign, read_dispersions
 from mfv_jsb.control import CONTROLLERS
 from mfv_jsb.control.ppc import PerformanceEnvelope
 from mfv_jsb.loop.simulate import OK, RunSpec
-from mfv_jsb.studies.scenario import (INFO, PRESET_FILE_SUFFIXES, Study, load_preset_file,
-                                      load_study)
+from mfv_jsb.studies.scenario import INFO, Study, load_study, preset_params
 from mfv_jsb.studies.schema import (NON_NEGATIVE, REQUIRED, ROOT, Choice, F, Integer, Invalid, Loc,
                                     Number, Raw, Rule, ScenarioError, Section, Sub, Text, as_map,
                                     read_section, read_yaml, suggest, tree)
@@ -308,19 +307,6 @@ class Tuning:
         return self.training.study.runs
 
 
-def _start(controller: str, value: Any, loc: Loc, folder: Path) -> Any:
-    if isinstance(value, str) and value.endswith(PRESET_FILE_SUFFIXES):
-        path = folder / value
-        if not path.is_file():
-            raise Invalid(loc, f"no such preset file {str(path)!r} (relative to the tuning file)")
-        owner, params = load_preset_file(path)
-        if owner != controller:
-            raise Invalid(loc, f"preset file {value!r} is for controller {owner!r}, not {controller!r}")
-        return params
-    presets = CONTROLLERS[controller][1]
-    return presets[Choice(tuple(presets), "preset", f" for controller {controller!r}").read(value, loc, None)]
-
-
 def _study(value: Any, loc: Loc, folder: Path, controller: str, start: Any, preset: str) -> tuple[Path, Study]:
     path = folder / Text().read(value, loc, None)
     if not path.is_file():
@@ -357,7 +343,7 @@ def parse_tuning(data: Any, source: str | Path) -> Tuning:
         top = read_section(_TOP, tree(data, ROOT), ROOT)
         controller = top["controller"]
         preset_value, preset_loc = top["preset"]
-        start = _start(controller, preset_value, preset_loc, folder)
+        start = preset_params(controller, preset_value, preset_loc, folder, "the tuning file")
         preset = str(preset_value)
         gains = _gains(*top["gains"], start, f"{controller} preset {preset}")
         objective = read_section(_OBJECTIVE, *top["objective"])
