@@ -195,3 +195,20 @@ def test_shipped_tuning_file_validates():
     assert tuning.controller == "smc_ppc" and tuning.preset == "strict"
     assert [r.name for r in tuning.runs] == [f"case{i}" for i in range(1, 6)]
     assert all(r.breach_rule == "saturate" and r.plant == "reduced" for r in tuning.runs)
+
+
+def test_cli_on_a_dask_cluster_gives_the_same_gains(straight, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    _, ref = straight
+    cluster = distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
+                                       dashboard_address=None)
+    try:
+        proc = mfv("tune", str(write(tmp_path)), "--out", str(tmp_path / "out"), "--generations", "3",
+                   "--scheduler", cluster.scheduler_address)
+    finally:
+        cluster.close()
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "small: 3 generation(s)" in proc.stdout and "\r[" not in proc.stderr   # no bar when piped
+    record = json.loads((tmp_path / "out" / "small" / "tune.json").read_text())
+    assert record["best"] == json.loads(json.dumps(ref.state.best))
+    assert record["history"] == json.loads(json.dumps(ref.state.history))
