@@ -41,6 +41,7 @@ from typing import Any
 
 import numpy as np
 import yaml
+from matplotlib.ticker import MaxNLocator
 
 from mfv_jsb.campaign.runner import CampaignError, Task, fly_task, make_executor
 from mfv_jsb.campaign.spec import Campaign
@@ -309,10 +310,12 @@ def convergence_figure(tuning: Tuning, state: State, path: Path) -> Path:
     fig = new_figure(7.0, 3.6)
     ax = fig.subplots()
     g = [h["generation"] for h in state.history]
-    ax.plot(g, [h["best"] for h in state.history], "o-", ms=3, label="generation best")
+    ax.plot(g, [h["best"] for h in state.history], "o", ms=3, label="generation best")
     ax.plot(g, [h["median"] for h in state.history], ".", color="0.6", label="generation median")
-    ax.step(g, [h["best_so_far"] for h in state.history], where="post", label="best so far")
-    ax.axhline(state.baseline["objective"], color="k", ls="--", lw=0.8, label="baseline (start)")
+    ax.step([0, *g], [state.baseline["objective"], *[h["best_so_far"] for h in state.history]],
+            where="post", label="best so far")
+    ax.axhline(state.baseline["objective"], color="k", ls="--", lw=0.8, label="baseline (start, generation 0)")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     values = [h["median"] for h in state.history] + [state.baseline["objective"]]
     if values and min(values) > 0 and max(values) > 20 * min(values):
         ax.set_yscale("log")
