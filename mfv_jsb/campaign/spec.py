@@ -43,7 +43,7 @@ import numpy as np
 
 from mfv_jsb.mission.faults import Bias
 from mfv_jsb.vehicle.model import SCALE_NAMES
-from mfv_jsb.studies.scenario import INFO, PLANTS, Study, load_study
+from mfv_jsb.studies.scenario import INFO, PLANTS, Study, load_study, plant_steps
 from mfv_jsb.studies.schema import (AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, REQUIRED, ROOT, UNIT_INTERVAL,
                             Choice, Conv, F, Integer, Invalid, Loc, Number, Raw, Rule,
                             ScenarioError, Section, Text, YamlList, YamlMap, as_map, describe,
@@ -245,6 +245,13 @@ def _with(obj: Any, path: tuple[str, ...], value: float) -> Any:
 
 # --------------------------------------------------------------------------- the campaign
 
+#: Most rows (samples x arms) a campaign may have (the summary holds them in memory, ~5 kB each).
+MAX_ROWS = 200_000
+#: Most plant steps of a whole campaign (samples x the arms' plant steps; the shipped 1000-sample
+#: campaign has 4.2e7, ~1 min on the reduced plant with 2 workers).
+MAX_CAMPAIGN_PLANT_STEPS = 5_000_000_000
+
+
 def sample_seed(seed: int, index: int) -> int:
     """The seed of sample ``index`` of a campaign with master seed ``seed`` (module docstring)."""
     return int(np.random.SeedSequence(seed, spawn_key=(index,)).generate_state(1, np.uint64)[0])
@@ -380,6 +387,13 @@ def parse_campaign(data: Any, source: str | Path, plant_override: str | None = N
     except Invalid as exc:
         raise ScenarioError(str(source), exc.loc.path or "(top level)", exc.problem, exc.loc.line) from None
     study = load_study(base_path, plant_override or top["plant"])
+    samples, rows = top["samples"], top["samples"] * len(study.runs)
+    work = samples * sum(plant_steps(spec) for spec in study.runs)
+    for size, cap, what in ((rows, MAX_ROWS, "rows (samples x arms)"),
+                            (work, MAX_CAMPAIGN_PLANT_STEPS, "plant steps (samples x the arms' steps)")):
+        if size > cap:
+            raise ScenarioError(str(source), "samples", f"{samples:,} samples give {size:,} {what}: more "
+                                f"than the cap {cap:,}; fly fewer samples", root.loc["samples"].line)
     info = top["campaign"]
     return Campaign(info.name, info.description, study, top["samples"], top["seed"], dispersions,
                     top["chunk"], source, base_path)

@@ -45,6 +45,7 @@ from mfv_jsb.control.guidance import AltitudeGuidance
 from mfv_jsb.control.ppc import PerformanceEnvelope
 from mfv_jsb.mission.disturbances import Disturbance
 from mfv_jsb.mission.faults import ActuatorFault, ActuatorLimits, Bias, FaultSet, paper_case
+from mfv_jsb.vehicle.atmosphere import MAX_ALTITUDE_M, altitude_problem
 from mfv_jsb.vehicle.model import SCALE_NAMES
 from mfv_jsb.mission.morphing import MorphingSchedule
 from mfv_jsb.mission.references import AltitudeProfile, SpeedReference
@@ -55,7 +56,8 @@ from mfv_jsb.studies.schema import (AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, REQUIR
 from mfv_jsb.loop.simulate import RunSpec
 
 __all__ = ["ScenarioError", "Study", "list_presets", "load_study", "parse_study", "read_yaml", "resolved",
-           "PLANTS", "FAULT_CASES", "DEFAULT_PRESET"]
+           "PLANTS", "FAULT_CASES", "DEFAULT_PRESET", "MAX_STEPS", "MAX_PLANT_STEPS", "MAX_STUDY_PLANT_STEPS",
+           "RESERVED_NAMES", "check_work", "plant_steps"]
 
 
 def _literal(cls: type, attr: str) -> tuple[str, ...]:
@@ -70,7 +72,9 @@ FAULT_CASES = (1, 2, 3, 4, 5)
 #: The preset a run gets when it names none: Table 5's, defined for every controller.
 DEFAULT_PRESET = "paper-scenario2"
 _WHOLE = frozenset({"faults", "envelope"})  # run settings replaced whole, not merged
-_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*\Z")
+#: Names a run cannot have: the study's own files beside the run folders (summary, figures,
+#: the completion record and the lock file).
+RESERVED_NAMES = frozenset({"summary.md", "summary.json", "figures", "complete.json", ".lock"})
 
 
 # --------------------------------------------------------------------------- the schema
@@ -167,7 +171,7 @@ class Faults(Conv):
 
 _LIMITS = Section(ActuatorLimits, {
     "de_min_deg": F(Number(deg=True), "de_min_rad"), "de_max_deg": F(Number(deg=True), "de_max_rad"),
-    "throttle_min": F(Number()), "throttle_max": F(Number()),
+    "throttle_min": F(Number(UNIT_INTERVAL)), "throttle_max": F(Number(UNIT_INTERVAL)),
 }, rules=(Rule("de_max_deg", lambda v: v["de_min_deg"] < v["de_max_deg"], "must be > de_min_deg"),
           Rule("throttle_max", lambda v: v["throttle_min"] < v["throttle_max"], "must be > throttle_min")))
 _DISTURBANCE = Section(Disturbance, {
@@ -178,7 +182,7 @@ _DISTURBANCE = Section(Disturbance, {
 })
 _MORPHING = Section(MorphingSchedule, {
     "kind": F(Choice(_literal(MorphingSchedule, "kind"), "morphing kind")),
-    "t_start_s": F(Number(), "t_start"), "t_end_s": F(Number(), "t_end"),
+    "t_start_s": F(Number(NON_NEGATIVE), "t_start"), "t_end_s": F(Number(NON_NEGATIVE), "t_end"),
     "xi_start": F(Number(UNIT_INTERVAL, optional=True)), "xi_end": F(Number(UNIT_INTERVAL, optional=True)),
 }, rules=(Rule("t_end_s", lambda v: v["kind"] == "hold" or v["t_end_s"] > v["t_start_s"],
                "must be > t_start_s for a ramp"),))
@@ -187,7 +191,9 @@ _REFERENCES = Section(_References, {
         "V0": F(Number(POSITIVE)), "dV": F(Number()),
         "t_start_s": F(_WHEN, "t_start"), "t_end_s": F(_WHEN, "t_end")}))),
     "altitude": F(Sub(Section(AltitudeProfile, {
-        "h0": F(Number()), "t_climb_start_s": F(_WHEN, "t_climb_start"),
+        "h0": F(Number((lambda h: h <= MAX_ALTITUDE_M,
+                        f"must be <= {MAX_ALTITUDE_M:.0f} m (the top of the standard-atmosphere table)"))),
+        "t_climb_start_s": F(_WHEN, "t_climb_start"),
         "t_climb_end_s": F(_WHEN, "t_climb_end"), "climb_rate": F(Number())}))),
 })
 
@@ -199,6 +205,10 @@ def _is_multiple(v: dict[str, float]) -> bool:
 
 #: Most control steps a run may have (the log is held in memory: 5e6 x 24 columns ~ 1 GB).
 MAX_STEPS = 5_000_000
+#: Most plant steps a run may have (~1 min of JSBSim at ~3 us a step).
+MAX_PLANT_STEPS = 20_000_000
+#: Most plant steps of a whole study (all runs; for ``timestep``, all factors on both plants).
+MAX_STUDY_PLANT_STEPS = 100_000_000
 
 
 def _whole_steps(v: dict[str, float]) -> bool:
@@ -212,7 +222,10 @@ _TIME = Section(_Time, {
           Rule("duration_s", lambda v: v["duration_s"] >= v["dt_control_s"], "must be >= dt_control_s"),
           Rule("duration_s", _whole_steps, "must be a whole number of control steps (dt_control_s)"),
           Rule("duration_s", lambda v: v["duration_s"] / v["dt_control_s"] <= MAX_STEPS,
-               f"asks for more than {MAX_STEPS:,} control steps; use a larger dt_control_s")))
+               f"asks for more than {MAX_STEPS:,} control steps; use a larger dt_control_s"),
+          Rule("dt_plant_s", lambda v: v["duration_s"] / v["dt_plant_s"] <= MAX_PLANT_STEPS,
+               f"asks for more than {MAX_PLANT_STEPS:,} plant steps (duration_s / dt_plant_s); "
+               "use a larger dt_plant_s")))
 _SPEED_LIMITS = Section(_SpeedLimits, {"V_min": F(Number(POSITIVE)), "V_max": F(Number(POSITIVE))},
                         rules=(Rule("V_max", lambda v: v["V_min"] < v["V_max"], "must be > V_min"),))
 
@@ -222,7 +235,7 @@ _INITIAL = Section(_Initial, {"dV": F(Number()), "dh": F(Number())},
                    hint="start offsets from the references' initial speed [m/s] and altitude [m]")
 
 _RUN = Section(dict, {
-    "name": F(Text(name=True), default=REQUIRED),
+    "name": F(Text(name=True, reserved=RESERVED_NAMES), default=REQUIRED),
     "plant": F(Choice(PLANTS, "plant"), default="jsbsim"),
     "controller": F(Choice(tuple(CONTROLLERS), "controller"), default=REQUIRED),
     "preset": F(Raw(), default=None),
@@ -315,6 +328,18 @@ def _run(node: YamlMap, loc: Loc) -> RunSpec:
             raise Invalid(env_loc, "differs from the smc_ppc controller's own envelopes, which are the "
                                     "ones it is judged by; change them with gains.attitude / gains.velocity")
     refs, time, vlim = s["references"], s["time"], s["speed_limits"]
+    steps = round(time.duration_s / time.dt_control_s)
+    if s["log_every"] > steps:
+        raise Invalid(_at(node, "log_every", loc), f"must be <= the run's {steps} control steps, "
+                                                   f"got {s['log_every']}")
+    a = refs.altitude
+    for key, h in (("initial.dh", a.h0 + s["initial"].dh),
+                   ("references.altitude.climb_rate",
+                    a.h0 + a.climb_rate * (min(a.t_climb_end, time.duration_s) - min(a.t_climb_start,
+                                                                                      time.duration_s)))):
+        problem = altitude_problem(h)
+        if problem:
+            raise Invalid(_at(node, key, loc), f"the altitude it gives {problem}")
     return RunSpec(
         name=s["name"], plant=s["plant"], controller=controller, params=params, envelopes=envelopes,
         faults=s["faults"], limits=s["limits"], disturbance=s["disturbance"], morphing=s["morphing"],
@@ -322,6 +347,57 @@ def _run(node: YamlMap, loc: Loc) -> RunSpec:
         dt_plant_s=time.dt_plant_s, dt_control_s=time.dt_control_s, breach_rule=s["breach_rule"],
         log_every=s["log_every"], V_min=vlim.V_min, V_max=vlim.V_max,
         plant_scales=s["uncertainty"], V0_offset=s["initial"].dV, h0_offset=s["initial"].dh)
+
+
+def _at(node: YamlMap, dotted: str, loc: Loc) -> Loc:
+    """The location of the key at ``dotted`` (``a.b``) in ``node``, else its path under ``loc``."""
+    here, where = node, loc.child(dotted)
+    for key in dotted.split("."):
+        if not isinstance(here, YamlMap) or key not in here:
+            return where
+        where, here = here.loc[key], here[key]
+    return where
+
+
+def plant_steps(spec: RunSpec, factor: int = 1) -> int:
+    """Plant steps of ``spec`` flown at ``dt_plant_s / factor``."""
+    return round(spec.duration_s / spec.dt_plant_s) * factor
+
+
+def check_work(study: Study, factors: tuple[int, ...] = (1,), plants: int = 1, what: str = "",
+               source: str | None = None) -> None:
+    """Refuse a study whose flights would exceed the documented caps, before anything is flown.
+
+    Parameters
+    ----------
+    study
+        A validated study (each run already within :data:`MAX_STEPS` and :data:`MAX_PLANT_STEPS`).
+    factors
+        Time-step divisors every run is flown at (``mfv-jsb timestep``).
+    plants
+        How many plants fly each run.
+    what
+        The option that scales the work, for the message (e.g. ``--factors``).
+    source
+        The file named in errors (default: the study's source).
+
+    Raises
+    ------
+    ScenarioError
+        A run beyond :data:`MAX_STEPS` / :data:`MAX_PLANT_STEPS` at the finest factor, or a
+        total beyond :data:`MAX_STUDY_PLANT_STEPS`.
+    """
+    source, by = str(source or study.source or "<study>"), f" at {what} {max(factors)}" if what else ""
+    f = max(factors)
+    for i, spec in enumerate(study.runs):
+        control = round(spec.duration_s / spec.dt_control_s) * f
+        if control > MAX_STEPS or plant_steps(spec, f) > MAX_PLANT_STEPS:
+            raise ScenarioError(source, f"runs[{i}].time", f"{control:,} control and {plant_steps(spec, f):,} "
+                                f"plant steps{by}: more than the caps {MAX_STEPS:,} / {MAX_PLANT_STEPS:,}")
+    total = plants * sum(plant_steps(spec, k) for spec in study.runs for k in factors)
+    if total > MAX_STUDY_PLANT_STEPS:
+        raise ScenarioError(source, "runs", f"{total:,} plant steps in all{by}: more than the cap "
+                            f"{MAX_STUDY_PLANT_STEPS:,}; fly fewer or shorter runs")
 
 
 def _read_envelope(value: Any, loc: Loc) -> _Envelopes:
@@ -385,9 +461,11 @@ def parse_study(data: Any, source: str = "<data>", plant_override: str | None = 
     try:
         if plant_override is not None:
             Choice(PLANTS, "plant").read(plant_override, Loc("plant override", None), None)
-        return _study(tree(data, ROOT), plant_override)
+        study = _study(tree(data, ROOT), plant_override)
     except Invalid as exc:
         raise ScenarioError(source, exc.loc.path or "(top level)", exc.problem, exc.loc.line) from None
+    check_work(study, source=source)
+    return study
 
 
 def load_study(path: str | Path, plant_override: str | None = None) -> Study:

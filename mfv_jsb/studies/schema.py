@@ -20,6 +20,15 @@ from typing import Any, Callable, NamedTuple
 import yaml
 
 NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*\Z")   # a folder-safe name
+#: Longest name (a study, campaign or run names a folder; a 255-byte file name is the usual limit).
+MAX_NAME = 64
+#: Deepest nesting of mappings and lists a file may have (the shipped files need 5).
+MAX_DEPTH = 32
+#: Most values (scalars and collections) a file may hold once its aliases are expanded.
+MAX_VALUES = 100_000
+#: Largest magnitude of an integer field (numpy's int64 holds seeds and counts).
+MAX_INT = 2**63 - 1
+_SHOWN = 60   # characters of a value or key shown in a message
 
 # --------------------------------------------------------------------------- errors
 
@@ -34,10 +43,15 @@ class ScenarioError(Exception):
     """
 
     def __init__(self, file: str, path: str, problem: str, line: int | None = None) -> None:
-        self.file, self.path, self.line = str(file), path, line
-        self.problem = " ".join(str(problem).split())
+        self.file, self.path, self.line = str(file), _clip(path, 200), line
+        self.problem = _clip(" ".join(str(problem).split()), 400)
         where = f" (line {line})" if line else ""
         super().__init__(f"{self.file}: {path}: {self.problem}{where}")
+
+
+def _clip(text: str, n: int) -> str:
+    """``text`` cut to ``n`` characters (a message stays one readable line)."""
+    return text if len(text) <= n else text[:n - 3] + "..."
 
 
 class Loc(NamedTuple):
@@ -91,6 +105,10 @@ def _construct_map(loader: _Loader, node: yaml.MappingNode) -> YamlMap:
     loader.flatten_mapping(node)
     out, seen = YamlMap(), set()
     for key_node, value_node in node.value:
+        if not isinstance(key_node, yaml.ScalarNode):
+            raise yaml.constructor.ConstructorError(
+                None, None, "a key must be a plain name or number, not a list or mapping (`? [a, b]`)",
+                key_node.start_mark)
         key = loader.construct_object(key_node, deep=True)
         if id(key_node) in explicit:
             if key in seen:
@@ -151,12 +169,16 @@ def merge(base: YamlMap, over: YamlMap, whole: frozenset[str] = frozenset()) -> 
 
 # --------------------------------------------------------------------------- converters
 
-def describe(value: Any) -> str:
+def describe(value: Any, show: bool = True) -> str:
+    """What ``value`` is, for a message; a string is shown (cut to a few words) only when ``show``
+    and only if on one line (the top level of a file that is not a scenario is never echoed)."""
     if value is None:
         return "nothing (null)"
     if isinstance(value, bool):
         return f"the boolean {str(value).lower()} (YAML reads yes/no/on/off/true/false as booleans)"
     if isinstance(value, str):
+        if not show or "\n" in value or len(value) > _SHOWN:
+            return f"a string of {len(value)} characters"
         return f"the string {value!r}"
     if isinstance(value, (int, float)):
         return f"the number {value!r}"
@@ -167,6 +189,7 @@ def describe(value: Any) -> str:
 
 def suggest(word: Any, valid: Any) -> str:
     valid = [str(v) for v in valid]
+    word = _clip(str(word), _SHOWN)
     close = difflib.get_close_matches(str(word), valid, n=1, cutoff=0.6)
     hint = f"; did you mean {close[0]!r}?" if close else ";"
     return f"{hint} valid: {', '.join(valid)}"
@@ -174,7 +197,7 @@ def suggest(word: Any, valid: Any) -> str:
 
 def as_map(value: Any, loc: Loc) -> YamlMap:
     if not isinstance(value, YamlMap):
-        raise Invalid(loc, f"expected a mapping, got {describe(value)}")
+        raise Invalid(loc, f"expected a mapping, got {describe(value, show=bool(loc.path))}")
     return value
 
 
@@ -219,7 +242,10 @@ class Number(Conv):
             return None
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise Invalid(loc, f"expected a number, got {describe(value)}")
-        x = float(value)
+        try:
+            x = float(value)
+        except OverflowError:
+            raise Invalid(loc, f"must be a finite number, got an integer of {len(str(value))} digits") from None
         if math.isnan(x) or (math.isinf(x) and not self.inf):
             raise Invalid(loc, f"must be a finite number, got {value!r}")
         if self.check and not self.check[0](x):
@@ -239,6 +265,8 @@ class Integer(Conv):
     def read(self, value: Any, loc: Loc, default: Any) -> int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise Invalid(loc, f"expected an integer, got {describe(value)}")
+        if abs(value) > MAX_INT:
+            raise Invalid(loc, f"must be at most 2**63 - 1 in magnitude, got an integer of {len(str(value))} digits")
         if self.check and not self.check[0](value):
             raise Invalid(loc, f"{self.check[1]}, got {value!r}")
         return value
@@ -246,16 +274,24 @@ class Integer(Conv):
 
 @dataclass(frozen=True)
 class Text(Conv):
-    """A string; ``name=True`` asks for a folder-safe name."""
+    """A string; ``name=True`` asks for a folder-safe name of at most :data:`MAX_NAME` characters,
+    none of ``reserved`` (the names of files that share its folder)."""
 
     name: bool = False
+    reserved: frozenset[str] = frozenset()
 
     def read(self, value: Any, loc: Loc, default: Any) -> str:
         if not isinstance(value, str):
             raise Invalid(loc, f"expected a string, got {describe(value)}")
         if self.name and not NAME.match(value):
             raise Invalid(loc, f"must be a name of letters, digits, '.', '_' and '-' "
-                                f"(it names an output folder), got {value!r}")
+                                f"(it names an output folder), got {describe(value)}")
+        if self.name and len(value) > MAX_NAME:
+            raise Invalid(loc, f"must be at most {MAX_NAME} characters (it names an output folder), "
+                                f"got {len(value)}")
+        if value in self.reserved:
+            raise Invalid(loc, f"{value!r} is reserved for the study's own files "
+                                f"({', '.join(sorted(self.reserved))}); choose another name")
         return value
 
 
@@ -383,6 +419,39 @@ class Sub(Conv):
         return None if value is None else dump_section(self.section, value)
 
 
+def _check_size(text: str) -> None:
+    """Refuse, from the event stream and before building anything, a file nested deeper than
+    :data:`MAX_DEPTH` or holding more than :data:`MAX_VALUES` values with its aliases expanded
+    (a few hundred bytes of nested aliases, "billion laughs", would expand to gigabytes).
+
+    [choice] Aliases stay allowed (``<<: *defaults`` is useful) within the budget; the parser
+    is iterative, so this pass costs a fraction of the load itself.
+    """
+    sizes: dict[str, int] = {}            # expanded size of each anchored node
+    frames: list[list[Any]] = [[None, 0]]   # [anchor, values so far] per open collection
+    for event in yaml.parse(text, Loader=_Loader):
+        if isinstance(event, (yaml.SequenceStartEvent, yaml.MappingStartEvent)):
+            if len(frames) > MAX_DEPTH:
+                raise yaml.MarkedYAMLError(problem=f"nested deeper than {MAX_DEPTH} levels",
+                                           problem_mark=event.start_mark)
+            frames.append([event.anchor, 1])
+            continue
+        if isinstance(event, (yaml.SequenceEndEvent, yaml.MappingEndEvent)):
+            anchor, n = frames.pop()
+        elif isinstance(event, yaml.ScalarEvent):
+            anchor, n = event.anchor, 1
+        elif isinstance(event, yaml.AliasEvent):
+            anchor, n = None, sizes.get(event.anchor, 1)
+        else:
+            continue
+        if anchor is not None:
+            sizes[anchor] = n
+        frames[-1][1] += n
+        if frames[-1][1] > MAX_VALUES:
+            raise yaml.MarkedYAMLError(problem=f"holds more than {MAX_VALUES:,} values once its aliases "
+                                               "are expanded", problem_mark=event.start_mark)
+
+
 def read_yaml(path: str | Path) -> Any:
     """The data of a YAML file, with the line of every key and item (for error messages).
 
@@ -399,6 +468,7 @@ def read_yaml(path: str | Path) -> Any:
     except (OSError, UnicodeDecodeError) as exc:
         raise ScenarioError(str(path), "(file)", f"cannot read: {exc}") from None
     try:
+        _check_size(text)
         return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark

@@ -45,6 +45,23 @@ _SLUGFT3_TO_KGM3 = 1.0 / units.KGM3_TO_SLUGFT3
 _H_B = tuple(h for h, _ in _LAYERS)
 _T_B = tuple(t for _, t in _LAYERS)
 _N_LAYERS = len(_LAPSE)
+#: Highest geometric altitude the table holds [m] (its top layer, 298 556 ft geopotential, ~91 km).
+MAX_ALTITUDE_M = _H_B[-1] * EARTH_RADIUS_FT / (EARTH_RADIUS_FT - _H_B[-1]) * _FT
+
+
+def altitude_problem(h_m: float) -> str | None:
+    """Why the standard atmosphere cannot give the air at ``h_m`` [m], or None.
+
+    Parameters
+    ----------
+    h_m : float
+        Geometric altitude above sea level.
+    """
+    if not math.isfinite(h_m):
+        return f"must be a finite altitude, got {h_m!r}"
+    if h_m > MAX_ALTITUDE_M:
+        return f"is above the standard-atmosphere table ({MAX_ALTITUDE_M:.0f} m), got {h_m:g}"
+    return None
 
 
 @kernel

@@ -1,16 +1,28 @@
-"""Where the project's data live: the JSBSim root (aircraft/) resolved from the installed package."""
+"""Where the project's data live: the JSBSim root (``aircraft/``) and the shipped ``scenarios/``.
+
+Installed from a wheel, they are package data under ``mfv_jsb/data/`` (copied there at build
+time by ``setup.py``); in a checkout or an editable install they are the checkout's own
+top-level ``aircraft/`` and ``scenarios/``. ``MFV_JSB_ROOT`` overrides both.
+"""
 
 from __future__ import annotations
 
 import os
 from pathlib import Path
 
+_PACKAGE_DATA = Path(__file__).resolve().parents[1] / "data"
+_CHECKOUT = Path(__file__).resolve().parents[2]
+
+
+def _has_aircraft(root: Path) -> bool:
+    return (root / "aircraft" / "mfv" / "mfv.xml").is_file()
+
 
 def project_root() -> Path:
-    """The JSBSim root holding ``aircraft/mfv/mfv.xml``.
+    """The JSBSim root holding ``aircraft/mfv/mfv.xml`` (and ``scenarios/``).
 
-    Resolved from the package location (``pip install -e .`` keeps ``aircraft/`` beside
-    ``mfv_jsb/``), never from the working directory. ``MFV_JSB_ROOT`` overrides it.
+    ``MFV_JSB_ROOT`` if set, else the package data of a wheel install, else the checkout the
+    package was imported from; never the working directory.
 
     Raises
     ------
@@ -18,14 +30,25 @@ def project_root() -> Path:
         If no aircraft file is found there.
     """
     env = os.environ.get("MFV_JSB_ROOT")
-    root = Path(env) if env else Path(__file__).resolve().parents[2]
-    if not (root / "aircraft" / "mfv" / "mfv.xml").is_file():
-        raise FileNotFoundError(
-            f"aircraft/mfv/mfv.xml not found under {root}; install the project with "
-            "`pip install -e .` from its checkout or set MFV_JSB_ROOT")
-    return root
+    candidates = (Path(env),) if env else (_PACKAGE_DATA, _CHECKOUT)
+    for root in candidates:
+        if _has_aircraft(root):
+            return root
+    raise FileNotFoundError(
+        f"aircraft/mfv/mfv.xml not found under {' or '.join(map(str, candidates))}; "
+        "reinstall the package (pip install .) or set MFV_JSB_ROOT to a folder holding aircraft/")
 
 
 def aircraft_file(root: Path | None = None) -> Path:
     """Path of the aircraft XML under ``root`` (default: :func:`project_root`)."""
     return (root or project_root()) / "aircraft" / "mfv" / "mfv.xml"
+
+
+def scenarios_dir(root: Path | None = None) -> Path:
+    """The shipped scenarios' folder under ``root`` (default: :func:`project_root`)."""
+    return (root or project_root()) / "scenarios"
+
+
+def shipped_scenarios(root: Path | None = None) -> list[Path]:
+    """Every shipped scenario and campaign file, sorted by name."""
+    return sorted(scenarios_dir(root).glob("*.yaml"))
