@@ -189,9 +189,10 @@ def format_report(r: dict) -> str:
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The ``bench`` command's options."""
+    from mfv_jsb.cli import positive_int
     p.add_argument("--json", action="store_true", help="print the figures as JSON")
-    p.add_argument("--reps", type=int, default=5, help="repetitions of the step timings (default 5)")
-    p.add_argument("--batch-reps", type=int, default=3, help="repetitions of the batches (default 3)")
+    p.add_argument("--reps", type=positive_int, default=5, help="repetitions of the step timings (default 5)")
+    p.add_argument("--batch-reps", type=positive_int, default=3, help="repetitions of the batches (default 3)")
     p.add_argument("--no-study", action="store_true", help="skip the paper study's wall time")
     p.add_argument("--no-compile", action="store_true", help="skip the cold/warm start-up timings")
 

@@ -6,9 +6,12 @@ import argparse
 import json
 import logging
 import math
+import os
 import sys
+import tempfile
 from pathlib import Path
 
+import mfv_jsb
 from mfv_jsb.campaign.runner import CampaignError
 from mfv_jsb.vehicle.model import TrimError
 from mfv_jsb.studies.scenario import ScenarioError
@@ -17,16 +20,50 @@ from mfv_jsb.studies.scenario import ScenarioError
 DEFAULT_SCENARIO = "scenario2.yaml"
 
 
+class OutputError(ValueError):
+    """An output folder that cannot be written (one line; exit code 2)."""
+
+
 def _scenario_path(name: str | None) -> Path:
-    """A scenario file as given, or by name from the project's scenarios/ folder."""
+    """A scenario file as given, or by bare name from the shipped scenarios (package or checkout)."""
     if name is None:
         name = DEFAULT_SCENARIO
     p = Path(name)
     if p.exists() or p.parent != Path("."):
         return p
-    from mfv_jsb.vehicle.paths import project_root
-    shipped = project_root() / "scenarios" / p.name
+    from mfv_jsb.vehicle.paths import scenarios_dir
+    shipped = scenarios_dir() / p.name
     return shipped if shipped.exists() else p
+
+
+def check_writable(folder: Path, option: str = "--out") -> None:
+    """Create ``folder`` (and its parents) and check a file can be made in it, before anything flies.
+
+    Folders it created are removed again when the check fails, so a refusal writes nothing.
+
+    Raises
+    ------
+    OutputError
+        ``folder`` or a parent is a file, or the place is read-only or not a real file system.
+    """
+    folder = Path(folder)
+    missing, p = [], folder
+    while not (p.exists() or p.is_symlink()) and p != p.parent:
+        missing.append(p)
+        p = p.parent
+    created = []
+    try:
+        for d in reversed(missing):
+            d.mkdir()
+            created.append(d)
+        if not folder.is_dir():
+            raise NotADirectoryError(f"{folder} is not a folder")
+        tempfile.TemporaryFile(dir=folder).close()
+    except OSError as exc:
+        for d in reversed(created):
+            d.rmdir()
+        reason = exc.strerror or str(exc)
+        raise OutputError(f"{option} {folder}: cannot write there ({reason})") from None
 
 
 def _load(args: argparse.Namespace, plant: str | None = None):
@@ -45,6 +82,10 @@ def _run(args: argparse.Namespace) -> int:
     studies = [_load(args, p) for p in plants]      # validate everything before writing
     for study in studies:
         check_start(study)
+    out = Path(args.out)
+    for d in ([out / p / studies[0].name for p in (*plants, "compare")] if args.plant == "both"
+              else [out / studies[0].name]):
+        check_writable(d)
     code, outcomes = 0, []
     for plant, study in zip(plants, studies):
         out = Path(args.out) / plant if args.plant == "both" else Path(args.out)
@@ -65,8 +106,13 @@ def _run(args: argparse.Namespace) -> int:
 
 def _timestep(args: argparse.Namespace) -> int:
     from mfv_jsb.studies.compare import timestep_main
-    from mfv_jsb.studies.study import terminal_progress
-    return timestep_main(_load(args), Path(args.out), tuple(args.factors), progress=terminal_progress())
+    from mfv_jsb.studies.scenario import check_work
+    from mfv_jsb.studies.study import check_start, terminal_progress
+    study = _load(args)
+    check_work(study, tuple(args.factors), plants=2, what="--factors")
+    check_start(study)
+    check_writable(Path(args.out) / "timestep" / study.name)
+    return timestep_main(study, Path(args.out), tuple(args.factors), progress=terminal_progress())
 
 
 def _validate(args: argparse.Namespace) -> int:
@@ -88,14 +134,13 @@ def _validate(args: argparse.Namespace) -> int:
 
 
 def _list(args: argparse.Namespace) -> int:
-    from mfv_jsb.vehicle.paths import project_root
-    from mfv_jsb.studies.scenario import list_presets
+    from mfv_jsb.vehicle.paths import shipped_scenarios
+    from mfv_jsb.studies.scenario import list_presets, read_yaml
     print("presets:")
     for ctrl, names in list_presets().items():
         print(f"  {ctrl}: {', '.join(names)}")
-    import yaml
-    files = sorted((project_root() / "scenarios").glob("*.yaml"))
-    campaigns = [p for p in files if "campaign" in (yaml.safe_load(p.read_text()) or {})]
+    files = shipped_scenarios()
+    campaigns = [p for p in files if "campaign" in (read_yaml(p) or {})]
     for title, group in (("scenarios", [p for p in files if p not in campaigns]), ("campaigns", campaigns)):
         print(f"{title}:")
         for p in group:
@@ -119,6 +164,7 @@ def _trim(args: argparse.Namespace) -> int:
 
 def _modes(args: argparse.Namespace) -> int:
     from mfv_jsb.studies.modes import modes_main
+    check_writable(Path(args.out))
     return modes_main(Path(args.out), tuple(args.xi), args.V, args.h)
 
 
@@ -133,6 +179,7 @@ def _campaign(args: argparse.Namespace) -> int:
     from mfv_jsb.campaign.summary import write_summary
 
     campaign = load_campaign(_scenario_path(args.file), plant_override=args.plant)
+    check_writable(Path(args.out))
     try:
         outcome = fly_campaign(campaign, Path(args.out), workers=args.workers, scheduler=args.scheduler,
                                resume=args.resume, max_samples=args.max_samples, plant=args.plant,
@@ -155,6 +202,8 @@ def _campaign(args: argparse.Namespace) -> int:
 def _rerun(args: argparse.Namespace) -> int:
     from mfv_jsb.campaign.runner import rerun
 
+    if args.out:
+        check_writable(Path(args.out))
     out = rerun(Path(args.dir), args.sample, Path(args.out) if args.out else None)
     for line in out.mismatches:
         print(f"mismatch: {line}")
@@ -163,17 +212,68 @@ def _rerun(args: argparse.Namespace) -> int:
     return 0 if out.matches else 1
 
 
-def _positive_int(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text}")
+#: Largest time-step divisor ``mfv-jsb timestep`` takes (the plant-step caps bound it further).
+MAX_FACTOR = 1000
+
+
+def positive_int(text: str, most: int | None = None) -> int:
+    """An argparse type: a whole number >= 1 (and <= ``most``)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1 or (most is not None and value > most):
+        raise argparse.ArgumentTypeError(f"must be a whole number from 1{f' to {most}' if most else ''}, got {text}")
     return value
 
 
+def _factor(text: str) -> int:
+    return positive_int(text, MAX_FACTOR)
+
+
+def _real(check, what: str):
+    """An argparse type: a finite number for which ``check`` is true (``what`` says what it must be)."""
+    def read(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+        if not math.isfinite(value) or not check(value):
+            raise argparse.ArgumentTypeError(f"{what}, got {text}")
+        return value
+    return read
+
+
+def _altitude(text: str) -> float:
+    from mfv_jsb.vehicle.atmosphere import altitude_problem
+    value = _real(lambda h: h > 0.0, "must be above the ground (> 0 m)")(text)
+    problem = altitude_problem(value)
+    if problem:
+        raise argparse.ArgumentTypeError(problem)
+    return value
+
+
+_SPEED = _real(lambda v: v > 0.0, "must be > 0 m/s")
+_XI = _real(lambda x: 0.0 <= x <= 1.0, "must be in [0, 1]")
+_ANGLE = _real(lambda g: abs(g) < 90.0, "must be inside (-90, 90) deg")
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors on stderr (exit code 2), like every other bad input."""
+
+    def error(self, message: str) -> None:     # noqa: D102 - argparse's hook
+        self.exit(2, f"{self.prog}: {message} (see {self.prog} --help)\n")
+
+
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="mfv-jsb", description=__doc__)
+    verbose = _Parser(add_help=False)
+    verbose.add_argument("-v", "--verbose", action="store_true", default=argparse.SUPPRESS,
+                         help="show JSBSim's log messages")
+    p = _Parser(prog="mfv-jsb", description=__doc__)
     p.add_argument("-v", "--verbose", action="store_true", help="show JSBSim's log messages")
-    sub = p.add_subparsers(dest="command", required=True)
+    p.add_argument("--version", action="version", version=f"%(prog)s {mfv_jsb.__version__}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND", help="one of:",
+                           parser_class=lambda **kw: _Parser(parents=[verbose], **kw))
 
     r = sub.add_parser("run", help="fly every run of a scenario file and write results and figures")
     r.add_argument("file", nargs="?", default=None,
@@ -184,24 +284,26 @@ def _parser() -> argparse.ArgumentParser:
     r.set_defaults(func=_run)
 
     v = sub.add_parser("validate", help="check a scenario or campaign file without flying it")
-    v.add_argument("file")
+    v.add_argument("file", help="scenario or campaign YAML (a path, or the name of a shipped one)")
     v.set_defaults(func=_validate)
 
     ls = sub.add_parser("list", help="list controller presets and shipped scenarios")
     ls.set_defaults(func=_list)
 
     t = sub.add_parser("trim", help="trim the vehicle and print alpha, theta, elevator, throttle as JSON")
-    t.add_argument("--plant", choices=("reduced", "jsbsim"), default="reduced")
-    t.add_argument("--V", type=float, default=50.0, help="airspeed, m/s (default 50)")
-    t.add_argument("--h", type=float, default=3000.0, help="altitude above sea level, m (default 3000)")
-    t.add_argument("--xi", type=float, default=0.0, help="span deformation in [0, 1] (default 0)")
-    t.add_argument("--gamma-deg", type=float, default=0.0, help="flight-path angle, deg (default 0)")
+    t.add_argument("--plant", choices=("reduced", "jsbsim"), default="reduced",
+                   help="the paper's reduced model or JSBSim's own trim (default reduced)")
+    t.add_argument("--V", type=_SPEED, default=50.0, help="airspeed, m/s (default 50)")
+    t.add_argument("--h", type=_altitude, default=3000.0, help="altitude above sea level, m (default 3000)")
+    t.add_argument("--xi", type=_XI, default=0.0, help="span deformation in [0, 1] (default 0)")
+    t.add_argument("--gamma-deg", type=_ANGLE, default=0.0, help="flight-path angle, deg (default 0)")
     t.set_defaults(func=_trim)
 
     m = sub.add_parser("modes", help="trims, linearisations and modes of both plants across xi")
-    m.add_argument("--xi", type=float, nargs="+", default=[0.0, 0.25, 0.5, 0.75, 1.0])
-    m.add_argument("--V", type=float, default=50.0, help="airspeed, m/s (default 50)")
-    m.add_argument("--h", type=float, default=3000.0, help="altitude, m (default 3000)")
+    m.add_argument("--xi", type=_XI, nargs="+", default=[0.0, 0.25, 0.5, 0.75, 1.0],
+                   help="span deformations in [0, 1] to trim and linearise at (default 0 0.25 0.5 0.75 1)")
+    m.add_argument("--V", type=_SPEED, default=50.0, help="airspeed, m/s (default 50)")
+    m.add_argument("--h", type=_altitude, default=3000.0, help="altitude, m (default 3000)")
     m.add_argument("--out", default="runs/modes", help="output folder (default runs/modes)")
     m.set_defaults(func=_modes)
 
@@ -209,8 +311,8 @@ def _parser() -> argparse.ArgumentParser:
                         "max tracking errors against the step")
     ts.add_argument("file", nargs="?", default=None,
                     help=f"scenario YAML (default: the shipped {DEFAULT_SCENARIO})")
-    ts.add_argument("--factors", type=_positive_int, nargs="+", default=[1, 2, 4],
-                    help="divisors of dt_plant_s and dt_control_s (default 1 2 4)")
+    ts.add_argument("--factors", type=_factor, nargs="+", default=[1, 2, 4],
+                    help=f"divisors of dt_plant_s and dt_control_s, 1 to {MAX_FACTOR} (default 1 2 4)")
     ts.add_argument("--out", default="runs", help="output folder (default runs/; files in OUT/timestep/<study>/)")
     ts.set_defaults(func=_timestep)
 
@@ -219,21 +321,21 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("file", help="campaign YAML (scenarios/campaign-*.yaml)")
     c.add_argument("--plant", choices=("reduced", "jsbsim"), default=None,
                    help="override every arm's plant (default: the campaign's, else the base scenario's)")
-    c.add_argument("--workers", type=_positive_int, default=None,
+    c.add_argument("--workers", type=positive_int, default=None,
                    help="local worker processes (default: the cores)")
     c.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="a Dask distributed scheduler, e.g. tcp://host:8786 (pip install 'mfv-jsb[cluster]')")
     c.add_argument("--out", default="runs", help="output folder (default runs/; files in OUT/<campaign>/)")
     c.add_argument("--resume", action="store_true",
                    help="complete an interrupted campaign without redoing finished samples")
-    c.add_argument("--max-samples", type=_positive_int, default=None, metavar="N",
+    c.add_argument("--max-samples", type=positive_int, default=None, metavar="N",
                    help="fly at most N of the missing samples now (--resume continues)")
     c.set_defaults(func=_campaign)
 
     rr = sub.add_parser("rerun", help="fly one sample of a campaign again in full detail "
                                       "(time series, metrics, figures) and compare with its rows")
     rr.add_argument("dir", help="the campaign folder (OUT/<campaign>)")
-    rr.add_argument("sample", type=int, help="sample index")
+    rr.add_argument("sample", type=int, help="sample index (0 to samples - 1)")
     rr.add_argument("--out", default=None, help="output folder (default DIR/rerun; files in OUT/sample-N/)")
     rr.set_defaults(func=_rerun)
 
@@ -251,13 +353,15 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
     try:
-        return args.func(args)
-    except ScenarioError as exc:
-        print(f"mfv-jsb {args.command}: {exc}", file=sys.stderr)
-        return 2
-    except (TrimError, CampaignError) as exc:     # bad input found past the schema; other errors
-        print(f"mfv-jsb {args.command}: {exc}", file=sys.stderr)   # are bugs and keep their traceback
-        return 2
+        code = args.func(args)
+        sys.stdout.flush()               # a closed pipe shows here, not at interpreter exit
+        return code
+    except (ScenarioError, TrimError, CampaignError, OutputError) as exc:   # bad input; other errors
+        print(f"mfv-jsb {args.command}: {exc}", file=sys.stderr)            # are bugs and keep their
+        return 2                                                            # traceback
+    except BrokenPipeError:              # the reader left (`mfv-jsb list | head`): stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":

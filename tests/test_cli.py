@@ -1,5 +1,6 @@
 """The mfv-jsb command end to end: the paper's two studies on JSBSim, their files, bad input."""
 
+import argparse
 import json
 import subprocess
 import sys
@@ -109,11 +110,12 @@ def test_piped_output_has_no_progress_bar(study):
 
 BAD = [
     ("start outside speed limits", "study: {name: x}\nruns:\n  - {name: a, controller: smc_ppc, plant: reduced,"
-     " speed_limits: {V_min: 60}}\n", "runs[0] (a)"),
+     " speed_limits: {V_min: 60}}\n", "runs[0].references.speed.V0 / runs[0].speed_limits.V_min"),
     ("no initial trim", "study: {name: x}\nruns:\n  - {name: a, controller: smc_ppc, plant: reduced}\n"
-     "  - {name: b, controller: smc_ppc, plant: reduced, references: {speed: {V0: 21}}}\n", "runs[1] (b)"),
+     "  - {name: b, controller: smc_ppc, plant: reduced, references: {speed: {V0: 21}}}\n",
+     "runs[1].references.speed.V0"),
     ("starts underground", "study: {name: x}\nruns:\n  - {name: a, controller: smc_ppc, plant: reduced,"
-     " initial: {dh: -3000}}\n", "ground"),
+     " initial: {dh: -3000}}\n", "runs[0].references.altitude.h0 + initial.dh"),
     ("unknown key", "study: {name: x}\nrunz: []\n", "runz"),
     ("wrong type", "study: {name: x}\nruns:\n  - {name: a, controller: smc_ppc, time: {duration_s: abc}}\n",
      "duration_s"),
@@ -172,3 +174,129 @@ def test_throttle_bias_reading_explains_the_speed_error(tmp_path):
     assert m["max_abs_e2"] < 0.13
     assert m["envelope"]["e2"]["plotted"] > 0.95
     assert m["envelope"]["e1"]["plotted"] == 1.0
+
+
+# --------------------------------------------------------------------------- bad input, every subcommand
+# In-process (main() returns the exit code; argparse's exit is a SystemExit): an uncaught exception
+# would fail the test with its traceback.
+
+SMALL = ("study: {name: small}\ndefaults: {plant: reduced, controller: smc_ppc, time: {duration_s: 2}}\n"
+         "runs:\n  - {name: a}\n")
+
+
+def refused(capsys, *args: str) -> str:
+    """Run ``mfv-jsb args`` in this process; assert exit 2 and one stderr line; return it."""
+    from mfv_jsb.cli import main
+    try:
+        code = main(list(args))
+    except SystemExit as exc:
+        code = exc.code
+    captured = capsys.readouterr()
+    lines = captured.err.strip().splitlines()
+    assert code == 2, (code, captured.out, captured.err)
+    assert len(lines) == 1 and "Traceback" not in captured.err, captured.err
+    return lines[0]
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["modes", "--xi", "5"], "--xi: must be in [0, 1], got 5"),
+    (["modes", "--h", "1e6"], "--h: is above the standard-atmosphere table"),
+    (["trim", "--h", "200000"], "--h: is above the standard-atmosphere table"),
+    (["trim", "--V", "-3"], "--V: must be > 0 m/s"),
+    (["trim", "--xi", "nan"], "--xi: must be in [0, 1]"),
+    (["trim", "--V", "15"], "no trim"),
+    (["timestep", "--factors", "100000"], "--factors: must be a whole number from 1 to 1000"),
+    (["timestep", "--factors", "1000"], "at --factors 1000: more than the caps"),
+    (["bench", "--reps", "0"], "--reps: must be a whole number from 1"),
+    (["campaign", "c.yaml", "--workers", "0"], "--workers: must be a whole number from 1"),
+    (["rerun", "nowhere", "x"], "argument sample"),
+    (["rerun", "nowhere", "0"], "not a campaign folder"),
+    (["list", "extra"], "unrecognized arguments"),
+    (["fly"], "invalid choice"),
+])
+def test_bad_options_are_one_line_exit_2(capsys, tmp_path, monkeypatch, args, fragment):
+    monkeypatch.chdir(tmp_path)
+    line = refused(capsys, *args)
+    assert fragment in line, line
+    assert list(tmp_path.iterdir()) == []                      # nothing written
+
+
+def _out_cases(tmp_path):
+    a_file = tmp_path / "a-file"
+    a_file.write_text("x")
+    return {"a file": a_file, "under a file": a_file / "sub", "under /proc": Path("/proc/mfv-jsb-test")}
+
+
+@pytest.mark.parametrize("case", ["a file", "under a file", "under /proc"])
+@pytest.mark.parametrize("command", ["run", "timestep", "campaign", "modes"])
+def test_out_folder_that_cannot_be_written_is_refused_before_flying(capsys, tmp_path, case, command):
+    study = tmp_path / "s.yaml"
+    study.write_text(SMALL)
+    campaign = tmp_path / "c.yaml"
+    campaign.write_text("campaign: {name: c}\nbase: s.yaml\nsamples: 2\ndispersions: {disturbance.scale: 1}\n")
+    out = _out_cases(tmp_path)[case]
+    before = sorted(tmp_path.rglob("*"))
+    args = {"run": ["run", str(study)], "timestep": ["timestep", str(study)],
+            "campaign": ["campaign", str(campaign)], "modes": ["modes", "--xi", "0"]}[command]
+    line = refused(capsys, *args, "--out", str(out))
+    assert "--out" in line and "cannot write there" in line, line
+    assert sorted(tmp_path.rglob("*")) == before               # no run flew, nothing written
+
+
+def test_read_only_out_folder_is_refused(capsys, tmp_path):
+    import os
+    if os.geteuid() == 0:
+        pytest.skip("root writes into read-only folders; the /proc and file cases cover the check")
+    study = tmp_path / "s.yaml"
+    study.write_text(SMALL)
+    ro = tmp_path / "ro"
+    ro.mkdir(mode=0o555)
+    line = refused(capsys, "run", str(study), "--out", str(ro))
+    assert "cannot write there" in line and not list(ro.iterdir())
+
+
+def test_plant_both_when_every_run_stops_at_its_first_step(tmp_path):
+    """Both plants breach the strict funnel at t = 0 (a 4 m/s start offset): the comparison says
+    there is nothing to compare instead of failing on a missing series (KeyError 'theta_deg')."""
+    study = tmp_path / "s.yaml"
+    study.write_text("study: {name: stops}\ndefaults: {controller: smc_ppc, preset: strict, "
+                     "time: {duration_s: 2}}\nruns:\n  - {name: a, initial: {dV: 4}}\n")
+    proc = mfv("run", str(study), "--plant", "both", "--out", str(tmp_path / "o"))
+    assert proc.returncode == 1, proc.stderr                  # the runs ended early
+    assert "Traceback" not in proc.stderr
+    assert "nothing to compare" in proc.stdout
+    doc = json.loads((tmp_path / "o" / "compare" / "stops" / "compare.json").read_text())
+    assert doc["runs"]["a"]["samples"] == 0
+
+
+def test_help_text_on_every_option_and_positional():
+    from mfv_jsb.cli import _parser
+    p = _parser()
+    sub = next(a for a in p._actions if isinstance(a, argparse._SubParsersAction))
+    missing = [f"{name} {a.dest}" for name, sp in sub.choices.items() for a in sp._actions
+               if not a.help or a.help == argparse.SUPPRESS]
+    missing += [a.dest for a in p._actions if not a.help]
+    assert not missing, missing
+
+
+def test_verbose_after_the_subcommand_and_version(capsys):
+    from mfv_jsb.cli import main
+    import mfv_jsb
+    assert main(["list", "-v"]) == 0 and "presets:" in capsys.readouterr().out
+    proc = subprocess.run([sys.executable, "-m", "mfv_jsb", "--version"], capture_output=True, text=True)
+    assert proc.returncode == 0 and proc.stdout.strip() == f"mfv-jsb {mfv_jsb.__version__}"
+
+
+def test_list_into_a_closed_pipe_is_quiet():
+    proc = subprocess.Popen([sys.executable, "-m", "mfv_jsb", "list"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE)
+    proc.stdout.close()                                        # the reader is gone before it writes
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == 0 and err == "", err
+
+
+def test_bare_name_finds_a_shipped_scenario(capsys, tmp_path, monkeypatch):
+    from mfv_jsb.cli import main
+    monkeypatch.chdir(tmp_path)
+    assert main(["validate", "scenario2-bias-percent.yaml"]) == 0
+    assert "ok, study" in capsys.readouterr().out

@@ -116,6 +116,6 @@ def test_modes_main_writes_its_files(tmp_path, capsys):
 
 
 def test_modes_main_reports_a_condition_without_trim(tmp_path, capsys):
-    assert modes_main(tmp_path, (0.5,), 15.0, 3000.0) == 1
-    assert "trim" in capsys.readouterr().out
+    assert modes_main(tmp_path, (0.5,), 15.0, 3000.0) == 2      # bad input, like `trim` without one
+    assert "trim" in capsys.readouterr().err
     assert not (tmp_path / "modes.md").exists()

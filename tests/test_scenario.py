@@ -254,6 +254,44 @@ BAD = [
      "runs[0].uncertainty.CL", 5, "must be > 0"),
     ("string-initial-offset", run("controller: smc_ppc", "initial: {dV: fast}"),
      "runs[0].initial.dV", 5, "expected a number"),
+    # YAML structures the schema does not expect (issue 10)
+    ("complex-key", run("controller: smc_ppc", "? [a, b]", ": 1"),
+     "(YAML syntax)", 5, "a key must be a plain name or number"),
+    ("deep-nesting", "study: {name: t}\nruns: " + "[" * 5000 + "]" * 5000 + "\n",
+     "(YAML syntax)", 2, "nested deeper than 32 levels"),
+    ("integer-too-large-for-a-float", run("controller: smc_ppc", f"time: {{duration_s: {10 ** 400}}}"),
+     "runs[0].time.duration_s", 5, "must be a finite number, got an integer of 401 digits"),
+    ("integer-too-large-for-int64", "study: {name: t}\nseed: " + "9" * 30 + "\nruns: [{name: a}]\n",
+     "seed", 2, "must be at most 2**63 - 1"),
+    # sizes that explode
+    ("tiny-plant-step", run("controller: smc_ppc", "time: {duration_s: 10, dt_plant_s: 1.0e-9, dt_control_s: 0.01}"),
+     "runs[0].time.dt_plant_s", 5, "more than 20,000,000 plant steps"),
+    # values outside the models
+    ("throttle-limit-above-1", run("controller: smc_ppc", "limits: {throttle_max: 5}"),
+     "runs[0].limits.throttle_max", 5, "must be in [0, 1], got 5"),
+    ("throttle-limit-below-0", run("controller: smc_ppc", "limits: {throttle_min: -0.5}"),
+     "runs[0].limits.throttle_min", 5, "must be in [0, 1]"),
+    ("negative-morphing-time", run("controller: smc_ppc", "morphing: {kind: linear, t_start_s: -5, t_end_s: 10}"),
+     "runs[0].morphing.t_start_s", 5, "must be >= 0"),
+    ("log-every-beyond-steps", run("controller: smc_ppc", "time: {duration_s: 1}", "log_every: 1000"),
+     "runs[0].log_every", 6, "must be <= the run's 100 control steps"),
+    ("altitude-above-the-atmosphere", run("controller: smc_ppc", "references: {altitude: {h0: 1000000}}"),
+     "runs[0].references.altitude.h0", 5, "top of the standard-atmosphere table"),
+    ("climb-above-the-atmosphere", run("controller: smc_ppc", "references: {altitude: {climb_rate: 5000}}"),
+     "runs[0].references.altitude.climb_rate", 5, "above the standard-atmosphere table"),
+    ("start-offset-above-the-atmosphere", run("controller: smc_ppc", "initial: {dh: 100000}"),
+     "runs[0].initial.dh", 5, "above the standard-atmosphere table"),
+    # names
+    ("run-name-too-long", HEAD.replace("name: a", "name: " + "a" * 65) + "    controller: smc_ppc\n",
+     "runs[0].name", 3, "at most 64 characters"),
+    ("study-name-too-long", "study: {name: " + "s" * 300 + "}\nruns: [{name: a, controller: smc}]\n",
+     "study.name", 1, "at most 64 characters"),
+    ("run-named-summary.md", HEAD.replace("name: a", "name: summary.md") + "    controller: smc_ppc\n",
+     "runs[0].name", 3, "reserved for the study's own files"),
+    ("run-named-figures", HEAD.replace("name: a", "name: figures") + "    controller: smc_ppc\n",
+     "runs[0].name", 3, "reserved"),
+    ("run-named-complete.json", HEAD.replace("name: a", "name: complete.json") + "    controller: smc_ppc\n",
+     "runs[0].name", 3, "reserved"),
 ]
 
 
@@ -304,3 +342,44 @@ def test_uncertainty_and_initial_offsets_round_trip():
     assert (a.V0_offset, a.h0_offset) == (0.5, -3.0)
     assert b.plant_scales == ()                                  # a factor of 1 is nominal
     assert parse_study(resolved(study)) == study
+
+
+def test_alias_expansion_is_refused_within_a_small_budget(tmp_path):
+    """A 'billion laughs' file of a few hundred bytes (9**7 values expanded) is refused from the
+    event stream before anything is built: its peak memory stays far below 100 MB."""
+    import tracemalloc
+    lines = ['a: &a ["lol","lol","lol","lol","lol","lol","lol","lol","lol"]']
+    for prev, name in zip("abcdef", "bcdefg"):
+        lines.append(f"{name}: &{name} [" + ",".join([f"*{prev}"] * 9) + "]")
+    path = write(tmp_path, "\n".join(lines) + "\n")
+    assert path.stat().st_size < 500
+    tracemalloc.start()
+    try:
+        with pytest.raises(ScenarioError, match=r"more than 100,000 values once its aliases are expanded"):
+            load_study(path)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 20e6, peak
+
+
+def test_small_aliases_still_work(tmp_path):
+    text = ("study: {name: t}\ndefaults: &d {controller: smc_ppc, plant: reduced}\n"
+            "runs:\n  - {<<: *d, name: a}\n  - {<<: *d, name: b, controller: smc, envelope: strict}\n")
+    study = load_study(write(tmp_path, text))
+    assert [r.controller for r in study.runs] == ["smc_ppc", "smc"]
+
+
+def test_a_file_that_is_not_a_scenario_is_not_echoed(tmp_path):
+    secret = "token-" + "x" * 80
+    with pytest.raises(ScenarioError) as info:
+        load_study(write(tmp_path, secret + "\n"))
+    assert "x" * 20 not in str(info.value) and "a string of 86 characters" in str(info.value)
+
+
+def test_study_work_is_capped_over_all_runs(tmp_path):
+    """Each run within its own caps (10 M plant steps), eleven of them beyond the study's 100 M."""
+    runs = "".join(f"  - {{name: r{i}, controller: smc_ppc, time: {{duration_s: 1000, dt_plant_s: 0.0001,"
+                   f" dt_control_s: 0.01}}}}\n" for i in range(11))
+    with pytest.raises(ScenarioError, match=r"110,000,000 plant steps in all: more than the cap 100,000,000"):
+        load_study(write(tmp_path, "study: {name: t}\nruns:\n" + runs))

@@ -188,15 +188,23 @@ def read_results(path: Path, header: Sequence[str]) -> tuple[list[dict[str, str]
     CampaignError
         A different header, or a damaged row before the last.
     """
-    data = path.read_bytes()
-    end = data.rfind(b"\n") + 1                     # complete lines only
-    lines = data[:end].decode("utf-8").splitlines(keepends=True)
-    if not lines or next(csv.reader([lines[0]])) != list(header):
+    try:
+        data = path.read_bytes()
+        end = data.rfind(b"\n") + 1                 # complete lines only
+        lines = data[:end].decode("utf-8").splitlines(keepends=True)
+    except FileNotFoundError:
+        raise CampaignError(f"{path}: missing; the folder is not a complete campaign folder") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise CampaignError(f"{path}: cannot read it ({_one_line(exc)})") from None
+    if not lines or next(csv.reader([lines[0]]), None) != list(header):
         raise CampaignError(f"{path}: its header differs from this campaign's columns; "
                             "it belongs to another campaign")
     rows, good = [], len(lines[0].encode())
     for i, line in enumerate(lines[1:], start=2):
-        cells = next(csv.reader([line]))
+        try:
+            cells = next(csv.reader([line]))
+        except csv.Error:
+            cells = []
         if len(cells) != len(header):
             if i == len(lines):
                 break
@@ -217,6 +225,10 @@ def _append(fh: TextIO, header: Sequence[str], rows: Iterable[dict[str, Any]]) -
 
 # --------------------------------------------------------------------------- executors
 
+#: How long ``--scheduler`` waits for a Dask scheduler to answer, before anything is written.
+SCHEDULER_TIMEOUT = "10s"
+
+
 def make_executor(workers: int | None, scheduler: str | None) -> tuple[Executor, int, Callable[[], None]]:
     """(executor, worker count, close) for local processes or a Dask cluster at ``scheduler``.
 
@@ -231,9 +243,10 @@ def make_executor(workers: int | None, scheduler: str | None) -> tuple[Executor,
         except ImportError:
             raise CampaignError("--scheduler needs Dask: pip install 'mfv-jsb[cluster]'") from None
         try:
-            client = distributed.Client(scheduler, timeout="20s")
-        except (OSError, TimeoutError) as exc:
-            raise CampaignError(f"no Dask scheduler at {scheduler}: {exc}") from None
+            client = distributed.Client(scheduler, timeout=SCHEDULER_TIMEOUT)
+        except Exception as exc:                      # noqa: BLE001 - an address that does not parse
+            raise CampaignError(f"--scheduler {scheduler}: no Dask scheduler answers there "
+                                f"({_one_line(exc)})") from None
         slots = sum(client.nthreads().values()) or 1
         return client.get_executor(pure=False), slots, client.close
     import multiprocessing
@@ -265,6 +278,39 @@ def _sources(campaign: Campaign) -> dict[str, str]:
             BASE_COPY: campaign.base.read_text(encoding="utf-8")}
 
 
+#: Keys a campaign folder's manifest.json must hold.
+MANIFEST_KEYS = ("campaign", "samples", "seed", "plant_override", "arms", "parameters", "columns")
+
+
+def read_manifest(d: Path) -> dict[str, Any]:
+    """The manifest of campaign folder ``d``.
+
+    Raises
+    ------
+    CampaignError
+        No manifest, not JSON, not a mapping, or missing a key of :data:`MANIFEST_KEYS`.
+    """
+    path = Path(d) / MANIFEST
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise CampaignError(f"{d} is not a campaign folder (no {MANIFEST})") from None
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise CampaignError(f"{path}: damaged, not readable JSON ({_one_line(exc)})") from None
+    missing = [k for k in MANIFEST_KEYS if k not in data] if isinstance(data, dict) else list(MANIFEST_KEYS)
+    if missing:
+        raise CampaignError(f"{path}: damaged, missing {', '.join(missing)}")
+    return data
+
+
+def _same_sources(campaign: Campaign, d: Path) -> bool:
+    """True when the folder's stored copies equal the campaign's files (unreadable: not equal)."""
+    try:
+        return all((d / n).read_text(encoding="utf-8") == t for n, t in _sources(campaign).items())
+    except (OSError, UnicodeDecodeError):
+        return False
+
+
 def _prepare(campaign: Campaign, d: Path, resume: bool, plant: str | None) -> list[dict[str, str]]:
     """Check or create the campaign folder; the rows already there (after dropping a torn line)."""
     header = columns(campaign)
@@ -277,13 +323,10 @@ def _prepare(campaign: Campaign, d: Path, resume: bool, plant: str | None) -> li
         if not resume:
             raise CampaignError(f"{d} already holds a campaign; pass --resume to complete it, "
                                 "or choose another --out")
-        if not (d / MANIFEST).is_file():
-            raise CampaignError(f"{d} has a {RESULTS} but no {MANIFEST}; choose another --out")
-        old = json.loads((d / MANIFEST).read_text())
+        old = read_manifest(d)
         same = {k: old.get(k) for k in manifest if k != "package_version"} == \
             {k: v for k, v in manifest.items() if k != "package_version"}
-        copies = all((d / n).read_text(encoding="utf-8") == t for n, t in _sources(campaign).items())
-        if not (same and copies):
+        if not (same and _same_sources(campaign, d)):
             raise CampaignError(f"{d} holds a different campaign (file, base scenario, plant or "
                                 "columns changed); choose another --out")
         rows, good = read_results(results, header)
@@ -337,7 +380,12 @@ def fly_campaign(campaign: Campaign, out_dir: Path, *, workers: int | None = Non
     """
     d = Path(out_dir) / campaign.name
     header = columns(campaign)
-    done_rows = _prepare(campaign, d, resume, plant)
+    executor, slots, close = make_executor(workers, scheduler)    # before anything is written
+    try:
+        done_rows = _prepare(campaign, d, resume, plant)
+    except BaseException:
+        close()
+        raise
     have: dict[int, set[str]] = {}
     for r in done_rows:
         have.setdefault(int(r["sample"]), set()).add(r["arm"])
@@ -349,8 +397,8 @@ def fly_campaign(campaign: Campaign, out_dir: Path, *, workers: int | None = Non
     missing = sum(have.get(i, set()) != arms for i in range(campaign.samples))
     done, written = campaign.samples - missing, 0
     if not todo:
+        close()
         return CampaignOutcome(d, 0, done, campaign.samples)
-    executor, slots, close = make_executor(workers, scheduler)
     threads = 1 if scheduler else max(1, (os.cpu_count() or 1) // slots)
     size = _chunk_size(campaign, len(todo), slots)
     try:
@@ -388,9 +436,7 @@ def campaign_progress(stream: TextIO = sys.stderr) -> Callable[[int, int, int], 
 def load_stored(campaign_dir: Path) -> Campaign:
     """The campaign of a campaign folder, from its stored copies (for ``rerun``)."""
     d = Path(campaign_dir)
-    if not (d / MANIFEST).is_file():
-        raise CampaignError(f"{d} is not a campaign folder (no {MANIFEST})")
-    manifest = json.loads((d / MANIFEST).read_text())
+    manifest = read_manifest(d)
     return load_campaign(d / CAMPAIGN_COPY, manifest["plant_override"], base=d / BASE_COPY)
 
 

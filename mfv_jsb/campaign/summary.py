@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scipy.stats import binomtest
 from matplotlib import colormaps
 from matplotlib.figure import Figure
 
@@ -32,7 +33,7 @@ from mfv_jsb.campaign.spec import Campaign, Fixed
 from mfv_jsb.results.plots import new_figure, write_png
 from mfv_jsb.results.report import atomic_write_text, plain_data
 
-Z95 = 1.959963984540054
+CONFIDENCE = 0.95
 PERCENTILES = (50, 90, 95, 99, 100)
 ERRORS = (("max_abs_e1_deg", "max abs(e1) [deg]"), ("max_abs_e2", "max abs(e2) [m/s]"))
 CHANNELS = {"both": ("e1", "e2"), "e1": ("e1",), "e2": ("e2",)}
@@ -40,16 +41,13 @@ N_WORST = 5
 DPI = 110
 
 
-def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """Wilson score interval of a rate k / n (``(nan, nan)`` for n = 0)."""
+def wilson(k: int, n: int, confidence: float = CONFIDENCE) -> tuple[float, float]:
+    """Wilson score interval of a rate k / n (``(nan, nan)`` for n = 0), from ``scipy.stats``."""
     if n == 0:
         return math.nan, math.nan
-    p = k / n
-    den = 1.0 + z * z / n
-    centre = (p + z * z / (2 * n)) / den
-    half = z / den * math.sqrt(p * (1.0 - p) / n + z * z / (4 * n * n))
-    # at k = 0 and k = n the bounds are exactly 0 and 1 (rounding would leave 1 - 1e-16)
-    return (0.0 if k == 0 else max(0.0, centre - half)), (1.0 if k == n else min(1.0, centre + half))
+    ci = binomtest(k, n).proportion_ci(confidence_level=confidence, method="wilson")
+    # at k = 0 and k = n the bounds are exactly 0 and 1 (rounding could leave 1 - 1e-16)
+    return (0.0 if k == 0 else float(ci.low)), (1.0 if k == n else float(ci.high))
 
 
 def typed(row: Mapping[str, str]) -> dict[str, Any]:
@@ -220,5 +218,5 @@ def write_summary(campaign: Campaign, campaign_dir: Path, rows: Sequence[Mapping
             atomic_write_text(d / "summary.md", render(s, s["figures"])), *figs]
 
 
-__all__ = ["PERCENTILES", "Z95", "figures", "render", "summarize", "typed", "wilson",
+__all__ = ["PERCENTILES", "CONFIDENCE", "figures", "render", "summarize", "typed", "wilson",
            "write_summary"]

@@ -312,6 +312,9 @@ def compare_main(jsbsim: StudyOutcome, reduced: StudyOutcome, out: Path) -> int:
     md, js = compare_outcomes(jsbsim, reduced, Path(out) / "compare" / jsbsim.study_dir.name)
     for name, r in json.loads(js.read_text())["runs"].items():
         s = r["series"]
+        if not s:                        # a run that stopped at its first step on a plant
+            print(f"{name} JSBSim vs reduced: {r['note']}")
+            continue
         print(f"{name} JSBSim vs reduced: max|Δtheta| {fmt_number(s['theta_deg']['max_abs'])} deg, "
               f"max|ΔV| {fmt_number(s['V']['max_abs'])} m/s, max|Δh| {fmt_number(s['h']['max_abs'])} m"
               + (f" ({r['note']})" if r["note"] else ""))

@@ -18,6 +18,7 @@ read, so it is zero; only the A matrices are compared.
 from __future__ import annotations
 
 import json
+import sys
 import tempfile
 from collections.abc import Sequence
 from pathlib import Path
@@ -319,13 +320,14 @@ def modes_main(out_dir: Path, xis: Sequence[float] = DEFAULT_XIS, V: float = 50.
     Returns
     -------
     int
-        Exit status: 0, or 1 if a plant has no trim (the reason is printed).
+        Exit status: 0, or 2 if a plant has no trim at an operating point (bad input: the
+        reason goes to stderr, nothing is written).
     """
     try:
         points = operating_points(xis, V, h)
     except TrimError as exc:
-        print(f"modes: {exc}")
-        return 1
+        print(f"mfv-jsb modes: {exc}", file=sys.stderr)
+        return 2
     out_dir = Path(out_dir)
     table = modes_table(points)
     atomic_write_text(out_dir / "modes.md", table)

@@ -16,7 +16,7 @@ from mfv_jsb.results.metrics import compute_metrics
 from mfv_jsb.progress import progress_bar
 from mfv_jsb.studies.scenario import Study, resolved
 from mfv_jsb.studies.schema import ScenarioError
-from mfv_jsb.loop.simulate import RunResult, run, start_problem
+from mfv_jsb.loop.simulate import RunResult, run, start_point, start_problem
 
 
 @dataclass(frozen=True)
@@ -93,20 +93,34 @@ def comparison_notes(results: tuple[RunResult, ...], metrics: dict[str, dict[str
     return notes
 
 
+def _start_fields(spec) -> str:
+    """The fields that set a run's start point, for a start-check refusal: the speed and its
+    limits, the altitude (the ground), else the trim point (speed, altitude, morphing)."""
+    V0, h0, _ = start_point(spec)
+    speed = "references.speed.V0" + (" + initial.dV" if spec.V0_offset else "")
+    height = "references.altitude.h0" + (" + initial.dh" if spec.h0_offset else "")
+    if not spec.V_min <= V0 <= spec.V_max:
+        return f"{speed} / speed_limits.{'V_min' if V0 < spec.V_min else 'V_max'}"
+    if h0 <= 0.0:
+        return height
+    return f"{speed} / {height} / morphing"
+
+
 def check_start(study: Study) -> None:
     """Refuse a study with a run that cannot start, before anything is flown or written.
 
     Raises
     ------
     ScenarioError
-        Naming the file and the run: no initial trim (say, a speed below stall or a climb beyond
-        full throttle), or a start that already fails a stop check (speed limits, the ground).
+        Naming the file, the run and the fields that set its start: no initial trim (say, a
+        speed below stall), or a start that already fails a stop check (speed limits, the ground).
     """
     for i, spec in enumerate(study.runs):
         problem = start_problem(spec)
         if problem:
-            raise ScenarioError(str(study.source or "<study>"), f"runs[{i}] ({spec.name})",
-                                f"cannot start on the {spec.plant} plant: {problem}")
+            fields_ = " / ".join(f"runs[{i}].{f}" for f in _start_fields(spec).split(" / "))
+            raise ScenarioError(str(study.source or "<study>"), fields_,
+                                f"run {spec.name!r} cannot start on the {spec.plant} plant: {problem}")
 
 
 def fly_study(study: Study, out_dir: Path,
