@@ -349,3 +349,76 @@ def test_run_spec_scales_on_both_paths_and_offsets():
     with pytest.raises(ValueError, match="unknown plant scale"):
         RunSpec(name="s", plant="reduced", controller="smc_ppc", params=ppc,
                 envelopes=(ppc.attitude, ppc.velocity), plant_scales=(("CLx", 1.0),))
+
+
+# --------------------------------------------------------------------------- bad input (issue 10)
+
+def _one_line_exit_2(proc) -> str:
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    return lines[0]
+
+
+@pytest.mark.parametrize("damage, fragment", [
+    (lambda d: (d / "manifest.json").write_text("{not json"), "manifest.json: damaged, not readable JSON"),
+    (lambda d: (d / "manifest.json").write_text('{"campaign": "small"}'), "damaged, missing samples"),
+    (lambda d: (d / "manifest.json").write_text("[1, 2]"), "damaged, missing campaign"),
+    (lambda d: (d / "manifest.json").unlink(), "not a campaign folder (no manifest.json)"),
+    (lambda d: (d / "results.csv").unlink(), "results.csv: missing"),
+    (lambda d: (d / "results.csv").write_bytes(b"\xff\xfe\x00garbage\n"), "results.csv: cannot read it"),
+    (lambda d: (d / "campaign.yaml").unlink(), "campaign.yaml: (file): no such file"),
+])
+def test_rerun_of_a_damaged_campaign_folder_is_one_line(small, tmp_path, damage, fragment):
+    import shutil
+    _, d, _ = small
+    copy = tmp_path / "small"
+    shutil.copytree(d, copy)
+    damage(copy)
+    before = sorted(copy.rglob("*"))
+    line = _one_line_exit_2(mfv("rerun", str(copy), "3"))
+    assert fragment in line, line
+    assert sorted(copy.rglob("*")) == before
+
+
+@pytest.mark.parametrize("content", ["{not json", '{"campaign": "small"}'])
+def test_resume_into_a_damaged_campaign_folder_is_one_line(small, tmp_path, content):
+    import shutil
+    path, d, _ = small
+    shutil.copytree(d, tmp_path / "out" / "small")
+    (tmp_path / "out" / "small" / "manifest.json").write_text(content)
+    line = _one_line_exit_2(mfv("campaign", str(path), "--out", str(tmp_path / "out"), "--resume"))
+    assert "manifest.json: damaged" in line, line
+
+
+@pytest.mark.parametrize("address, fragment", [
+    ("::not an address::", "--scheduler ::not an address::: no Dask scheduler answers there"),
+    ("tcp://127.0.0.1:9", "no Dask scheduler answers there"),        # nothing listens on port 9
+])
+def test_scheduler_that_does_not_parse_or_answer_leaves_nothing(tmp_path, address, fragment):
+    pytest.importorskip("distributed")
+    path = write_campaign(tmp_path)
+    line = _one_line_exit_2(mfv("campaign", str(path), "--scheduler", address, "--out", str(tmp_path / "out")))
+    assert fragment in line, line
+    assert not (tmp_path / "out" / "small").exists()               # no half-made campaign to block the next run
+
+
+@pytest.mark.parametrize("edit, base_edit, fragment", [
+    (("samples: 12", "samples: 1000000000"), None, "give 2,000,000,000 rows (samples x arms): more than the cap 200,000"),
+    (("samples: 12", "samples: 100000"), ("duration_s: 60.0", "{duration_s: 60.0, dt_plant_s: 0.001}"),
+     "give 12,000,000,000 plant steps"),
+])
+def test_campaign_work_is_estimated_and_capped(tmp_path, edit, base_edit, fragment):
+    base = BASE if base_edit is None else BASE.replace("time: {duration_s: 60.0}", "time: " + base_edit[1])
+    path = write_campaign(tmp_path, SMALL.replace(*edit), base=base)
+    line = _one_line_exit_2(mfv("validate", str(path)))
+    assert fragment in line and ": samples: " in line and "(line 3)" in line, line
+
+
+def test_base_that_is_not_a_scenario_is_not_echoed(tmp_path):
+    path = write_campaign(tmp_path, SMALL.replace("base: base.yaml", "base: /etc/passwd"))
+    if not Path("/etc/passwd").is_file():
+        pytest.skip("no /etc/passwd here")
+    line = _one_line_exit_2(mfv("campaign", str(path), "--out", str(tmp_path / "out")))
+    assert line.startswith("mfv-jsb campaign: /etc/passwd: ") and "root:" not in line, line
+    assert not (tmp_path / "out").exists()

@@ -1,0 +1,176 @@
+"""Property-based fuzzing of the scenario and campaign schemas (hypothesis).
+
+The contract for every input, however malformed: the API raises nothing but ``ScenarioError``
+(one line); the command exits 0 (a valid file) or 2 with exactly one stderr line and no
+traceback, and a refused ``run`` writes nothing. Inputs are near-valid on purpose: the schema's
+own keys with values of every YAML type (huge integers, non-finite floats, long strings, nested
+lists and mappings), and shipped files with characters cut or inserted.
+
+Examples are bounded (``max_examples``) and derandomised, so the suite is repeatable and takes
+tens of seconds; the search is the same each run, which keeps a found failure reproducible.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import tempfile
+from pathlib import Path
+
+import pytest
+import yaml
+
+hypothesis = pytest.importorskip("hypothesis")
+from hypothesis import HealthCheck, given, settings, strategies as st  # noqa: E402
+
+from mfv_jsb.campaign.spec import PARAMETERS, parse_campaign  # noqa: E402
+from mfv_jsb.cli import main  # noqa: E402
+from mfv_jsb.studies.scenario import _FAULT_CASE, _RUN, ScenarioError, parse_study  # noqa: E402
+from mfv_jsb.studies.schema import Integer, Number, Section, Sub  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+FUZZ = settings(max_examples=60, deadline=None, derandomize=True, database=None,
+                suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+#: The API-level properties are cheap (a parse, ~1 ms): many more examples.
+API = settings(FUZZ, max_examples=600)
+
+RUN_KEYS = sorted(_RUN.fields)
+SUB_KEYS = ["V0", "h0", "dV", "lambda", "t_loe_s", "bias", "amplitude", "case", "duration_s", "dt_plant_s",
+            "dt_control_s", "throttle_max", "throttle_min", "kind", "t_start_s", "t_end_s", "speed",
+            "altitude", "climb_rate", "V_min", "V_max", "attitude", "velocity", "mu0_deg", "k1", "c1",
+            "elevator", "throttle", "dh", "CL", "xi_start"]
+
+leaf = st.one_of(
+    st.none(), st.booleans(),
+    st.integers(min_value=-10**6, max_value=10**6), st.integers(min_value=10**18, max_value=10**400),
+    st.integers(min_value=-10**400, max_value=-10**300),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from(["smc_ppc", "smc", "smc_rl", "reduced", "jsbsim", "strict", "paper-scenario2", "stop",
+                     "saturate", "ramp", "hold", "paper", "", "summary.md", "figures", "a" * 300]),
+    st.text(max_size=20),
+)
+#: Numbers at and beyond the edges of what the models hold.
+numbers = st.one_of(
+    st.sampled_from([0, -1, 1e-12, 1e-9, 1e12, 10**400, -10**400, 2**63, 2**64, 1e308, 1000000000]),
+    st.floats(allow_nan=True, allow_infinity=True), st.integers(min_value=-10**5, max_value=10**7))
+value = st.recursive(leaf, lambda inner: st.one_of(
+    st.lists(inner, max_size=4),
+    st.dictionaries(st.one_of(st.sampled_from(SUB_KEYS), st.text(max_size=8)), inner, max_size=4)),
+    max_leaves=12)
+
+
+def from_section(section: Section) -> st.SearchStrategy:
+    """Mappings with a schema section's own keys (nested sections recursively), odd values."""
+    def field(conv) -> st.SearchStrategy:
+        if isinstance(conv, Sub):
+            return st.one_of(from_section(conv.section), leaf)
+        if isinstance(conv, (Number, Integer)):
+            return st.one_of(numbers, numbers, leaf)
+        return st.one_of(leaf, value)
+    keys = {key: field(f.conv) for key, f in section.fields.items()}
+    return st.lists(st.sampled_from(sorted(keys)), max_size=3, unique=True).flatmap(   # a few keys:
+        lambda chosen: st.fixed_dictionaries({k: keys[k] for k in chosen}))           # each gets a say
+
+
+run = st.one_of(from_section(_RUN), from_section(_RUN), st.fixed_dictionaries({"faults": from_section(_FAULT_CASE)}),
+                st.dictionaries(st.sampled_from(RUN_KEYS + ["nmae"]), value, max_size=6)).map(
+    lambda d: {"controller": "smc_ppc", "plant": "reduced", **d})
+runs = st.lists(run, min_size=1, max_size=3).map(      # distinct names unless a run sets its own
+    lambda rs: [{"name": f"r{i}", **r} for i, r in enumerate(rs)])
+study = st.one_of(
+    st.fixed_dictionaries({"study": st.just({"name": "fuzz"}), "runs": runs},
+                          optional={"defaults": from_section(_RUN)}),
+    st.fixed_dictionaries({"study": st.one_of(st.just({"name": "fuzz"}), value),
+                           "runs": st.one_of(runs, value)},
+                          optional={"seed": value, "defaults": st.one_of(run, value), "extra": value}))
+campaign = st.fixed_dictionaries(
+    {"campaign": st.one_of(st.just({"name": "fuzz"}), value), "base": st.just("base.yaml"),
+     "samples": st.one_of(st.integers(min_value=-3, max_value=10**12), value),
+     "dispersions": st.one_of(
+         st.dictionaries(st.sampled_from(sorted(PARAMETERS) + ["elevator.lamda"]),
+                         st.one_of(value, st.dictionaries(st.sampled_from(["uniform", "normal", "choice"]),
+                                                          value, max_size=2)), max_size=3), value)},
+    optional={"seed": value, "plant": value, "chunk": value})
+BASE = ("study: {name: base}\ndefaults: {plant: reduced, time: {duration_s: 2}}\n"
+        "runs:\n  - {name: a, controller: smc_ppc}\n")
+
+
+def _text(data) -> str:
+    return yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
+
+
+def _cli(*args: str) -> tuple[int, str]:
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = main(list(args))
+        except SystemExit as exc:                 # argparse only; never for a file's content
+            code = exc.code
+    return code, err.getvalue()
+
+
+def _check_contract(text: str, name: str = "fuzz.yaml", base: bool = False) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        d = Path(tmp)
+        path = d / name
+        path.write_text(text, encoding="utf-8")
+        if base:
+            (d / "base.yaml").write_text(BASE)
+        before = sorted(d.rglob("*"))
+        code, err = _cli("validate", str(path))
+        assert code in (0, 2), (code, err)
+        if code == 2:
+            lines = err.strip().splitlines()
+            assert len(lines) == 1 and "Traceback" not in err, err
+            assert lines[0].startswith(f"mfv-jsb validate: {d}") or "base.yaml" in lines[0], lines[0]
+            command = "campaign" if base else "run"
+            code, err = _cli(command, str(path), "--out", str(d / "out"))
+            assert code == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+        assert sorted(d.rglob("*")) == before          # validate and a refused run write nothing
+
+
+@API
+@given(study)
+def test_fuzzed_studies_raise_only_scenario_errors(data):
+    try:
+        parse_study(yaml.safe_load(_text(data)), "fuzz.yaml")
+    except ScenarioError as exc:
+        assert "\n" not in str(exc)
+
+
+@API
+@given(campaign)
+def test_fuzzed_campaigns_raise_only_scenario_errors(data):
+    with tempfile.TemporaryDirectory() as tmp:
+        (Path(tmp) / "base.yaml").write_text(BASE)
+        try:
+            parse_campaign(yaml.safe_load(_text(data)), Path(tmp) / "c.yaml")
+        except ScenarioError as exc:
+            assert "\n" not in str(exc)
+
+
+@FUZZ
+@given(study)
+def test_fuzzed_studies_keep_the_command_contract(data):
+    _check_contract(_text(data))
+
+
+@FUZZ
+@given(campaign)
+def test_fuzzed_campaigns_keep_the_command_contract(data):
+    _check_contract(_text(data), "c.yaml", base=True)
+
+
+SHIPPED = [(ROOT / "scenarios" / name).read_text() for name in ("example.yaml", "scenario2.yaml")]
+
+
+@settings(FUZZ, max_examples=60)
+@given(st.sampled_from(SHIPPED), st.lists(st.tuples(st.floats(0, 1), st.integers(0, 40),
+                                                    st.sampled_from(["", ":", "[", "{", "- ", "&a ", "*a",
+                                                                     "? ", "\t", "!!", "'", "\n  ", "9" * 40])),
+                                          min_size=1, max_size=4))
+def test_mutated_shipped_files_keep_the_contract(text, edits):
+    for where, cut, insert in edits:
+        i = int(where * len(text))
+        text = text[:i] + insert + text[i + cut:]
+    _check_contract(text)
