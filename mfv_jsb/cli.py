@@ -37,31 +37,30 @@ def _scenario_path(name: str | None) -> Path:
 
 
 def check_writable(folder: Path, option: str = "--out") -> None:
-    """Create ``folder`` (and its parents) and check a file can be made in it, before anything flies.
+    """Check, before anything flies, that ``folder`` can be created and written; creates nothing.
 
-    Folders it created are removed again when the check fails, so a refusal writes nothing.
+    The nearest existing folder on its path must be a folder in which a file can be made (a
+    temporary file, removed at once), and every missing part a valid file name.
 
     Raises
     ------
     OutputError
-        ``folder`` or a parent is a file, or the place is read-only or not a real file system.
+        ``folder`` or a parent is a file, the place is read-only or not a real file system, or
+        a part of the name is too long.
     """
     folder = Path(folder)
-    missing, p = [], folder
+    p, missing = folder, []
     while not (p.exists() or p.is_symlink()) and p != p.parent:
-        missing.append(p)
+        missing.append(p.name)
         p = p.parent
-    created = []
     try:
-        for d in reversed(missing):
-            d.mkdir()
-            created.append(d)
-        if not folder.is_dir():
-            raise NotADirectoryError(f"{folder} is not a folder")
-        tempfile.TemporaryFile(dir=folder).close()
+        if not p.is_dir():
+            raise NotADirectoryError(f"{p} is not a folder")
+        too_long = [m for m in missing if len(os.fsencode(m)) > 255]
+        if too_long:
+            raise OSError(f"the name {too_long[0][:40]}... is longer than 255 bytes")
+        tempfile.TemporaryFile(dir=p).close()
     except OSError as exc:
-        for d in reversed(created):
-            d.rmdir()
         reason = exc.strerror or str(exc)
         raise OutputError(f"{option} {folder}: cannot write there ({reason})") from None
 
@@ -200,10 +199,10 @@ def _campaign(args: argparse.Namespace) -> int:
 
 
 def _rerun(args: argparse.Namespace) -> int:
-    from mfv_jsb.campaign.runner import rerun
+    from mfv_jsb.campaign.runner import read_manifest, rerun
 
-    if args.out:
-        check_writable(Path(args.out))
+    read_manifest(Path(args.dir))                     # a campaign folder, before creating anything
+    check_writable(Path(args.out) if args.out else Path(args.dir) / "rerun")
     out = rerun(Path(args.dir), args.sample, Path(args.out) if args.out else None)
     for line in out.mismatches:
         print(f"mismatch: {line}")

@@ -205,6 +205,9 @@ def refused(capsys, *args: str) -> str:
     (["trim", "--V", "-3"], "--V: must be > 0 m/s"),
     (["trim", "--xi", "nan"], "--xi: must be in [0, 1]"),
     (["trim", "--V", "15"], "no trim"),
+    (["modes", "--V", "400", "--xi", "0"], "no trim"),             # default --out runs/modes: not made
+    (["validate", "/dev/zero"], "/dev/zero: (file): larger than 1 MB"),
+    (["run", "/dev/zero"], "larger than 1 MB"),
     (["timestep", "--factors", "100000"], "--factors: must be a whole number from 1 to 1000"),
     (["timestep", "--factors", "1000"], "at --factors 1000: more than the caps"),
     (["bench", "--reps", "0"], "--reps: must be a whole number from 1"),

@@ -295,7 +295,7 @@ def read_manifest(d: Path) -> dict[str, Any]:
         data = json.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise CampaignError(f"{d} is not a campaign folder (no {MANIFEST})") from None
-    except (OSError, UnicodeDecodeError, ValueError) as exc:
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
         raise CampaignError(f"{path}: damaged, not readable JSON ({_one_line(exc)})") from None
     missing = [k for k in MANIFEST_KEYS if k not in data] if isinstance(data, dict) else list(MANIFEST_KEYS)
     if missing:

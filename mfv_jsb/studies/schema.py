@@ -26,6 +26,8 @@ MAX_NAME = 64
 MAX_DEPTH = 32
 #: Most values (scalars and collections) a file may hold once its aliases are expanded.
 MAX_VALUES = 100_000
+#: Largest file read as a scenario or campaign (the shipped ones are under 10 kB).
+MAX_BYTES = 1_000_000
 #: Largest magnitude of an integer field (numpy's int64 holds seeds and counts).
 MAX_INT = 2**63 - 1
 _SHOWN = 60   # characters of a value or key shown in a message
@@ -462,7 +464,11 @@ def read_yaml(path: str | Path) -> Any:
     """
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        with open(path, "rb") as fh:
+            data = fh.read(MAX_BYTES + 1)        # bounded: /dev/zero or a huge file is refused
+        if len(data) > MAX_BYTES:
+            raise ScenarioError(str(path), "(file)", f"larger than {MAX_BYTES // 10**6} MB; not a scenario file")
+        text = data.decode("utf-8")
     except FileNotFoundError:
         raise ScenarioError(str(path), "(file)", "no such file") from None
     except (OSError, UnicodeDecodeError) as exc:
