@@ -37,7 +37,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
-import numpy as np
 
 import mfv_jsb
 from mfv_jsb.results import report
@@ -123,8 +122,9 @@ def _fly_reduced(campaign: Campaign, jobs: list[tuple[int, RunSpec, dict]]) -> l
     if packed:
         from mfv_jsb.loop.simulate import STATUSES, stop_message
 
-        S = np.array(S)                               # run_packed leaves each run's last state here
-        res = batch.run_packed([s for _, s, _ in packed], np.array(P), S, aero=aero)
+        # Rows of different layouts (controllers) differ in length; run_packed pads them and
+        # leaves each run's last state in its row of S.
+        res = batch.run_packed([s for _, s, _ in packed], P, S, aero=aero)
         for k, (index, spec, draws) in enumerate(packed):
             m = {name: v[k].item() for name, v in res.metrics.items()}
             m["t_end_s"], m["steps"] = float(res.final[k, 0]), int(res.steps[k])

@@ -1,8 +1,10 @@
 """Controllers (SMC+PPC and the SMC, SMC-RL baselines), the PPC transformation and the guidance.
 
 Every controller is ``control(params, tr: Tracking, sub: Subsystems) -> Command``;
-``CONTROLLERS[name] = (control, presets)``; ``preset(name, preset_name)`` returns a frozen
-parameter set, which carries its paired altitude guidance in ``.guidance``.
+``CONTROLLERS[name] = (control, presets)`` for the package's three; ``preset(name, preset_name)``
+returns a frozen parameter set of any controller (:mod:`mfv_jsb.control.registry`: registered
+names and ``module:Class`` paths), which carries its paired altitude guidance in ``.guidance``.
+The loop flies controllers through their declarations (:mod:`mfv_jsb.control.interface`).
 """
 
 from __future__ import annotations
@@ -29,12 +31,9 @@ def preset(controller_name: str, preset_name: str) -> Any:
     KeyError
         With a message listing the valid names, if either name is unknown.
     """
-    try:
-        _, presets = CONTROLLERS[controller_name]
-    except KeyError:
-        raise KeyError(
-            f"unknown controller {controller_name!r}; valid: {', '.join(sorted(CONTROLLERS))}"
-        ) from None
+    from mfv_jsb.control.registry import resolve
+
+    presets = resolve(controller_name).presets
     try:
         return presets[preset_name]
     except KeyError:

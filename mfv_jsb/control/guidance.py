@@ -181,13 +181,16 @@ def pack(params: AltitudeGuidance, dt: float) -> tuple[float, ...]:
 
 @kernel
 def guidance_kernel(p: np.ndarray, o: int, integral: float, theta_c: float, theta_c_dot: float,
-                    h: float, h_d: float, dt: float):
+                    h: float, h_d: float, dt: float, theta_hedge: float = 0.0):
     """:func:`guidance_step` on the FIELDS block at ``p[o:]`` (its ZOH transition is for ``dt``).
+
+    ``theta_hedge`` [rad] is subtracted from the raw command (a controller's hedge signal, e.g.
+    to keep the altitude loop from asking for what a saturated actuator cannot give; 0: Eq. 16).
 
     Returns (theta_d, theta_d', theta_d'', integral, theta_c, theta_c') with the last three at t + dt.
     """
     e_h = h - h_d
-    theta_raw = p[o + THETA_E] - p[o + K_P] * e_h - p[o + K_I] * integral  # Eq. 16
+    theta_raw = p[o + THETA_E] - p[o + K_P] * e_h - p[o + K_I] * integral - theta_hedge  # Eq. 16
     wn, zeta = p[o + WN], p[o + ZETA]
     x1, x2 = theta_c, theta_c_dot
     theta_ddot = wn * wn * (theta_raw - x1) - 2.0 * zeta * wn * x2

@@ -19,6 +19,7 @@ import numpy as np
 
 from mfv_jsb.control.common import Command, Subsystems, Tracking, check_positive_floats, sat
 from mfv_jsb.control.guidance import AltitudeGuidance
+from mfv_jsb.control.interface import Controller
 from mfv_jsb.jit import block, kernel
 
 
@@ -89,6 +90,23 @@ def law(p: np.ndarray, o: int, t: float, e1: float, e1_dot: float, theta_d_ddot:
                                V_d_dot, f1, g1, f2, g2)
 
 
+@kernel
+def step_kernel(A, p, o, s, so, e1, e1_dot, theta_d_ddot, e2, V_d_dot, f1, g1, f2, g2):
+    """The closed loop's step of a reaching-law controller (:mod:`mfv_jsb.control.interface`)."""
+    return reaching_law_kernel(p[o + C1], p[o + C2], p[o + RHO1], p[o + K1], p[o + RHO2],
+                               p[o + K2], p[o + W1], p[o + W2], e1, e1_dot, theta_d_ddot, e2,
+                               V_d_dot, f1, g1, f2, g2)
+
+
+class ReachingLaw(Controller):
+    """What SMC and SMC-RL share as loop blocks: the FIELDS block and :func:`step_kernel`."""
+
+    fields = FIELDS
+    inputs = ("e1", "e1_dot", "theta_d_ddot", "e2", "V_d_dot", "f1", "g1", "f2", "g2")
+    outputs = ("de_cmd", "throttle_cmd", "s1", "s2", "eps1", "eps2", "breached1", "breached2")
+    kernel = step_kernel
+
+
 @dataclass(frozen=True, slots=True)
 class SmcParams:
     """SMC gains (paper Table 5) and the guidance paired with them.
@@ -139,3 +157,22 @@ PRESETS: dict[str, SmcParams] = {
         guidance=AltitudeGuidance(k_p=0.004, k_i=1e-5),
     ),
 }
+
+
+class Smc(ReachingLaw):
+    """SMC as a loop block: :func:`step_kernel` with ``rho`` = the paper's k and no proportional term."""
+
+    name = "smc"
+    description = "sliding-mode control, equivalent control plus s' = -k sat(s) (paper baseline)"
+    Params = SmcParams
+    presets = PRESETS
+
+    @classmethod
+    def pack(cls, params: SmcParams) -> tuple[float, ...]:
+        """:func:`pack`."""
+        return pack(params)
+
+    @classmethod
+    def reaching_conditions(cls, params: SmcParams, d1_max: float, d2_max: float):
+        """k1 > |d1|max and k2 > c2 |d2|max (s2 = c2 e2 scales d2 by c2)."""
+        return [("attitude", params.k1, d1_max), ("velocity", params.k2, params.c2 * d2_max)]

@@ -29,6 +29,7 @@ import numpy as np
 
 from mfv_jsb.control.common import Command, Subsystems, Tracking, check_positive_floats, sat
 from mfv_jsb.control.guidance import AltitudeGuidance
+from mfv_jsb.control.interface import Controller
 from mfv_jsb.control.ppc import (DELTA_HI, DELTA_LO, ENVELOPE_FIELDS, KAPPA, MU0, MU_INF,
                                  PerformanceEnvelope, mu_derivs_kernel, transform_kernel)
 from mfv_jsb.jit import block, kernel
@@ -127,6 +128,12 @@ def law(p: np.ndarray, o: int, t: float, e1: float, e1_dot: float, theta_d_ddot:
     return delta_e, throttle, s1, s2, eps1, eps2, breached1, breached2
 
 
+@kernel
+def step_kernel(A, p, o, s, so, t, e1, e1_dot, theta_d_ddot, e2, V_d_dot, f1, g1, f2, g2):
+    """The closed loop's step of SMC+PPC (:mod:`mfv_jsb.control.interface`): :func:`law`."""
+    return law(p, o, t, e1, e1_dot, theta_d_ddot, e2, V_d_dot, f1, g1, f2, g2)
+
+
 def control(params: SmcPpcParams, tr: Tracking, sub: Subsystems) -> Command:
     """SMC+PPC command (Eqs. 25 and 41 with sat of Eq. 31).
 
@@ -173,3 +180,26 @@ PRESETS: dict[str, SmcPpcParams] = {
     "paper-scenario2": _SCENARIO2,
     "strict": _STRICT,
 }
+
+
+class SmcPpc(Controller):
+    """SMC+PPC as a loop block (:mod:`mfv_jsb.control.interface`)."""
+
+    name = "smc_ppc"
+    description = "prescribed performance sliding-mode control (the paper's law, Eqs. 23-41)"
+    Params = SmcPpcParams
+    presets = PRESETS
+    fields = FIELDS
+    inputs = ("t", "e1", "e1_dot", "theta_d_ddot", "e2", "V_d_dot", "f1", "g1", "f2", "g2")
+    outputs = ("de_cmd", "throttle_cmd", "s1", "s2", "eps1", "eps2", "breached1", "breached2")
+    kernel = step_kernel
+
+    @classmethod
+    def pack(cls, params: SmcPpcParams) -> tuple[float, ...]:
+        """The FIELDS block (:func:`pack`)."""
+        return pack(params)
+
+    @classmethod
+    def reaching_conditions(cls, params: SmcPpcParams, d1_max: float, d2_max: float):
+        """Theorem 1: eta1 > |d1|max in deg/s^2 (the attitude channel works in degrees), eta2 > |d2|max."""
+        return [("attitude", params.eta1, math.degrees(d1_max)), ("velocity", params.eta2, d2_max)]

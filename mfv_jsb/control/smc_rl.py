@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 from mfv_jsb.control.common import Command, Subsystems, Tracking, check_positive_floats
 from mfv_jsb.control.guidance import AltitudeGuidance
-from mfv_jsb.control.smc import FIELDS, reaching_law_command
+from mfv_jsb.control.smc import FIELDS, ReachingLaw, reaching_law_command
 from mfv_jsb.jit import block
 
 
@@ -67,3 +67,22 @@ PRESETS: dict[str, SmcRlParams] = {
         guidance=AltitudeGuidance(k_p=0.0045, k_i=1e-5),
     ),
 }
+
+
+class SmcRl(ReachingLaw):
+    """SMC-RL as a loop block: the reaching-law step with both terms."""
+
+    name = "smc_rl"
+    description = "sliding-mode control with an exponential reaching law (paper baseline)"
+    Params = SmcRlParams
+    presets = PRESETS
+
+    @classmethod
+    def pack(cls, params: SmcRlParams) -> tuple[float, ...]:
+        """:func:`pack`."""
+        return pack(params)
+
+    @classmethod
+    def reaching_conditions(cls, params: SmcRlParams, d1_max: float, d2_max: float):
+        """rho1 > |d1|max and rho2 > c2 |d2|max."""
+        return [("attitude", params.rho1, d1_max), ("velocity", params.rho2, params.c2 * d2_max)]

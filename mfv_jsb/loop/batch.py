@@ -21,16 +21,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mfv_jsb.vehicle import aero as aero_mod
 from mfv_jsb.loop import simulate as sim
-from mfv_jsb.control.guidance import initial_guidance_state
-from mfv_jsb.jit import kernel, prange
-from mfv_jsb.vehicle.model import SCALE_NAMES
+from mfv_jsb.loop.blocks import KEPT_STATE
+from mfv_jsb.loop.chain import EVENTS
+from mfv_jsb.loop.compose import loop_module
+from mfv_jsb.loop.metrics_stream import A_E1SQ, A_E2SQ, A_IN_BAND1, A_IN_BAND2, A_IN_MU1, \
+    A_IN_MU2, A_N, ACC_FIELDS, init_acc
 from mfv_jsb.plants.reduced import ReducedPlant
+from mfv_jsb.vehicle import aero as aero_mod
+from mfv_jsb.vehicle.model import SCALE_NAMES
 
 #: Event times returned per run (NaN: never happened), from the run state.
-EVENT_TIMES = {"stall": sim.S_T_STALL, "sat_e": sim.S_T_SAT_E, "sat_t": sim.S_T_SAT_T,
-               "breach_e1": sim.S_T_BREACH1, "breach_e2": sim.S_T_BREACH2}
+EVENT_TIMES = tuple(e.name for e in EVENTS)
 
 
 @dataclass(frozen=True)
@@ -42,7 +44,8 @@ class BatchResult:
     specs
         The run descriptions.
     params
-        The packed parameters, shape (N, PARAM_SIZE).
+        The packed parameters, shape (N, widest layout); a row's names are
+        ``simulate.layout_of(spec).param_names``, NaN past its end.
     status
         Run statuses (:data:`mfv_jsb.loop.simulate.STATUSES`), shape (N,).
     steps
@@ -54,8 +57,9 @@ class BatchResult:
     final
         (t, V, alpha, theta, q, h) at the last control step, shape (N, 6).
     logs
-        Decimated series by column (:data:`mfv_jsb.loop.simulate.COLUMNS`), shape (N, rows),
-        NaN past a run's last logged row; None unless ``log_every`` was given.
+        Decimated series by column (every column of any run's layout), shape (N, rows), NaN
+        past a run's last logged row (or for a column its run does not log); None unless
+        ``log_every`` was given.
     wall_s
         Wall time of the batch (packing and trims included).
     """
@@ -76,41 +80,43 @@ class BatchResult:
         return self.status == sim.OK
 
 
-@kernel(parallel=True)
-def fly_batch(A, P, S, logs, acc, codes, steps):
-    """:func:`mfv_jsb.loop.simulate.fly_reduced` for every row of ``P``, the rows spread over the cores."""
-    for i in prange(P.shape[0]):
-        codes[i], steps[i] = sim.fly_reduced(A, P[i], S[i], logs[i], acc[i])
-
-
 def metrics_of(acc: np.ndarray) -> dict[str, np.ndarray]:
     """Metrics from the streamed sums (ACC_FIELDS rows): names as :func:`mfv_jsb.results.metrics.compute_metrics`.
 
     RMS values and fractions are over the control steps that logged a row (NaN for none).
     """
-    n = acc[:, sim.A_N]
+    n = acc[:, A_N]
     with np.errstate(invalid="ignore", divide="ignore"):
         out = {"samples": n.astype(int),
-               "rms_e1_deg": np.sqrt(acc[:, sim.A_E1SQ] / n),
-               "rms_e2": np.sqrt(acc[:, sim.A_E2SQ] / n),
-               "frac_plotted_e1": acc[:, sim.A_IN_MU1] / n,
-               "frac_plotted_e2": acc[:, sim.A_IN_MU2] / n,
-               "frac_guaranteed_e1": acc[:, sim.A_IN_BAND1] / n,
-               "frac_guaranteed_e2": acc[:, sim.A_IN_BAND2] / n}
-    for i, name in enumerate(sim.ACC_FIELDS):
+               "rms_e1_deg": np.sqrt(acc[:, A_E1SQ] / n),
+               "rms_e2": np.sqrt(acc[:, A_E2SQ] / n),
+               "frac_plotted_e1": acc[:, A_IN_MU1] / n,
+               "frac_plotted_e2": acc[:, A_IN_MU2] / n,
+               "frac_guaranteed_e1": acc[:, A_IN_BAND1] / n,
+               "frac_guaranteed_e2": acc[:, A_IN_BAND2] / n}
+    for i, name in enumerate(ACC_FIELDS):
         if name not in ("n", "sum_e1sq", "sum_e2sq") and not name.startswith("in_"):
             out[name] = np.where(np.isfinite(acc[:, i]), acc[:, i], math.nan)
     return out
 
 
+def _padded(rows: Sequence[np.ndarray]) -> np.ndarray:
+    """Rows of different lengths as one array, NaN past each row's end."""
+    out = np.full((len(rows), max((r.size for r in rows), default=0)), math.nan)
+    for i, r in enumerate(rows):
+        out[i, :r.size] = r
+    return out
+
+
 def pack_batch(specs: Sequence[sim.RunSpec], scales: Mapping[str, object] | None = None,
                aero: aero_mod.AeroData | None = None):
-    """(params (N, PARAM_SIZE), states (N, len(STATE_FIELDS))) of reduced-plant runs.
+    """(params (N, widest layout), states (N, widest run state)) of reduced-plant runs.
 
     ``scales`` maps :data:`mfv_jsb.vehicle.model.SCALE_NAMES` to a number or an array (N,): the plant's
     uncertainty factors per run (the controller's design model stays nominal), over the
-    specs' own ``plant_scales``. Each run starts
-    trimmed on its own plant; identical (spec, scales) pairs are packed and trimmed once.
+    specs' own ``plant_scales``. Each run starts trimmed on its own plant; identical
+    (spec, scales) pairs are packed and trimmed once, and runs that differ only in their gains
+    share one trim.
     """
     aero = aero or aero_mod.load_aircraft()
     n = len(specs)
@@ -119,55 +125,75 @@ def pack_batch(specs: Sequence[sim.RunSpec], scales: Mapping[str, object] | None
     if unknown:
         raise ValueError(f"unknown scale(s) {sorted(unknown)}; valid: {', '.join(SCALE_NAMES)}")
     k = {name: np.broadcast_to(np.asarray(v, dtype=float), (n,)) for name, v in scales.items()}
-    P = np.empty((n, sim.PARAM_SIZE))
-    S = np.empty((n, len(sim.STATE_FIELDS)))
-    done: dict[tuple, int] = {}
+    P, S = [], []
+    done: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+    trims: dict[tuple, tuple] = {}
     for i, spec in enumerate(specs):
         if spec.plant != "reduced":
             raise ValueError(f"run {spec.name!r}: a batch flies the reduced plant only")
-        run_scales = {**spec.scales, **{name: float(v[i]) for name, v in k.items()}}
-        key = (spec, tuple(sorted(run_scales.items())))
-        j = done.get(key)
-        if j is None:
-            plant = ReducedPlant(spec.dt_plant_s, aero, scales=run_scales)
-            P[i] = sim.pack_run(spec, aero, plant.model)
-            tr = sim.initial_trim(spec, plant, aero)
-            S[i] = sim.initial_state(tr, initial_guidance_state(spec.params.guidance, tr.theta))
-            done[key] = i
-        else:
-            P[i], S[i] = P[j], S[j]
-    return P, S
+        run_scales = tuple(sorted({**spec.scales, **{name: float(v[i]) for name, v in k.items()}}.items()))
+        key = (spec, run_scales)
+        if key not in done:
+            start = (sim.start_point(spec), run_scales, spec.dt_plant_s)
+            if start not in trims:
+                plant = ReducedPlant(spec.dt_plant_s, aero, scales=dict(run_scales))
+                trims[start] = plant, sim.initial_trim(spec, plant, aero)
+            plant, tr = trims[start]
+            done[key] = sim.pack_run(spec, aero, plant.model), sim.initial_state(spec, tr, aero)
+        p, s = done[key]
+        P.append(p)
+        S.append(s)
+    return _padded(P), _padded(S)
 
 
-def run_packed(specs: Sequence[sim.RunSpec], P: np.ndarray, S: np.ndarray, log_every: int = 0,
+def run_packed(specs: Sequence[sim.RunSpec], P: np.ndarray, S, log_every: int = 0,
                aero: aero_mod.AeroData | None = None) -> BatchResult:
     """Fly packed runs (rows of ``P`` and ``S``, as :func:`pack_batch` makes them; ``S`` is updated).
 
-    ``log_every`` > 0 keeps every ``log_every``-th control step of every run (it overrides the
-    specs' own ``log_every``, for the log and the streamed metrics alike); 0 keeps no log and the
-    metrics over each spec's own logged steps, as :func:`mfv_jsb.loop.simulate.run` would.
+    ``S`` may be an array or a list of rows. ``log_every`` > 0 keeps every ``log_every``-th
+    control step of every run (it overrides the specs' own ``log_every``, for the log and the
+    streamed metrics alike); 0 keeps no log and the metrics over each spec's own logged steps,
+    as :func:`mfv_jsb.loop.simulate.run` would. Runs are flown in groups sharing a layout (one
+    compiled loop each, rows over the cores).
     """
     wall0 = time.perf_counter()
     aero = aero or aero_mod.load_aircraft()
-    n = P.shape[0]
-    P = np.ascontiguousarray(P, dtype=float)
+    n = len(specs)
+    P = _padded(list(P)) if not isinstance(P, np.ndarray) else np.array(P, dtype=float)
     if log_every > 0:
         P[:, sim.LOG_EVERY] = log_every
-        rows = int(P[:, sim.N_STEPS].max()) // log_every + 1
-    else:
-        rows = 0
-    logs = np.full((n, rows, sim.N_COLUMNS), math.nan)
-    acc = sim.init_acc(n)
+    rows = int(P[:, sim.N_STEPS].max()) // log_every + 1 if log_every > 0 and n else 0
+    layouts = [sim.layout_of(spec) for spec in specs]
+    groups: dict = {}
+    for i, layout in enumerate(layouts):
+        groups.setdefault(layout, []).append(i)
+    names = list(dict.fromkeys(c for layout in groups for c in layout.column_names))
+    logs = {c: np.full((n, rows), math.nan) for c in names} if rows else None
+    acc = init_acc(n)
     codes = np.zeros(n, dtype=np.int64)
     steps = np.zeros(n, dtype=np.int64)
-    fly_batch(aero.packed, P, S, logs, acc, codes, steps)
-    final = S[:, [sim.S_T, sim.S_V, sim.S_ALPHA, sim.S_THETA, sim.S_Q, sim.S_H]].copy()
+    final = np.empty((n, len(KEPT_STATE)))
+    event_times = {name: np.full(n, math.nan) for name in EVENT_TIMES}
+    for layout, idx in groups.items():
+        w, sw = layout.param_size, len(layout.state_names)
+        Pg = np.ascontiguousarray(P[idx, :w])
+        Sg = np.ascontiguousarray(np.array([np.asarray(S[i], dtype=float)[:sw] for i in idx]))
+        Lg = np.full((len(idx), rows, len(layout.columns)), math.nan)
+        Ag, Cg, Kg = acc[idx], codes[idx], steps[idx]
+        loop_module(layout).fly_batch(aero.packed, Pg, Sg, Lg, Ag, Cg, Kg)
+        acc[idx], codes[idx], steps[idx] = Ag, Cg, Kg
+        for j, i in enumerate(idx):
+            S[i][:sw] = Sg[j]
+        final[idx] = Sg[:, [layout.s(f"bus.{k}") for k in KEPT_STATE]]
+        for name in EVENT_TIMES:
+            event_times[name][idx] = Sg[:, layout.event_time(name)]
+        if logs is not None:
+            for c, name in enumerate(layout.column_names):
+                logs[name][idx] = Lg[:, :, c]
     return BatchResult(
         specs=tuple(specs), params=P, status=np.array(sim.STATUSES, dtype=object)[codes],
-        steps=steps, metrics=metrics_of(acc),
-        event_times={name: S[:, i].copy() for name, i in EVENT_TIMES.items()}, final=final,
-        logs={c: logs[:, :, i] for i, c in enumerate(sim.COLUMNS)} if rows else None,
-        wall_s=time.perf_counter() - wall0)
+        steps=steps, metrics=metrics_of(acc), event_times=event_times, final=final,
+        logs=logs, wall_s=time.perf_counter() - wall0)
 
 
 def run_batch(specs: Sequence[sim.RunSpec], scales: Mapping[str, object] | None = None,

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -16,7 +15,7 @@ from mfv_jsb.results.metrics import compute_metrics
 from mfv_jsb.progress import progress_bar
 from mfv_jsb.studies.scenario import Study, resolved
 from mfv_jsb.studies.schema import ScenarioError
-from mfv_jsb.loop.simulate import RunResult, run, start_problem
+from mfv_jsb.loop.simulate import RunResult, controller_of, run, start_problem
 
 
 @dataclass(frozen=True)
@@ -51,16 +50,13 @@ def _ranking(metrics: dict[str, dict[str, Any]], key: str) -> list[str]:
 def switching_conditions(spec) -> list[tuple[str, float, float]]:
     """(channel, switching gain, disturbance bound it must exceed) per channel of ``spec``.
 
-    The reaching conditions in each law's own units: SMC+PPC (Theorem 1) eta1 > |d1|max in
-    deg/s^2 (its attitude channel works in degrees) and eta2 > |d2|max; SMC k1 > |d1|max and
-    k2 > c2 |d2|max; SMC-RL the same with rho1, rho2 (s2 = c2 e2 scales d2 by c2).
+    Each controller states its reaching conditions in its own units
+    (:meth:`mfv_jsb.control.interface.Controller.reaching_conditions`): SMC+PPC (Theorem 1)
+    eta1 > |d1|max in deg/s^2 and eta2 > |d2|max; SMC k1 > |d1|max and k2 > c2 |d2|max; SMC-RL
+    the same with rho1, rho2; controllers without a switching term none.
     """
     d1, d2 = max_abs(spec.disturbance)
-    p = spec.params
-    if spec.controller == "smc_ppc":
-        return [("attitude", p.eta1, math.degrees(d1)), ("velocity", p.eta2, d2)]
-    g1, g2 = (p.k1, p.k2) if spec.controller == "smc" else (p.rho1, p.rho2)
-    return [("attitude", g1, d1), ("velocity", g2, p.c2 * d2)]
+    return controller_of(spec).reaching_conditions(spec.params, d1, d2)
 
 
 def comparison_notes(results: tuple[RunResult, ...], metrics: dict[str, dict[str, Any]]) -> list[str]:

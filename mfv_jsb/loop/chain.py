@@ -1,0 +1,192 @@
+"""The blocks of one run, in order, and the layout of a run with a given controller.
+
+    morphing* -> stall -> references -> guidance -> design model -> tracking -> limits
+      -> controller -> disturbance* -> faults -> [actuators*] -> envelopes      (* plant rate)
+
+Each block wraps its module's kernel in the block signature (:mod:`mfv_jsb.loop.blocks`); the
+plant follows (its parameters are the ``plant`` block; JSBSim or the RK4 of Eq. 1), then
+[sensors] map the plant's state to the measured signals. Actuator, engine and sensor models
+(and turbulence) are blocks inserted into :func:`chain` here: an actuator block reads
+``de``/``throttle`` and writes the signals the plant takes, at the plant rate, with its state in
+the run state; a sensor block sits first and rewrites the measured signals.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+from typing import Any, NamedTuple
+
+from mfv_jsb.control import guidance as guidance_mod
+from mfv_jsb.control.guidance import guidance_kernel, initial_guidance_state
+from mfv_jsb.control.interface import KNOWN_OUTPUTS, Controller
+from mfv_jsb.control.ppc import ENVELOPE_FIELDS, KAPPA, MU0, MU_INF, mu_derivs_kernel
+from mfv_jsb.jit import kernel
+from mfv_jsb.loop.blocks import Block, Column, Layout, OnceEvent
+from mfv_jsb.mission import disturbances as disturbances_mod
+from mfv_jsb.mission import faults as faults_mod
+from mfv_jsb.mission import morphing as morphing_mod
+from mfv_jsb.mission import references as references_mod
+from mfv_jsb.mission.disturbances import disturbance_kernel
+from mfv_jsb.mission.morphing import xi_kernel
+from mfv_jsb.mission.references import altitude_kernel, speed_kernel
+from mfv_jsb.vehicle import model as model_mod
+from mfv_jsb.vehicle.aero import linear_range_max_kernel
+from mfv_jsb.vehicle.model import MODEL_FIELDS, subsystems_kernel
+
+
+class RunContext(NamedTuple):
+    """What a block's ``pack`` may read: the spec, the aircraft data and the plant's model."""
+
+    spec: Any
+    aero: Any
+    plant_model: Any
+
+
+#: The packed run's header (the loop's own parameters).
+HEADER = ("n_steps", "n_sub", "dt_control", "dt_plant", "breach_stop", "log_every",
+          "V_min", "V_max", "alpha_lo", "alpha_hi")
+
+#: The contract time-series columns (design.md), in order; controller outputs of their own follow.
+COLUMNS = (Column("t", "t"), Column("V", "V"), Column("alpha_deg", "alpha", True),
+           Column("theta_deg", "theta", True), Column("q_dps", "q", True), Column("h", "h"),
+           Column("xi", "xi"), Column("V_d", "V_d"), Column("h_d", "h_d"),
+           Column("theta_d_deg", "theta_d", True), Column("e1_deg", "e1", True),
+           Column("e2", "e2"), Column("mu1_deg", "mu1"), Column("mu2", "mu2"),
+           Column("s1", "s1"), Column("s2", "s2"), Column("de_cmd_deg", "de_cmd", True),
+           Column("de_deg", "de", True), Column("throttle_cmd", "throttle_cmd"),
+           Column("throttle", "throttle"), Column("eps1", "eps1"), Column("eps2", "eps2"),
+           Column("d1", "d1"), Column("d2", "d2"))
+
+#: The once-only events of a run (first time, and a value then).
+EVENTS = (
+    OnceEvent("stall", "beyond_linear", "alpha",
+              lambda v: f"alpha {math.degrees(v):.2f} deg beyond the linear lift range", "alpha"),
+    OnceEvent("sat_e", "sat_e", "limit", lambda v: "elevator reached its limit"),
+    OnceEvent("sat_t", "sat_t", "limit", lambda v: "throttle reached its limit"),
+    OnceEvent("breach_e1", "breached1", "funnel_breach", lambda v: "e1 reached its prescribed bound"),
+    OnceEvent("breach_e2", "breached2", "funnel_breach", lambda v: "e2 reached its prescribed bound"),
+)
+
+
+@kernel
+def morphing_step(A, p, o, s, so, t):
+    """xi(t) (the morphing schedule)."""
+    return (xi_kernel(p, o, t),)
+
+
+@kernel
+def stall_step(A, p, o, s, so, alpha, xi):
+    """Whether alpha is beyond the linear lift range at xi."""
+    return (alpha > linear_range_max_kernel(A, xi),)
+
+
+@kernel
+def references_step(A, p, o, s, so, t):
+    """(V_d, V_d', h_d) at t."""
+    V_d, V_d_dot = speed_kernel(p, o, t)
+    h_d, _ = altitude_kernel(p, o, t)
+    return V_d, V_d_dot, h_d
+
+
+@kernel
+def guidance_step(A, p, o, s, so, dt, h, h_d, theta_hedge):
+    """Eq. 16 and the command filter; state (integral, theta_c, theta_c')."""
+    th, th_dot, th_ddot, s[so], s[so + 1], s[so + 2] = guidance_kernel(
+        p, o, s[so], s[so + 1], s[so + 2], h, h_d, dt, theta_hedge)
+    return th, th_dot, th_ddot
+
+
+@kernel
+def design_step(A, p, o, s, so, V, alpha, theta, q, h, xi, de_prev, throttle_prev):
+    """f1 g1 f2 g2 (Eqs. 10-13) of the design model at the measured state, cross terms at the
+    previous command [choice: the command, not the faulted input]."""
+    return subsystems_kernel(A, p, o, V, alpha, theta, q, h, xi, de_prev, throttle_prev)
+
+
+@kernel
+def tracking_step(A, p, o, s, so, theta, theta_d, q, theta_d_dot, V, V_d):
+    """e1 = theta - theta_d (Eq. 15), e1' = q - theta_d', e2 = V - V_d (Eq. 32)."""
+    return theta - theta_d, q - theta_d_dot, V - V_d
+
+
+@kernel
+def limits_step(A, p, o, s, so):
+    """The actuator limits (constant signals for controllers that respect them)."""
+    return p[o], p[o + 1], p[o + 2], p[o + 3]
+
+
+@kernel
+def disturbance_step(A, p, o, s, so, t):
+    """(d1, d2) at t (Eqs. 10-13's lumped disturbances)."""
+    return disturbance_kernel(p, o, t)
+
+
+@kernel
+def faults_step(A, p, o, s, so, t, de_cmd, throttle_cmd):
+    """Eqs. 7-8 then the actuator limits: (de, throttle, elevator limited, throttle limited)."""
+    return faults_mod.apply_faults_kernel(p, o, t, de_cmd, throttle_cmd)
+
+
+@kernel
+def envelope_step(A, p, o, s, so, t):
+    """mu(t) of the envelope a run is judged by (Eq. 19)."""
+    return (mu_derivs_kernel(p[o + MU0], p[o + MU_INF], p[o + KAPPA], t)[0],)
+
+
+def _guidance_init(run: RunContext, trim) -> tuple[float, ...]:
+    g = initial_guidance_state(run.spec.params.guidance, trim.theta)
+    return g.integral, g.theta_c, g.theta_c_dot
+
+
+def controller_block(cls: type[Controller]) -> Block:
+    """A controller declaration as the loop's ``controller`` block."""
+    extra = tuple(Column(o, o) for o in cls.outputs if o not in KNOWN_OUTPUTS)
+    return Block("controller", cls.fields, cls.inputs, cls.outputs, cls.state, cls.kernel,
+                 cls.step, lambda run: cls.pack(run.spec.params),
+                 lambda run, trim: cls.initial_state(run.spec.params, trim), columns=extra)
+
+
+def chain(controller: Block) -> tuple[Block, ...]:
+    """The ordered blocks of a run flying ``controller`` (module docstring)."""
+    lim = ("de_min", "de_max", "throttle_min", "throttle_max")
+    return (
+        Block("morphing", morphing_mod.FIELDS, ("t",), ("xi",), kernel=morphing_step,
+              pack=lambda run: morphing_mod.pack(run.spec.morphing), rate="plant"),
+        Block("stall", (), ("alpha", "xi"), ("beyond_linear",), kernel=stall_step),
+        Block("references", references_mod.FIELDS, ("t",), ("V_d", "V_d_dot", "h_d"),
+              kernel=references_step,
+              pack=lambda run: references_mod.pack(run.spec.speed, run.spec.altitude)),
+        Block("guidance", guidance_mod.FIELDS, ("dt", "h", "h_d", "prev.theta_hedge"),
+              ("theta_d", "theta_d_dot", "theta_d_ddot"), ("integral", "theta_c", "theta_c_dot"),
+              kernel=guidance_step, init=_guidance_init,
+              pack=lambda run: guidance_mod.pack(run.spec.params.guidance, run.spec.dt_control_s)),
+        Block("design", MODEL_FIELDS,
+              ("V", "alpha", "theta", "q", "h", "xi", "prev.de_cmd", "prev.throttle_cmd"),
+              ("f1", "g1", "f2", "g2"), kernel=design_step,
+              pack=lambda run: model_mod.model_block(run.aero)),
+        Block("tracking", (), ("theta", "theta_d", "q", "theta_d_dot", "V", "V_d"),
+              ("e1", "e1_dot", "e2"), kernel=tracking_step),
+        Block("limits", lim, (), lim, kernel=limits_step,
+              pack=lambda run: (run.spec.limits.de_min_rad, run.spec.limits.de_max_rad,
+                                run.spec.limits.throttle_min, run.spec.limits.throttle_max)),
+        controller,
+        Block("disturbance", disturbances_mod.FIELDS, ("t",), ("d1", "d2"),
+              kernel=disturbance_step, pack=lambda run: disturbances_mod.pack(run.spec.disturbance),
+              rate="plant"),
+        Block("faults", faults_mod.FIELDS, ("t", "de_cmd", "throttle_cmd"),
+              ("de", "throttle", "sat_e", "sat_t"), kernel=faults_step,
+              pack=lambda run: faults_mod.pack(run.spec.faults, run.spec.limits)),
+        Block("env1", ENVELOPE_FIELDS, ("t",), ("mu1",), kernel=envelope_step,
+              pack=lambda run: run.spec.envelopes[0].pack()),
+        Block("env2", ENVELOPE_FIELDS, ("t",), ("mu2",), kernel=envelope_step,
+              pack=lambda run: run.spec.envelopes[1].pack()),
+        Block("plant", MODEL_FIELDS, pack=lambda run: run.plant_model.params),
+    )
+
+
+@lru_cache(maxsize=None)
+def layout_for(cls: type[Controller]) -> Layout:
+    """The layout of a run flying controller ``cls`` (cached: one per controller)."""
+    ctrl = controller_block(cls)
+    return Layout(HEADER, chain(ctrl), COLUMNS + ctrl.columns, EVENTS)
