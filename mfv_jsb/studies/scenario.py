@@ -35,12 +35,14 @@ worth stopping). The baselines have no envelope of their own, so theirs is requi
 from __future__ import annotations
 
 import re
+from functools import lru_cache
 from dataclasses import MISSING, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any, NamedTuple, get_args, get_type_hints
 
 
-from mfv_jsb.control import CONTROLLERS
+from mfv_jsb.control.interface import Controller
+from mfv_jsb.control.registry import registered, resolve
 from mfv_jsb.control.guidance import AltitudeGuidance
 from mfv_jsb.control.ppc import PerformanceEnvelope
 from mfv_jsb.mission.disturbances import Disturbance
@@ -52,7 +54,7 @@ from mfv_jsb.studies.schema import (AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, REQUIR
                             Choice, Conv, F, Integer, Invalid, Loc, Located, Number, Raw, Rule,
                             ScenarioError, Section, Sub, Text, YamlList, YamlMap, as_map, describe,
                             dump_section, merge, read_section, read_yaml, tree)
-from mfv_jsb.loop.simulate import RunSpec
+from mfv_jsb.loop.simulate import RunSpec, controller_of
 
 __all__ = ["ScenarioError", "Study", "list_presets", "load_study", "parse_study", "read_yaml", "resolved",
            "PLANTS", "FAULT_CASES", "DEFAULT_PRESET"]
@@ -128,14 +130,24 @@ _GUIDANCE = Section(AltitudeGuidance, {
 _NESTED_GAINS = {"guidance": _GUIDANCE, "attitude": _ATTITUDE, "velocity": _VELOCITY}
 
 
+@lru_cache(maxsize=None)
 def _gains(cls: type) -> Section:
     """Gains section of a controller's parameter class: every scalar field is a gain > 0."""
     return Section(cls, {f.name: F(Sub(_NESTED_GAINS[f.name], inherit=True) if f.name in _NESTED_GAINS
                                    else Number(POSITIVE)) for f in fields(cls)})
 
 
-_GAINS = {name: _gains(type(next(iter(presets.values()))))
-          for name, (_, presets) in CONTROLLERS.items()}
+def _controller(value: Any, loc: Loc, folder: str | None) -> tuple[str, type[Controller], tuple[str, ...]]:
+    """(name, declaration, search path) of a run's ``controller``: a registered name, or an
+    import path ``module:Class`` with the scenario file's folder importable (this runs that code)."""
+    if isinstance(value, str) and ":" in value:
+        path = (folder,) if folder else ()
+        try:
+            return value, resolve(value, path), path
+        except KeyError as exc:
+            raise Invalid(loc, exc.args[0]) from None
+    name = Choice(tuple(registered()), "controller").read(value, loc, None)
+    return name, registered()[name], ()
 
 _BIAS = Section(Bias, {
     "shape": F(Choice(_literal(Bias, "shape"), "bias shape")),
@@ -224,7 +236,7 @@ _INITIAL = Section(_Initial, {"dV": F(Number()), "dh": F(Number())},
 _RUN = Section(dict, {
     "name": F(Text(name=True), default=REQUIRED),
     "plant": F(Choice(PLANTS, "plant"), default="jsbsim"),
-    "controller": F(Choice(tuple(CONTROLLERS), "controller"), default=REQUIRED),
+    "controller": F(Raw(), default=REQUIRED),
     "preset": F(Raw(), default=None),
     "gains": F(Raw(), default=None),
     "envelope": F(Raw(), default=None),
@@ -290,24 +302,25 @@ def _located(raw: Located | None, fallback: Loc) -> tuple[Any, Loc]:
     return (None, fallback) if raw is None else raw
 
 
-def _run(node: YamlMap, loc: Loc) -> RunSpec:
+def _run(node: YamlMap, loc: Loc, folder: str | None = None) -> RunSpec:
     """One run's merged settings -> RunSpec (controller-dependent parts checked here)."""
     s = read_section(_RUN, node, loc)
-    controller = s["controller"]
-    presets = CONTROLLERS[controller][1]
+    controller, cls, search_path = _controller(*s["controller"], folder)
+    presets = cls.presets
     preset, preset_loc = _located(s["preset"], loc.child("preset"))
-    preset = DEFAULT_PRESET if preset is None else preset
+    if preset is None:   # the paper's preset where the controller has one, else its first
+        preset = DEFAULT_PRESET if DEFAULT_PRESET in presets else next(iter(presets))
     known = Choice(tuple(presets), "preset", f" for controller {controller!r}")
     params = presets[known.read(preset, preset_loc, None)]
     gains, gains_loc = _located(s["gains"], loc)
     if gains is not None:
-        params = read_section(_GAINS[controller], gains, gains_loc, base=params)
+        params = read_section(_gains(cls.Params), gains, gains_loc, base=params)
     own = _Envelopes(params.attitude, params.velocity) if controller == "smc_ppc" else None
     envelope, env_loc = _located(s["envelope"], loc.child("envelope"))
     if envelope is None:
         if own is None:
             raise Invalid(env_loc, f"required for controller {controller!r}: an SMC+PPC preset name "
-                                    f"({', '.join(CONTROLLERS['smc_ppc'][1])}) or {{attitude, velocity}}")
+                                    f"({', '.join(registered()['smc_ppc'].presets)}) or {{attitude, velocity}}")
         envelopes = own
     else:
         envelopes = _read_envelope(envelope, env_loc)
@@ -321,20 +334,21 @@ def _run(node: YamlMap, loc: Loc) -> RunSpec:
         speed=refs.speed, altitude=refs.altitude, duration_s=time.duration_s,
         dt_plant_s=time.dt_plant_s, dt_control_s=time.dt_control_s, breach_rule=s["breach_rule"],
         log_every=s["log_every"], V_min=vlim.V_min, V_max=vlim.V_max,
-        plant_scales=s["uncertainty"], V0_offset=s["initial"].dV, h0_offset=s["initial"].dh)
+        plant_scales=s["uncertainty"], V0_offset=s["initial"].dV, h0_offset=s["initial"].dh,
+        search_path=search_path)
 
 
 def _read_envelope(value: Any, loc: Loc) -> _Envelopes:
     """``envelope``: an SMC+PPC preset name (its envelopes) or explicit ``{attitude, velocity}``."""
     if isinstance(value, str):
-        presets = CONTROLLERS["smc_ppc"][1]
+        presets = registered()["smc_ppc"].presets
         known = Choice(tuple(presets), "envelope preset", " (the envelopes of an smc_ppc preset)")
         p = presets[known.read(value, loc, None)]
         return _Envelopes(p.attitude, p.velocity)
     return read_section(_ENVELOPES, value, loc)
 
 
-def _study(root: Any, plant_override: str | None) -> Study:
+def _study(root: Any, plant_override: str | None, folder: str | None = None) -> Study:
     if root is None:
         raise Invalid(ROOT, "the file is empty; expected a mapping with keys " + ", ".join(_TOP.fields))
     top = read_section(_TOP, root, ROOT)
@@ -350,7 +364,7 @@ def _study(root: Any, plant_override: str | None) -> Study:
     first: dict[str, int] = {}
     for i, item in enumerate(runs):
         node = as_map(item, runs.loc[i])
-        spec = _run(merge(defaults, node, _WHOLE), runs.loc[i])
+        spec = _run(merge(defaults, node, _WHOLE), runs.loc[i], folder)
         if spec.name in first:
             raise Invalid(node.loc.get("name", runs.loc[i]),
                            f"duplicate run name {spec.name!r} (also runs[{first[spec.name]}].name)")
@@ -385,7 +399,8 @@ def parse_study(data: Any, source: str = "<data>", plant_override: str | None = 
     try:
         if plant_override is not None:
             Choice(PLANTS, "plant").read(plant_override, Loc("plant override", None), None)
-        return _study(tree(data, ROOT), plant_override)
+        folder = str(Path(source).resolve().parent) if Path(source).is_file() else None
+        return _study(tree(data, ROOT), plant_override, folder)
     except Invalid as exc:
         raise ScenarioError(source, exc.loc.path or "(top level)", exc.problem, exc.loc.line) from None
 
@@ -416,13 +431,14 @@ def load_study(path: str | Path, plant_override: str | None = None) -> Study:
 
 
 def _dump_run(spec: RunSpec) -> dict[str, Any]:
-    presets = CONTROLLERS[spec.controller][1]
+    cls = controller_of(spec)
+    presets = cls.presets
     preset = next((n for n, p in presets.items() if p == spec.params),
                   DEFAULT_PRESET if DEFAULT_PRESET in presets else next(iter(presets)))
     f = _RUN.fields
     return {
         "name": spec.name, "plant": spec.plant, "controller": spec.controller, "preset": preset,
-        "gains": dump_section(_GAINS[spec.controller], spec.params),
+        "gains": dump_section(_gains(cls.Params), spec.params),
         "envelope": dump_section(_ENVELOPES, _Envelopes(*spec.envelopes)),
         **{key: f[key].conv.dump(getattr(spec, key))
            for key in ("faults", "limits", "disturbance", "morphing")},
@@ -463,4 +479,4 @@ def list_presets() -> dict[str, list[str]]:
     dict
         ``{controller: [preset, ...]}``; the smc_ppc presets double as ``envelope`` presets.
     """
-    return {name: sorted(presets) for name, (_, presets) in CONTROLLERS.items()}
+    return {name: sorted(cls.presets) for name, cls in registered().items()}
