@@ -145,6 +145,9 @@ def check(cls: type) -> type:
     bad = [i for i in cls.inputs if not i.startswith("prev.") and i not in SIGNALS]
     if bad:
         problems.append(f"unknown input signal(s) {bad}; valid: {', '.join(SIGNALS)}")
+    clash = [o for o in cls.outputs if o in SIGNALS or o in ("de", "throttle", "d1", "d2", "mu1", "mu2")]
+    if clash:
+        problems.append(f"output(s) {clash} would overwrite the loop's own signals")
     if problems:
         raise ValueError(f"controller {cls.__qualname__}: {'; '.join(problems)}")
     return cls

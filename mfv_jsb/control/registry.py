@@ -8,8 +8,10 @@
       pitch_pid = "mypkg.pitch_pid:PitchSpeedPID"
 
 - an import path ``module:Class`` anywhere a controller name is accepted (a scenario's
-  ``controller:``), the scenario file's folder being importable. Like any plugin system, this
-  runs the code the name points to: only fly scenario files you trust.
+  ``controller:``), the scenario file's folder being importable, or a file path
+  ``some/dir/file.py:Class`` relative to that folder (the file's folder is made importable and
+  the file imported as module ``file``). Like any plugin system, this runs the code the name
+  points to: only fly scenario files you trust.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import importlib
 import sys
 from functools import lru_cache
 from importlib.metadata import entry_points
+from pathlib import Path
 from typing import Sequence
 
 from mfv_jsb.control.interface import Controller, check
@@ -78,7 +81,13 @@ def resolve(name: str, search_path: Sequence[str] = ()) -> type[Controller]:
     if ":" not in name:
         raise KeyError(f"unknown controller {name!r}; valid: {', '.join(sorted(known))} "
                        "or module:Class")
-    for folder in search_path:
+    module, _, attr = name.rpartition(":")
+    folders = list(search_path)
+    if module.endswith(".py"):                     # a file, relative to the first search folder
+        path = Path(search_path[0] if search_path else ".", module).resolve()
+        folders.append(str(path.parent))
+        name = f"{path.stem}:{attr}"
+    for folder in folders:
         if folder not in sys.path:
             sys.path.insert(0, folder)
     return _load(name)

@@ -78,6 +78,9 @@ class Block:
         exogenous signals and, later, actuator dynamics).
     columns
         Logged columns of its outputs beyond the contract columns.
+    refs
+        Where the generated loop imports ``kernel`` and ``step`` from, as ``(module, qualified
+        name)`` pairs (default: the functions' own names).
     """
 
     name: str
@@ -91,6 +94,7 @@ class Block:
     init: Callable[[Any, Any], Sequence[float]] | None = None
     rate: str = "control"
     columns: tuple[Column, ...] = ()
+    refs: tuple[tuple[str, str] | None, tuple[str, str] | None] = (None, None)
 
     def __post_init__(self) -> None:
         if self.outputs and self.kernel is None and self.step is None:

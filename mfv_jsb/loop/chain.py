@@ -142,9 +142,11 @@ def _guidance_init(run: RunContext, trim) -> tuple[float, ...]:
 def controller_block(cls: type[Controller]) -> Block:
     """A controller declaration as the loop's ``controller`` block."""
     extra = tuple(Column(o, o) for o in cls.outputs if o not in KNOWN_OUTPUTS)
+    where = cls.__module__, cls.__qualname__
     return Block("controller", cls.fields, cls.inputs, cls.outputs, cls.state, cls.kernel,
                  cls.step, lambda run: cls.pack(run.spec.params),
-                 lambda run, trim: cls.initial_state(run.spec.params, trim), columns=extra)
+                 lambda run, trim: cls.initial_state(run.spec.params, trim), columns=extra,
+                 refs=((where[0], f"{where[1]}.kernel"), (where[0], f"{where[1]}.step")))
 
 
 def chain(controller: Block) -> tuple[Block, ...]:

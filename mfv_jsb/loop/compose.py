@@ -62,11 +62,14 @@ def compiled_available(layout: Layout) -> bool:
     return all(b.kernel is not None for b in layout.blocks if b.outputs)
 
 
-def _callables(layout: Layout, compiled: bool) -> dict[str, Callable]:
+def _callables(layout: Layout, compiled: bool) -> dict[str, tuple[str, str]]:
+    """Block name -> (module, qualified name) of the step the loop calls."""
     out = {}
     for b in layout.blocks:
         if b.outputs:
-            out[b.name] = b.kernel if compiled else (b.step or b.kernel)
+            use_kernel = compiled or b.step is None
+            ref = b.refs[0] if use_kernel else b.refs[1]
+            out[b.name] = ref or _ref(b.kernel if use_kernel else b.step)
     return out
 
 
@@ -80,8 +83,7 @@ def generate(layout: Layout, compiled: bool) -> str:
              "from mfv_jsb.loop.metrics_stream import accumulate",
              "from mfv_jsb.plants.reduced import rk4_kernel", "_DEG = 180.0 / math.pi",
              "_NAN = math.nan"]
-    for name, fn in fns.items():
-        mod, qual = _ref(fn)
+    for name, (mod, qual) in fns.items():
         lines.append(f"_k_{name} = resolve({mod!r}, {qual!r})")
     deco = "@kernel\n" if compiled else ""
     bus = {k: L.s(f"bus.{k}") for k in L.kept}
@@ -178,10 +180,9 @@ def _source_key(layout: Layout, text: str) -> str:
     """Hash of the generated text and of the files of kernels outside the package."""
     digest = hashlib.sha256(text.encode())
     digest.update(jit.CACHE_DIR.encode())
-    for fn in _callables(layout, True).values():
-        mod = sys.modules.get(_ref(fn)[0])
-        path = getattr(mod, "__file__", None)
-        if path and not _ref(fn)[0].startswith("mfv_jsb."):
+    for module, _ in _callables(layout, True).values():
+        path = getattr(sys.modules.get(module), "__file__", None)
+        if path and not module.startswith("mfv_jsb."):
             digest.update(Path(path).read_bytes())
     return digest.hexdigest()[:20]
 

@@ -133,10 +133,11 @@ def _timeseries_csv(series: Mapping[str, np.ndarray]) -> str:
     missing = [c for c in COLUMNS if c not in series]
     if missing:
         raise ValueError(f"series is missing column(s) {missing}")
-    table = np.column_stack([np.asarray(series[c], dtype=float) for c in COLUMNS]) \
-        if len(series[COLUMNS[0]]) else np.empty((0, len(COLUMNS)))
+    columns = COLUMNS + tuple(c for c in series if c not in COLUMNS)   # block outputs append
+    table = np.column_stack([np.asarray(series[c], dtype=float) for c in columns]) \
+        if len(series[COLUMNS[0]]) else np.empty((0, len(columns)))
     buf = io.StringIO()
-    np.savetxt(buf, table, fmt="%.9g", delimiter=",", header=",".join(COLUMNS), comments="")
+    np.savetxt(buf, table, fmt="%.9g", delimiter=",", header=",".join(columns), comments="")
     return buf.getvalue()
 
 
