@@ -8,6 +8,10 @@ Not a test: it measures and prints, absolute figures and ratios. Repetitions are
   fault case 2, disturbances, morphing and full logging, through :func:`mfv_jsb.loop.simulate.run`:
   (wall of a 140 s run - wall of a 0 s run) / control steps, so set-up and trim are excluded.
 - ``closed_reduced_step_us``: the same on the reduced plant.
+- ``python_jsbsim_step_us`` / ``python_reduced_step_us``: the same run through the Python loop
+  (``simulate.run(spec, python=True)``: the loop in Python, each block's compiled kernel called
+  from it); ``pid_reduced_step_us``: the plain-Python controller of ``docs/examples`` (its
+  step in Python too), the path a controller without a kernel takes.
 - ``batch_run_s_per_s``: simulated run-seconds per wall second of :func:`mfv_jsb.loop.batch.run_batch`
   for N runs of 140 s (packing and trim included).
 - ``study_wall_s``: scenario1 + scenario2 on JSBSim, files and figures included, through
@@ -15,6 +19,10 @@ Not a test: it measures and prints, absolute figures and ratios. Repetitions are
 - ``batch_1000_peak_rss_mb``: peak resident memory of a fresh process flying a 1000-run batch.
 - ``compile_cold_s`` / ``compile_warm_s``: a fresh process's import + first reduced run, first
   JSBSim run and first batch, with an empty kernel cache and then with the cache it left.
+- ``run_scenario2_cold_s`` / ``run_scenario2_warm_s``: the whole command
+  ``mfv-jsb run scenarios/scenario2.yaml --plant reduced`` (figures included), empty cache, then warm.
+- ``campaign_efficiency``: (steps flown x closed-loop JSBSim step) / (2 x wall time of the whole
+  ``mfv-jsb campaign scenarios/campaign-scenario2.yaml --plant jsbsim --max-samples 60 --workers 2``).
 """
 
 from __future__ import annotations
@@ -56,11 +64,28 @@ def bare_jsbsim_step(n: int = 14000) -> float:
     return (time.perf_counter() - t0) / n
 
 
-def closed_loop_step(plant: str) -> float:
-    """Seconds per closed-loop control step on ``plant`` (set-up and trim subtracted)."""
+def closed_loop_step(plant: str, python: bool = False) -> float:
+    """Seconds per closed-loop control step on ``plant`` (set-up and trim subtracted);
+    ``python``: through the Python loop."""
     from mfv_jsb.loop.simulate import run
 
-    full, empty = run(_spec(plant)), run(_spec(plant, 0.0))
+    full, empty = run(_spec(plant), python=python), run(_spec(plant, 0.0), python=python)
+    return (full.wall_s - empty.wall_s) / full.steps
+
+
+def pid_step() -> float:
+    """Seconds per control step of the docs/examples plain-Python PID on the reduced plant."""
+    from dataclasses import replace
+
+    from mfv_jsb.control.registry import resolve
+    from mfv_jsb.loop.simulate import run
+    from mfv_jsb.vehicle import paths
+
+    folder = (str(paths.project_root() / "scenarios"),)
+    name = "../docs/examples/pitch_speed_pid.py:PitchSpeedPID"
+    base = replace(_spec("reduced"), controller=name, search_path=folder,
+                   params=resolve(name, folder).presets["default"])
+    full, empty = run(base), run(replace(base, duration_s=0.0))
     return (full.wall_s - empty.wall_s) / full.steps
 
 
@@ -118,6 +143,41 @@ def _child(code: str, env: dict[str, str] | None = None) -> float:
     return float(out.stdout.strip().splitlines()[-1])
 
 
+def _command_wall(argv: list[str], env: dict[str, str], cwd: str) -> float:
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "mfv_jsb.cli", *argv], capture_output=True, check=True,
+                   env={**os.environ, **env}, cwd=cwd)
+    return time.perf_counter() - t0
+
+
+def run_command_times() -> tuple[float, float]:
+    """(cold, warm) wall seconds of ``mfv-jsb run scenarios/scenario2.yaml --plant reduced``."""
+    from mfv_jsb.vehicle import paths
+
+    root = paths.project_root()
+    with tempfile.TemporaryDirectory() as tmp:
+        env = {"MFV_JSB_CACHE_DIR": os.path.join(tmp, "cache"), "MPLBACKEND": "Agg"}
+        argv = ["run", str(root / "scenarios" / "scenario2.yaml"), "--plant", "reduced",
+                "--out", os.path.join(tmp, "out")]
+        return _command_wall(argv, env, tmp), _command_wall(argv, env, tmp)
+
+
+def campaign_efficiency(step_s: float) -> tuple[float, float, int]:
+    """(efficiency, wall s, steps flown) of the 60-sample JSBSim campaign on 2 workers."""
+    import csv
+
+    from mfv_jsb.vehicle import paths
+
+    root = paths.project_root()
+    with tempfile.TemporaryDirectory() as tmp:
+        argv = ["campaign", str(root / "scenarios" / "campaign-scenario2.yaml"), "--plant", "jsbsim",
+                "--max-samples", "60", "--workers", "2", "--out", tmp]
+        wall = _command_wall(argv, {"MPLBACKEND": "Agg"}, tmp)
+        with open(Path(tmp) / "campaign-scenario2" / "results.csv") as f:
+            steps = sum(int(row["steps"]) for row in csv.DictReader(f))
+    return steps * step_s / (2.0 * wall), wall, steps
+
+
 def compile_times() -> tuple[float, float]:
     """(cold, warm) start-up seconds of a fresh process: empty kernel cache, then the one it left."""
     with tempfile.TemporaryDirectory() as cache:
@@ -125,18 +185,24 @@ def compile_times() -> tuple[float, float]:
         return _child(_CHILD_COMPILE, env), _child(_CHILD_COMPILE, env)
 
 
-def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bool = True) -> dict:
+def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bool = True,
+            campaign: bool = True) -> dict:
     """Every figure of the module docstring, medians over interleaved repetitions."""
     import numba
 
     from mfv_jsb import jit
 
     closed_loop_step("reduced"), closed_loop_step("jsbsim"), batch_throughput(2)   # warm up
-    steps: dict[str, list[float]] = {"bare": [], "jsbsim": [], "reduced": []}
+    closed_loop_step("reduced", python=True), pid_step()
+    steps: dict[str, list[float]] = {k: [] for k in ("bare", "jsbsim", "reduced", "py_jsbsim",
+                                                     "py_reduced", "pid")}
     for _ in range(reps):
         steps["bare"].append(bare_jsbsim_step())
         steps["jsbsim"].append(closed_loop_step("jsbsim"))
         steps["reduced"].append(closed_loop_step("reduced"))
+        steps["py_jsbsim"].append(closed_loop_step("jsbsim", python=True))
+        steps["py_reduced"].append(closed_loop_step("reduced", python=True))
+        steps["pid"].append(pid_step())
     batch: dict[int, list[float]] = {n: [] for n in BATCH_SIZES}
     for _ in range(batch_reps):
         for n in BATCH_SIZES:
@@ -152,6 +218,9 @@ def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bo
         "closed_reduced_step_us": med["reduced"] * 1e6,
         "ratio_closed_jsbsim_to_bare": med["jsbsim"] / med["bare"],
         "ratio_closed_reduced_to_closed_jsbsim": med["reduced"] / med["jsbsim"],
+        "python_jsbsim_step_us": med["py_jsbsim"] * 1e6,
+        "python_reduced_step_us": med["py_reduced"] * 1e6,
+        "pid_reduced_step_us": med["pid"] * 1e6,
         "batch_run_s_per_s": {str(n): statistics.median(v) for n, v in batch.items()},
         "batch_1000_wall_s": 1000 * DURATION_S / statistics.median(batch[1000]),
         "ratio_batch_1000_to_1": statistics.median(batch[1000]) / statistics.median(batch[1]),
@@ -160,6 +229,10 @@ def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bo
     out["batch_1000_peak_rss_mb"] = _child(_CHILD_BATCH)
     if compile_:
         out["compile_cold_s"], out["compile_warm_s"] = compile_times()
+        out["run_scenario2_cold_s"], out["run_scenario2_warm_s"] = run_command_times()
+    if campaign:
+        (out["campaign_efficiency"], out["campaign_wall_s"],
+         out["campaign_steps"]) = campaign_efficiency(med["jsbsim"])
     return out
 
 
@@ -172,7 +245,10 @@ def format_report(r: dict) -> str:
              f"  closed-loop JSBSim step    {r['closed_jsbsim_step_us']:8.2f} us   "
              f"x{r['ratio_closed_jsbsim_to_bare']:.2f} bare",
              f"  closed-loop reduced step   {r['closed_reduced_step_us']:8.2f} us   "
-             f"x{r['ratio_closed_reduced_to_closed_jsbsim']:.2f} closed-loop JSBSim"]
+             f"x{r['ratio_closed_reduced_to_closed_jsbsim']:.2f} closed-loop JSBSim",
+             f"  Python loop, JSBSim step   {r['python_jsbsim_step_us']:8.2f} us   (compiled blocks)",
+             f"  Python loop, reduced step  {r['python_reduced_step_us']:8.2f} us   (compiled blocks)",
+             f"  plain-Python PID, reduced  {r['pid_reduced_step_us']:8.2f} us   (docs/examples)"]
     for n, v in r["batch_run_s_per_s"].items():
         lines.append(f"  batch N = {n:>4}             {v:8.0f} run-s/s")
     lines.append(f"  batch 1000 x 140 s         {r['batch_1000_wall_s']:8.2f} s    "
@@ -184,6 +260,11 @@ def format_report(r: dict) -> str:
     if "compile_cold_s" in r:
         lines.append(f"  start-up cold / warm cache {r['compile_cold_s']:8.2f} s / "
                      f"{r['compile_warm_s']:.2f} s")
+        lines.append(f"  run scenario2 --plant reduced, cold / warm {r['run_scenario2_cold_s']:.2f} s / "
+                     f"{r['run_scenario2_warm_s']:.2f} s (whole command)")
+    if "campaign_efficiency" in r:
+        lines.append(f"  JSBSim campaign (60 x 3, 2 workers) {r['campaign_wall_s']:.1f} s, "
+                     f"efficiency {r['campaign_efficiency']:.2f}")
     return "\n".join(lines)
 
 
@@ -194,11 +275,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--batch-reps", type=int, default=3, help="repetitions of the batches (default 3)")
     p.add_argument("--no-study", action="store_true", help="skip the paper study's wall time")
     p.add_argument("--no-compile", action="store_true", help="skip the cold/warm start-up timings")
+    p.add_argument("--no-campaign", action="store_true", help="skip the JSBSim campaign efficiency")
 
 
 def bench_main(args: argparse.Namespace) -> int:
     """Run the benchmarks and print them (text, or JSON with ``--json``)."""
-    r = measure(args.reps, args.batch_reps, study=not args.no_study, compile_=not args.no_compile)
+    r = measure(args.reps, args.batch_reps, study=not args.no_study, compile_=not args.no_compile,
+                campaign=not args.no_campaign)
     print(json.dumps(r, indent=2) if args.json else format_report(r))
     return 0
 

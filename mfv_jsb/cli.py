@@ -90,6 +90,12 @@ def _validate(args: argparse.Namespace) -> int:
 def _list(args: argparse.Namespace) -> int:
     from mfv_jsb.vehicle.paths import project_root
     from mfv_jsb.studies.scenario import list_presets
+    from mfv_jsb.control.registry import registered
+    print("controllers (registered; a scenario may also name module:Class or file.py:Class):")
+    for name, cls in registered().items():
+        paths = "/".join(k for k, v in (("compiled", cls.kernel), ("python", cls.step)) if v)
+        print(f"  {name} [{paths}]: {cls.description}; parameters "
+              f"{', '.join(p.name for p in cls.parameters())}")
     print("presets:")
     for ctrl, names in list_presets().items():
         print(f"  {ctrl}: {', '.join(names)}")
@@ -187,7 +193,7 @@ def _parser() -> argparse.ArgumentParser:
     v.add_argument("file")
     v.set_defaults(func=_validate)
 
-    ls = sub.add_parser("list", help="list controller presets and shipped scenarios")
+    ls = sub.add_parser("list", help="list controllers, their presets and shipped scenarios")
     ls.set_defaults(func=_list)
 
     t = sub.add_parser("trim", help="trim the vehicle and print alpha, theta, elevator, throttle as JSON")

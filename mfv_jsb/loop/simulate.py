@@ -179,7 +179,8 @@ def start_problem(spec: RunSpec, aero: aero_mod.AeroData | None = None) -> str |
     if h0 <= 0.0:
         return f"starts at h = {h0:g} m, at or below the ground"
     try:
-        tr = initial_trim(spec, make_plant(spec, aero), aero)
+        # JSBSim trims on its own FDM (memoised, so the run reuses it); no plant needed here.
+        tr = initial_trim(spec, make_plant(spec, aero) if spec.plant == "reduced" else None, aero)
     except TrimError as exc:
         return f"no initial trim: {exc}"
     lo, hi = aero.alpha_range

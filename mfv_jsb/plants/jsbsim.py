@@ -10,6 +10,7 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Mapping
+from functools import lru_cache
 from pathlib import Path
 
 import jsbsim
@@ -163,6 +164,7 @@ class JSBSimPlant:
         self._set = tuple(n.set_double_value for n in self._in)
         self._get = tuple(n.get_double_value for n in self._out)
         self._run = self.fdm.run
+        self._fresh = True                        # never initialised nor stepped
 
     # ------------------------------------------------------------------ set-up
 
@@ -172,7 +174,8 @@ class JSBSimPlant:
         A fresh FDM per run: JSBSim's own reset is not bitwise identical to a first run
         (jsbsim-notes.md), and runs must be reproducible.
         """
-        self._build()
+        if not self._fresh:                       # the constructor's FDM is as good as a new one
+            self._build()
         self.set_condition(trim, xi)
 
     def set_condition(self, trim: Trim, xi: float | None = None) -> None:
@@ -180,6 +183,7 @@ class JSBSimPlant:
 
         Cheap; for trimming and for evaluating accelerations at many states.
         """
+        self._fresh = False
         s = self.props.set
         s("ic/h-sl-ft", trim.h / units.FT_TO_M)
         s("ic/lat-geod-deg", self._lat)
@@ -224,6 +228,7 @@ class JSBSimPlant:
     def step(self, delta_e: float, throttle: float, xi: float, d1: float, d2: float) -> None:
         """Hold the inputs for one plant step and advance JSBSim by ``dt``."""
         self.set_inputs(delta_e, throttle, xi, d1, d2)
+        self._fresh = False
         self._run()
 
     def state(self) -> tuple[float, float, float, float, float, float]:
@@ -242,21 +247,41 @@ def trim(V: float, h: float, xi: float, gamma: float = 0.0, root: Path | None = 
 
     Solves for (alpha, delta_e, throttle) with JSBSim's own forces and moments (the stock
     ``do_simple_trim`` needs an engine and a pitch-trim path, which this aircraft does not
-    have), starting from the reduced model's trim at JSBSim's effective gravity. ``scales``:
-    the plant's uncertainty factors (:class:`JSBSimPlant`), applied to both.
+    have), starting from the reduced model's trim at JSBSim's effective gravity (they agree to
+    3e-4 deg, so Newton needs about two steps). ``scales``: the plant's uncertainty factors
+    (:class:`JSBSimPlant`), applied to both.
+
+    [choice] Memoised per process on (V, h, xi, gamma, root, scales): a trim is a pure function
+    of them (a fresh FDM each time), and a study's start check and its run, or a campaign
+    sample's arms, then share one.
 
     Raises
     ------
     mfv_jsb.vehicle.model.TrimError
         If the reduced model finds no trim, or the solution needs inputs outside their limits.
     """
+    return _trim(float(V), float(h), float(xi), float(gamma), root,
+                 tuple(sorted((scales or {}).items())))
+
+
+@lru_cache(maxsize=1024)
+def _aircraft(path: Path, mtime_ns: int):
     from mfv_jsb.vehicle.aero import load_aircraft
+    return load_aircraft(path)
+
+
+@lru_cache(maxsize=1024)
+def _trim(V: float, h: float, xi: float, gamma: float, root: Path | None,
+          scale_items: tuple[tuple[str, float], ...]) -> Trim:
+    """:func:`trim`, memoised (a TrimError is raised again each time)."""
     from mfv_jsb.vehicle.model import ELEVATOR_LIMIT, ReducedModel, TrimError
 
+    scales = dict(scale_items)
     plant = JSBSimPlant(root=root, scales=scales)
-    data = load_aircraft(paths.aircraft_file(root))
+    xml = paths.aircraft_file(root)
+    data = _aircraft(xml, xml.stat().st_mtime_ns)
     guess = ReducedModel(data, scales=scales).trim(V, h, xi, gamma)
-    plant.reset(guess)
+    plant.set_condition(guess)                    # the fresh FDM: as reset() would leave it
     guess = ReducedModel(data, g=plant.effective_gravity(), scales=scales).trim(V, h, xi, gamma)
     get = plant.props.get
 
