@@ -136,11 +136,12 @@ def _fly_reduced(campaign: Campaign, jobs: list[tuple[int, RunSpec, dict]]) -> l
 def _fly_one_by_one(campaign: Campaign, jobs: list[tuple[int, RunSpec, dict]]) -> list[dict[str, Any]]:
     """Rows of runs flown one at a time through :func:`mfv_jsb.loop.simulate.run` (JSBSim)."""
     from mfv_jsb.loop.simulate import run
+    from mfv_jsb.vehicle.aero import load_aircraft
 
-    rows = []
+    aero, rows = load_aircraft(), []
     for index, spec, draws in jobs:
         try:
-            r = run(spec)
+            r = run(spec, aero)
             rows.append(_row(campaign, index, spec, draws, r.status, r.message, _metrics_of_run(r)))
         except Exception as exc:                      # noqa: BLE001 - a sample's failure is data
             rows.append(_row(campaign, index, spec, draws, ERROR, _one_line(exc)))

@@ -178,7 +178,7 @@ def run_packed(specs: Sequence[sim.RunSpec], P: np.ndarray, S, log_every: int = 
         w, sw = layout.param_size, len(layout.state_names)
         Pg = np.ascontiguousarray(P[idx, :w])
         Sg = np.ascontiguousarray(np.array([np.asarray(S[i], dtype=float)[:sw] for i in idx]))
-        Lg = np.full((len(idx), rows, len(layout.columns)), math.nan)
+        Lg = np.full((len(idx), len(layout.columns), rows), math.nan)
         Ag, Cg, Kg = acc[idx], codes[idx], steps[idx]
         loop_module(layout).fly_batch(aero.packed, Pg, Sg, Lg, Ag, Cg, Kg)
         acc[idx], codes[idx], steps[idx] = Ag, Cg, Kg
@@ -189,7 +189,7 @@ def run_packed(specs: Sequence[sim.RunSpec], P: np.ndarray, S, log_every: int = 
             event_times[name][idx] = Sg[:, layout.event_time(name)]
         if logs is not None:
             for c, name in enumerate(layout.column_names):
-                logs[name][idx] = Lg[:, :, c]
+                logs[name][idx] = Lg[:, c, :]
     return BatchResult(
         specs=tuple(specs), params=P, status=np.array(sim.STATUSES, dtype=object)[codes],
         steps=steps, metrics=metrics_of(acc), event_times=event_times, final=final,

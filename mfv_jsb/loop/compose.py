@@ -16,6 +16,7 @@ plain Python flies the same loop.
 Generated functions::
 
     control_step(A, p, s, log, acc, k, t, V, alpha, theta, q, h, agl) -> (code, *PLANT_INPUTS)
+        # log: (columns, rows), row s[rows] written on logged steps; acc: streamed metrics or empty
     plant_inputs(A, p, s, t, de, throttle) -> PLANT_INPUTS     # the plant-rate blocks at t
     fly_reduced(A, p, s, log, acc) -> (code, last step)        # a whole reduced-plant run
     fly_batch(A, P, S, logs, acc, codes, steps)                # fly_reduced per row (prange)
@@ -131,8 +132,8 @@ def generate(layout: Layout, compiled: bool) -> str:
     src.append(f"    if k % int(p[{h['log_every']}]) == 0:")
     for j, c in enumerate(L.columns):
         src.append(f"        c{j} = {c.signal} * _DEG" if c.deg else f"        c{j} = {c.signal}")
-    src += [f"        row = int(s[{L.s('rows')}])", "        if row < log.shape[0]:"]
-    src += [f"            log[row, {j}] = c{j}" for j in range(len(L.columns))]
+    src += [f"        row = int(s[{L.s('rows')}])", "        if row < log.shape[1]:"]
+    src += [f"            log[{j}, row] = c{j}" for j in range(len(L.columns))]
     src.append(f"            s[{L.s('rows')}] = row + 1")
     names = L.column_names
     acc_args = ", ".join([*(f"c{names.index(c)}" for c in ACC_COLUMNS),

@@ -330,27 +330,27 @@ def run(spec: RunSpec, aero: aero_mod.AeroData | None = None, python: bool = Fal
     plant.reset(tr0)
     s = initial_state(spec, tr0, aero)
     n_steps, n_sub, dtp = int(p[N_STEPS]), int(p[N_SUB]), spec.dt_plant_s
-    log = np.empty((n_steps // spec.log_every + 1, len(layout.columns)))
+    log = np.empty((len(layout.columns), n_steps // spec.log_every + 1))   # a row per column
     A, no_acc = aero.packed, np.empty(0)
     if spec.plant == "reduced":                    # the whole loop in the kernel
         code, k = loop.fly_reduced(A, p, s, log, no_acc)
     else:
-        step, inputs, state, agl, advance = (loop.control_step, loop.plant_inputs, plant.state,
-                                             plant.height_agl, plant.step)
+        step, inputs, measure, advance = (loop.control_step, loop.plant_inputs, plant.measure,
+                                          plant.step)
         code, k = C_OK, 0
         dtc = spec.dt_control_s
         for k in range(n_steps + 1):
-            _, V, alpha, theta, q, h = state()
+            V, alpha, theta, q, h, agl = measure()
             t = k * dtc                    # from the step count, not JSBSim's summed clock
             code, u_e, u_t, xi, d1, d2 = step(A, p, s, log, no_acc, k, t, V, alpha, theta, q, h,
-                                              agl())
+                                              agl)
             if code or k == n_steps:
                 break
             advance(u_e, u_t, xi, d1, d2)
             for j in range(1, n_sub):
                 advance(*inputs(A, p, s, t + j * dtp, u_e, u_t))
     message = stop_message(code, s, spec, aero)
-    rows = log[: int(s[layout.s("rows")])].T.copy()
-    series = {c: rows[i] for i, c in enumerate(layout.column_names)}
+    rows = int(s[layout.s("rows")])
+    series = {c: log[i, :rows] for i, c in enumerate(layout.column_names)}
     return RunResult(spec, STATUSES[code], message, run_events(spec, code, message, s), series,
                      k, time.perf_counter() - wall0, tr0)

@@ -163,6 +163,7 @@ class JSBSimPlant:
         # Bound methods, looked up once: the closed loop calls these every step.
         self._set = tuple(n.set_double_value for n in self._in)
         self._get = tuple(n.get_double_value for n in self._out)
+        self._get_agl = self._agl.get_double_value
         self._run = self.fdm.run
         self._fresh = True                        # never initialised nor stepped
 
@@ -239,6 +240,12 @@ class JSBSimPlant:
     def height_agl(self) -> float:
         """Height above the ground (m)."""
         return self._agl.get_double_value() * units.FT_TO_M
+
+    def measure(self) -> tuple[float, float, float, float, float, float]:
+        """(V [m/s], alpha, theta [rad], q [rad/s], h [m], height above ground [m]) in one call
+        (the closed loop's per-step read; the same values as :meth:`state` and :meth:`height_agl`)."""
+        _, vt, a, th, q, h = self._get
+        return vt() * units.FT_TO_M, a(), th(), q(), h(), self._get_agl() * units.FT_TO_M
 
 
 def trim(V: float, h: float, xi: float, gamma: float = 0.0, root: Path | None = None,
