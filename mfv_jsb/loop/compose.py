@@ -177,6 +177,21 @@ def generate(layout: Layout, compiled: bool) -> str:
     return "\n".join(lines + [""] + src)
 
 
+def entry_point(fn: Callable, example_args: tuple) -> Callable:
+    """``fn`` compiled for arguments typed like ``example_args``, as its bare entry point.
+
+    [choice] Calling a numba dispatcher from Python first resolves the types of every argument
+    (about 1 us for the control step's 13); the JSBSim loop calls it 10^4 times per run with
+    the same types, so it calls the compiled entry point of that one signature directly. A
+    plain function (Python path, ``MFV_JSB_NO_JIT``) is returned as it is.
+    """
+    if not hasattr(fn, "overloads"):
+        return fn
+    sig = tuple(fn.typeof_pyval(a) for a in example_args)
+    fn.compile(sig)
+    return fn.overloads[sig].entry_point
+
+
 def _source_key(layout: Layout, text: str) -> str:
     """Hash of the generated text and of the files of kernels outside the package."""
     digest = hashlib.sha256(text.encode())

@@ -27,7 +27,7 @@ from mfv_jsb.control.registry import resolve
 from mfv_jsb.control.ppc import PerformanceEnvelope
 from mfv_jsb.loop.blocks import Layout
 from mfv_jsb.loop.chain import COLUMNS as CHAIN_COLUMNS, HEADER, RunContext, layout_for
-from mfv_jsb.loop.compose import loop_module
+from mfv_jsb.loop.compose import entry_point, loop_module
 from mfv_jsb.loop.status import (ALPHA_RANGE, CODES, DIVERGED, FUNNEL_BREACH, GROUND, OK,  # noqa: F401 - re-exported
                                  SPEED_RANGE, STATUSES)
 from mfv_jsb.mission.disturbances import Disturbance
@@ -335,8 +335,11 @@ def run(spec: RunSpec, aero: aero_mod.AeroData | None = None, python: bool = Fal
     if spec.plant == "reduced":                    # the whole loop in the kernel
         code, k = loop.fly_reduced(A, p, s, log, no_acc)
     else:
-        step, inputs, measure, advance = (loop.control_step, loop.plant_inputs, plant.measure,
-                                          plant.step)
+        V, alpha, theta, q, h, agl = plant.measure()
+        step = entry_point(loop.control_step, (A, p, s, log, no_acc, 0, 0.0, V, alpha, theta, q,
+                                               h, agl))
+        inputs = entry_point(loop.plant_inputs, (A, p, s, 0.0, 0.0, 0.0))
+        measure, advance = plant.measure, plant.step
         code, k = C_OK, 0
         dtc = spec.dt_control_s
         for k in range(n_steps + 1):
