@@ -179,15 +179,17 @@ def test_ground_contact_stops_the_run(plant):
 
 
 def test_non_finite_state_stops_as_diverged(monkeypatch):
-    """A plant that returns NaN (here: JSBSim's state poisoned after 2 s) ends as diverged."""
+    """A plant that returns NaN (here: JSBSim's state poisoned after 2 s) ends as diverged.
+
+    The loop reads JSBSim through ``measure()`` (the state and the height in one call)."""
     from mfv_jsb.plants.jsbsim import JSBSimPlant
-    real = JSBSimPlant.state
+    real = JSBSimPlant.measure
 
     def poisoned(self):
-        t, *x = real(self)
-        return (t, float("nan"), *x[1:]) if t >= 2.0 else (t, *x)
+        x = real(self)
+        return (float("nan"), *x[1:]) if self.state()[0] >= 2.0 else x
 
-    monkeypatch.setattr(JSBSimPlant, "state", poisoned)
+    monkeypatch.setattr(JSBSimPlant, "measure", poisoned)
     r = run(spec("jsbsim", duration_s=10.0))
     assert r.status == "diverged", r.message
     assert r.series["t"][-1] == pytest.approx(1.99)
