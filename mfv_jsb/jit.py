@@ -6,14 +6,16 @@ With numba it is compiled on first use and cached on disk, so later processes lo
 instead of compiling; with ``MFV_JSB_NO_JIT=1`` in the environment the same functions run as
 ordinary Python and can be stepped through in a debugger.
 
-Parameters travel as one flat float64 array per run with named offsets: each module declares its
-block as a tuple of field names and module-level integer offsets (numba freezes module integers
-as constants), e.g. ``C1, C2 = range(2)``, and a kernel reads ``p[o + C1]``.
+Parameters travel as one flat float64 array per run: each module declares its fields as a
+tuple of names and module-level integer offsets (numba freezes module integers as constants),
+e.g. ``C1, C2 = range(2)``, and a kernel reads ``p[o + C1]`` with ``o`` its block's start, which
+the loop derives from the block declarations (:mod:`mfv_jsb.loop.blocks`).
 
 Cache invalidation [choice]: numba keys a cached function on its own file only, so a kernel that
 calls a changed kernel of another module would load stale code. The cache directory is therefore
 named after a hash of every module that defines kernels; any edit to one of them recompiles all.
 ``NUMBA_CACHE_DIR`` (if set) or ``~/.cache/mfv_jsb`` holds it; ``MFV_JSB_CACHE_DIR`` overrides.
+The generated loops (:mod:`mfv_jsb.loop.compose`) are written to its ``composed/`` folder.
 Caches of other sources untouched for a week are removed.
 """
 

@@ -2,12 +2,13 @@
 
     result = run_batch([spec] * 1000, scales={"CL": k_CL, "Cm": k_Cm})   # k_*: arrays (N,)
 
-Every run is packed once into a row of one (N, PARAM_SIZE) float64 array
-(:data:`mfv_jsb.loop.simulate.PARAM_NAMES` names its columns, so a Monte Carlo can also write
-sampled values into ``params`` directly and call :func:`run_packed`). One compiled loop flies
-all rows, spread over the cores with numba's ``prange``; each run goes through the same kernel
-as :func:`mfv_jsb.loop.simulate.run` on the reduced plant, so a run of a batch equals its single run
-bitwise. Instead of full logs a run returns its status, the first time of each once-only
+Every run is packed once into a row of one float64 array (``simulate.layout_of(spec).param_names``
+names a row's entries, :data:`mfv_jsb.loop.simulate.PARAM_NAMES` those of SMC+PPC, so a Monte
+Carlo or a tuner can also write values into ``params`` directly and call :func:`run_packed`).
+Runs are grouped by layout (controller); each group is flown by its generated loop
+(:mod:`mfv_jsb.loop.compose`), rows spread over the cores with numba's ``prange``, through the
+same ``fly_reduced`` as :func:`mfv_jsb.loop.simulate.run` on the reduced plant, so a run of a
+batch equals its single run bitwise. Runs that differ only in their gains share one trim. Instead of full logs a run returns its status, the first time of each once-only
 event and metrics streamed over every control step (max/RMS errors, envelope fractions, input
 and state ranges); decimated logs are optional (``log_every``).
 """

@@ -10,7 +10,10 @@ Each control step (zero-order hold over ``dt_control``, an integer multiple of `
     log; plant.step(u, xi(t), d(t)) for each plant step of the control step
 
 The exogenous signals (xi, d1, d2) are evaluated at every plant step; only the controller is
-sampled. The run description holds no run state: a run is a pure function of it.
+sampled. The run description holds no run state: a run is a pure function of it. Each part of
+the step is a block (:mod:`mfv_jsb.loop.chain`); the packed layout, the run state and the
+columns are derived from their declarations and the loop is generated from them
+(:mod:`mfv_jsb.loop.compose`).
 """
 
 from __future__ import annotations
