@@ -76,9 +76,15 @@ class Controller:
     #: first preset, log scale).
     bounds: ClassVar[Mapping[str, tuple[float, float]]] = {}
 
+    #: ``packer(params) -> values of fields``, where they are not simply the attributes of the
+    #: same (dotted) names.
+    packer: ClassVar[Callable | None] = None
+
     @classmethod
     def pack(cls, params: Any) -> tuple[float, ...]:
-        """The ``fields`` values of ``params`` (default: attributes of the same dotted names)."""
+        """The ``fields`` values of ``params`` (``packer``, else the attributes of those names)."""
+        if cls.packer is not None:
+            return tuple(cls.packer(params))
         return tuple(float(_get(params, f)) for f in cls.fields)
 
     @classmethod

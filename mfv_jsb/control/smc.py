@@ -105,6 +105,14 @@ class ReachingLaw(Controller):
     inputs = ("e1", "e1_dot", "theta_d_ddot", "e2", "V_d_dot", "f1", "g1", "f2", "g2")
     outputs = ("de_cmd", "throttle_cmd", "s1", "s2", "eps1", "eps2", "breached1", "breached2")
     kernel = step_kernel
+    #: The switching gains of the attitude and velocity channels (names in ``Params``).
+    switching: tuple[str, str] = ("k1", "k2")
+
+    @classmethod
+    def reaching_conditions(cls, params, d1_max: float, d2_max: float):
+        """Switching gain 1 > |d1|max and switching gain 2 > c2 |d2|max (s2 = c2 e2 scales d2 by c2)."""
+        g1, g2 = (getattr(params, name) for name in cls.switching)
+        return [("attitude", g1, d1_max), ("velocity", g2, params.c2 * d2_max)]
 
 
 @dataclass(frozen=True, slots=True)
@@ -166,13 +174,4 @@ class Smc(ReachingLaw):
     description = "sliding-mode control, equivalent control plus s' = -k sat(s) (paper baseline)"
     Params = SmcParams
     presets = PRESETS
-
-    @classmethod
-    def pack(cls, params: SmcParams) -> tuple[float, ...]:
-        """:func:`pack`."""
-        return pack(params)
-
-    @classmethod
-    def reaching_conditions(cls, params: SmcParams, d1_max: float, d2_max: float):
-        """k1 > |d1|max and k2 > c2 |d2|max (s2 = c2 e2 scales d2 by c2)."""
-        return [("attitude", params.k1, d1_max), ("velocity", params.k2, params.c2 * d2_max)]
+    packer = staticmethod(pack)

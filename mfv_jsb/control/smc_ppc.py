@@ -193,11 +193,7 @@ class SmcPpc(Controller):
     inputs = ("t", "e1", "e1_dot", "theta_d_ddot", "e2", "V_d_dot", "f1", "g1", "f2", "g2")
     outputs = ("de_cmd", "throttle_cmd", "s1", "s2", "eps1", "eps2", "breached1", "breached2")
     kernel = step_kernel
-
-    @classmethod
-    def pack(cls, params: SmcPpcParams) -> tuple[float, ...]:
-        """The FIELDS block (:func:`pack`)."""
-        return pack(params)
+    packer = staticmethod(pack)
 
     @classmethod
     def reaching_conditions(cls, params: SmcPpcParams, d1_max: float, d2_max: float):

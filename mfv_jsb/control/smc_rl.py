@@ -76,13 +76,5 @@ class SmcRl(ReachingLaw):
     description = "sliding-mode control with an exponential reaching law (paper baseline)"
     Params = SmcRlParams
     presets = PRESETS
-
-    @classmethod
-    def pack(cls, params: SmcRlParams) -> tuple[float, ...]:
-        """:func:`pack`."""
-        return pack(params)
-
-    @classmethod
-    def reaching_conditions(cls, params: SmcRlParams, d1_max: float, d2_max: float):
-        """rho1 > |d1|max and rho2 > c2 |d2|max."""
-        return [("attitude", params.rho1, d1_max), ("velocity", params.rho2, params.c2 * d2_max)]
+    packer = staticmethod(pack)
+    switching = ("rho1", "rho2")
