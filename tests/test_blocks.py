@@ -4,6 +4,7 @@ docs/examples controller flying beside SMC+PPC on both plants."""
 
 from __future__ import annotations
 
+import math
 import sys
 import textwrap
 from dataclasses import replace
@@ -152,3 +153,47 @@ def test_third_party_controllers_register_through_entry_points(tmp_path, monkeyp
     finally:
         registered.cache_clear()
         sys.modules.pop("thirdparty_pid", None)
+
+
+def test_a_controller_reads_applied_inputs_and_limits_and_hedges_the_guidance(tmp_path):
+    """What a fault-tolerant controller needs: last step's applied elevator (after faults and
+    limits), the limits, its own state, and a hedge the guidance subtracts at the next step."""
+    (tmp_path / "hedging.py").write_text(textwrap.dedent(f"""
+        import sys
+        sys.path.insert(0, {str(EXAMPLES)!r})
+        from pitch_speed_pid import PitchSpeedPID, step
+
+        def hedged(A, p, o, s, so, dt, e1, e1_dot, theta_d_ddot, e2, V_d_dot, f1, g1, f2, g2,
+                   de_prev, de_max):
+            de, thr, i1, i2 = step(A, p, o, s, so, dt, e1, e1_dot, theta_d_ddot, e2, V_d_dot,
+                                   f1, g1, f2, g2)
+            return de, thr, i1, i2, 0.01, de_prev, de_max
+
+        class Hedging(PitchSpeedPID):
+            name = "hedging"
+            inputs = PitchSpeedPID.inputs + ("prev.de", "de_max")
+            outputs = PitchSpeedPID.outputs + ("theta_hedge", "seen_de", "seen_de_max")
+            step = staticmethod(hedged)
+    """))
+    base = pid_spec(duration_s=5.0)
+    plain = run(base)
+    spec = replace(base, controller="hedging:Hedging", search_path=(str(tmp_path),))
+    result = run(spec)
+    hedged = result.series
+    deg = 180.0 / math.pi                                  # the loop's own conversion
+    np.testing.assert_array_equal(hedged["seen_de"][1:] * deg, hedged["de_deg"][:-1])
+    assert hedged["seen_de"][0] == result.trim.delta_e       # before the first step: the trim
+    assert (hedged["seen_de_max"] == spec.limits.de_max_rad).all()
+    # One step later the guidance's raw command is 0.01 rad lower: theta_d falls behind.
+    assert hedged["theta_d_deg"][1] == plain.series["theta_d_deg"][1]
+    assert (hedged["theta_d_deg"][50:150] < plain.series["theta_d_deg"][50:150] - 0.1).all()
+
+
+def test_the_example_controller_is_a_campaign_arm():
+    """scenarios/campaign-own-controller.yaml: one sample, both arms flown, in process."""
+    from mfv_jsb.campaign.runner import Task, fly_task
+    from mfv_jsb.campaign.spec import load_campaign
+    campaign = load_campaign(ROOT / "scenarios" / "campaign-own-controller.yaml")
+    rows = fly_task(Task(campaign, (0,), 0))
+    assert sorted(r["arm"] for r in rows) == ["pid", "smc_ppc"]
+    assert all(r["status"] == "ok" for r in rows), [r["message"] for r in rows]
