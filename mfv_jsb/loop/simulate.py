@@ -82,7 +82,8 @@ class RunSpec:
         (default 0: the run starts on its references).
     search_path
         Folders made importable before ``controller`` is resolved (a scenario naming its
-        controller by import path ``module:Class``: the scenario file's folder).
+        controller by import path ``module:Class``: the scenario file's folder). Not compared:
+        where a module was found is not part of what the run is.
     """
 
     name: str
@@ -106,7 +107,7 @@ class RunSpec:
     plant_scales: tuple[tuple[str, float], ...] = ()
     V0_offset: float = 0.0
     h0_offset: float = 0.0
-    search_path: tuple[str, ...] = ()
+    search_path: tuple[str, ...] = field(default=(), compare=False)
 
     def __post_init__(self) -> None:
         unknown = [name for name, _ in self.plant_scales if name not in model_mod.SCALE_NAMES]

@@ -142,6 +142,9 @@ def _controller(value: Any, loc: Loc, folder: str | None) -> tuple[str, type[Con
     import path ``module:Class`` with the scenario file's folder importable (this runs that code)."""
     if isinstance(value, str) and ":" in value:
         path = (folder,) if folder else ()
+        module, _, attr = value.rpartition(":")
+        if module.endswith(".py"):   # [choice] made absolute, so a resolved copy finds it too
+            value = f"{Path(folder or '.', module).resolve()}:{attr}"
         try:
             return value, resolve(value, path), path
         except KeyError as exc:
