@@ -39,7 +39,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
-import numpy as np
 
 import mfv_jsb
 from mfv_jsb.results import report
@@ -127,8 +126,9 @@ def _fly_reduced(campaign: Campaign, jobs: list[tuple[int, RunSpec, dict]]) -> l
     if packed:
         from mfv_jsb.loop.simulate import OK, STATUSES, stop_message
 
-        S = np.array(S)                               # run_packed leaves each run's last state here
-        res = batch.run_packed([s for _, s, _ in packed], np.array(P), S, aero=aero)
+        # Rows of different layouts (controllers) differ in length; run_packed pads them and
+        # leaves each run's last state in its row of S.
+        res = batch.run_packed([s for _, s, _ in packed], P, S, aero=aero)
         for k, (index, spec, draws) in enumerate(packed):
             m = {name: v[k].item() for name, v in res.metrics.items()}
             m["t_end_s"], m["steps"] = float(res.final[k, 0]), int(res.steps[k])
@@ -141,11 +141,12 @@ def _fly_reduced(campaign: Campaign, jobs: list[tuple[int, RunSpec, dict]]) -> l
 def _fly_one_by_one(campaign: Campaign, jobs: list[tuple[int, RunSpec, dict]]) -> list[dict[str, Any]]:
     """Rows of runs flown one at a time through :func:`mfv_jsb.loop.simulate.run` (JSBSim)."""
     from mfv_jsb.loop.simulate import run
+    from mfv_jsb.vehicle.aero import load_aircraft
 
-    rows = []
+    aero, rows = load_aircraft(), []
     for index, spec, draws in jobs:
         try:
-            r = run(spec)
+            r = run(spec, aero)
             rows.append(_row(campaign, index, spec, draws, r.status, r.message, _metrics_of_run(r)))
         except Exception as exc:                      # noqa: BLE001 - a sample's failure is data
             rows.append(_row(campaign, index, spec, draws, ERROR, _one_line(exc)))

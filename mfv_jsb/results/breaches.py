@@ -14,36 +14,15 @@ bands it is judged against are listed apart (:func:`outside_intervals`), from it
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from typing import NamedTuple
 
 import numpy as np
 
-#: Status of a run that flew its whole duration through a funnel breach.
-BREACHED = "breached"
-#: Statuses of runs that flew their whole duration.
-FLEW = ("ok", BREACHED)
+from mfv_jsb.loop.status import BREACHED, FLEW, flown_status  # noqa: F401 - re-exported
+
 #: Error channels: (channel, error column, envelope column, unit).
 CHANNELS = (("e1", "e1_deg", "mu1_deg", "deg"), ("e2", "e2", "mu2", "m/s"))
-
-
-def flown_status(status: str, breach_times: Iterable[float]) -> str:
-    """The status of a run: ``breached`` when it flew to its end (``status`` ok) through a breach.
-
-    Parameters
-    ----------
-    status
-        The closed loop's status (:data:`mfv_jsb.loop.simulate.STATUSES`).
-    breach_times
-        The first breach time of each channel, NaN where the channel never breached.
-
-    Returns
-    -------
-    str
-        ``status`` unchanged, or :data:`BREACHED`.
-    """
-    breached = any(math.isfinite(t) for t in breach_times)
-    return BREACHED if status == "ok" and breached else status
 
 
 def breach_message(breach_times: Mapping[str, float]) -> str:

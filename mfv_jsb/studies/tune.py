@@ -47,9 +47,9 @@ from mfv_jsb.campaign.runner import CampaignError, Task, fly_task, make_executor
 from mfv_jsb.campaign.spec import Campaign
 from mfv_jsb.campaign.summary import wilson
 from mfv_jsb.loop.simulate import RunSpec
-from mfv_jsb.results.plots import new_figure, write_png
+from mfv_jsb.results.plots import markdown_figure, new_figure, write_figure
 from mfv_jsb.results.report import atomic_write_bytes, atomic_write_text, markdown_table, to_json
-from mfv_jsb.control import CONTROLLERS
+from mfv_jsb.control.registry import resolve
 from mfv_jsb.studies.scenario import Study, dump_gains
 from mfv_jsb.studies.tune_spec import TERMS, Tuning, gain_of, with_gains
 
@@ -295,7 +295,7 @@ def write_record(tuning: Tuning, d: Path, state: State, validation: Mapping[str,
 
 def preset_file(tuning: Tuning, best: Mapping[str, float]) -> str:
     """tuned.yaml: a preset file (controller, base, gains complete) a scenario loads by path."""
-    presets = CONTROLLERS[tuning.controller][1]
+    presets = resolve(tuning.controller).presets
     base = tuning.preset if tuning.preset in presets else next(iter(presets))
     data = {"controller": tuning.controller, "base": base,
             "description": f"tuned by mfv-jsb tune {tuning.name} from {tuning.preset}",
@@ -323,7 +323,7 @@ def convergence_figure(tuning: Tuning, state: State, path: Path) -> Path:
     ax.set_ylabel("objective J (lower is better)")
     ax.set_title(f"{tuning.name}: CMA-ES, population {tuning.optimizer.population}", fontsize=10)
     ax.legend(fontsize=8)
-    return write_png(fig, path)
+    return write_figure(fig, path).png   # with its PDF beside it
 
 
 def _pct(c: Mapping[str, Any]) -> str:
@@ -361,7 +361,7 @@ def render(tuning: Tuning, state: State, validation: Mapping[str, Any]) -> str:
                              _pct(c["e2"]), f"{100 * s['outside_time']:.2f} %",
                              f"{s['max_abs_e1_deg_p95']:.3g}", f"{s['max_abs_e2_p95']:.3g}",
                              f"{s['max_abs_h_err_p95']:.3g}"])
-    lines += [*markdown_table(header, rows), "", f"![convergence]({FIGURE})", ""]
+    lines += [*markdown_table(header, rows), "", *markdown_figure(FIGURE)]
     return "\n".join(lines)
 
 

@@ -42,7 +42,7 @@ from pathlib import Path
 from typing import Any, Literal, NamedTuple
 
 from mfv_jsb.campaign.spec import Campaign, read_dispersions
-from mfv_jsb.control import CONTROLLERS
+from mfv_jsb.control.registry import registered
 from mfv_jsb.control.ppc import PerformanceEnvelope
 from mfv_jsb.loop.simulate import OK, RunSpec
 from mfv_jsb.studies.scenario import INFO, Study, load_study, preset_params
@@ -246,7 +246,7 @@ _VALIDATION = Section(dict, {"samples": F(Integer(_upto(LIMITS["samples"])), def
                                   "must be <= samples (the JSBSim subset is the first of them)"),))
 _TOP = Section(dict, {
     "tune": F(INFO, default=REQUIRED),
-    "controller": F(Choice(tuple(CONTROLLERS), "controller"), default=REQUIRED),
+    "controller": F(Choice(tuple(registered()), "controller"), default=REQUIRED),
     "preset": F(Raw(), default=REQUIRED),
     "scenario": F(Raw(), default=REQUIRED),
     "gains": F(Raw(), default=REQUIRED),
