@@ -296,7 +296,7 @@ def format_report(r: dict) -> str:
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The ``bench`` command's options."""
-    from mfv_jsb.cli import positive_int
+    from mfv_jsb.checks import positive_int
     p.add_argument("--json", action="store_true", help="print the figures as JSON")
     p.add_argument("--reps", type=positive_int, default=5, help="repetitions of the step timings (default 5)")
     p.add_argument("--batch-reps", type=positive_int, default=3, help="repetitions of the batches (default 3)")

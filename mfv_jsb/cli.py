@@ -13,6 +13,7 @@ from pathlib import Path
 
 import mfv_jsb
 from mfv_jsb.campaign.runner import CampaignError
+from mfv_jsb.checks import positive_int
 from mfv_jsb.results.outdir import FolderError, check_folder
 from mfv_jsb.vehicle.model import TrimError
 from mfv_jsb.studies.scenario import ScenarioError
@@ -257,17 +258,6 @@ def _tune(args: argparse.Namespace) -> int:
 
 #: Largest time-step divisor ``mfv-jsb timestep`` takes (the plant-step caps bound it further).
 MAX_FACTOR = 1000
-
-
-def positive_int(text: str, most: int | None = None) -> int:
-    """An argparse type: a whole number >= 1 (and <= ``most``)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 1 or (most is not None and value > most):
-        raise argparse.ArgumentTypeError(f"must be a whole number from 1{f' to {most}' if most else ''}, got {text}")
-    return value
 
 
 def _factor(text: str) -> int:

@@ -409,21 +409,23 @@ def fly_campaign(campaign: Campaign, out_dir: Path, *, workers: int | None = Non
         The folder holds another campaign, or an existing one without ``resume``; no executor.
     """
     d = Path(out_dir) / campaign.name
-    with claim(d, "campaign", campaign.name):     # one writer; no complete.json until finished
-        return _fly_claimed(campaign, d, workers, scheduler, resume, max_samples, plant, progress)
+    executor = make_executor(workers, scheduler)    # a scheduler that does not answer: nothing written
+    try:
+        with claim(d, "campaign", campaign.name):     # one writer; no complete.json until finished
+            return _fly_claimed(campaign, d, executor, scheduler, resume, max_samples, plant, progress)
+    except BaseException:
+        executor[2]()                                 # close (idempotent) on any refusal or failure
+        raise
 
 
-def _fly_claimed(campaign: Campaign, d: Path, workers: int | None, scheduler: str | None,
+def _fly_claimed(campaign: Campaign, d: Path,
+                 executor_slots_close: tuple[Executor, int, Callable[[], None]], scheduler: str | None,
                  resume: bool, max_samples: int | None, plant: str | None,
                  progress: Callable[[int, int, int], None] | None) -> CampaignOutcome:
-    """:func:`fly_campaign` in its claimed folder ``d``."""
+    """:func:`fly_campaign` in its claimed folder ``d`` with its executor."""
     header = columns(campaign)
-    executor, slots, close = make_executor(workers, scheduler)    # before anything is written
-    try:
-        done_rows = _prepare(campaign, d, resume, plant)
-    except BaseException:
-        close()
-        raise
+    executor, slots, close = executor_slots_close
+    done_rows = _prepare(campaign, d, resume, plant)
     have: dict[int, set[str]] = {}
     for r in done_rows:
         have.setdefault(int(r["sample"]), set()).add(r["arm"])
