@@ -128,9 +128,10 @@ def test_parse_study_from_plain_data_names_the_field_without_a_line():
 
 def test_list_presets():
     presets = list_presets()
-    assert set(presets) == {"smc_ppc", "smc", "smc_rl"}
+    assert set(presets) == {"smc_ppc", "smc", "smc_rl", "smc_ppc_ftc"}
     assert {"paper-scenario1", "paper-scenario2"} <= set(presets["smc_ppc"])
-    assert all("paper-scenario2" in names for names in presets.values())
+    assert all("paper-scenario2" in presets[name] for name in ("smc_ppc", "smc", "smc_rl"))
+    assert presets["smc_ppc_ftc"] == ["strict"]   # not a paper controller: no paper preset
 
 
 HEAD = "study: {name: t}\nruns:\n  - name: a\n"  # lines 1-3; a run's settings start at line 4
@@ -327,7 +328,7 @@ def test_bad_cases_are_many_and_distinct():
 def test_choice_of_wrong_type_names_the_options(tmp_path):
     path = write(tmp_path, run("controller: [smc]"))
     with pytest.raises(ScenarioError, match=r"runs\[0\]\.controller: expected a controller, got a list; "
-                                            r"valid: smc_ppc, smc, smc_rl \(line 4\)"):
+                                            r"valid: smc_ppc, smc, smc_rl, smc_ppc_ftc \(line 4\)"):
         load_study(path)
 
 

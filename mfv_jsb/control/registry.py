@@ -27,7 +27,7 @@ from mfv_jsb.control.interface import Controller, check
 
 #: The package's controllers, as import paths.
 BUILTIN = ("mfv_jsb.control.smc_ppc:SmcPpc", "mfv_jsb.control.smc:Smc",
-           "mfv_jsb.control.smc_rl:SmcRl")
+           "mfv_jsb.control.smc_rl:SmcRl", "mfv_jsb.control.smc_ppc_ftc:SmcPpcFtc")
 #: The entry-point group third-party controllers register in.
 ENTRY_POINT_GROUP = "mfv_jsb.controllers"
 

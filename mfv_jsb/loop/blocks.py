@@ -32,7 +32,8 @@ KEPT_STATE = ("t", "V", "alpha", "theta", "q", "h")
 PLANT_INPUTS = ("de", "throttle", "xi", "d1", "d2")
 #: Values of signals nobody in a chain writes (a controller without a sliding surface logs NaN).
 DEFAULTS = {"s1": math.nan, "s2": math.nan, "eps1": math.nan, "eps2": math.nan,
-            "breached1": False, "breached2": False, "theta_hedge": 0.0}
+            "breached1": False, "breached2": False, "h_hedge": 0.0,
+            "theta_hedge": 0.0}
 
 
 class Column(NamedTuple):

@@ -90,10 +90,12 @@ def references_step(A, p, o, s, so, t):
 
 
 @kernel
-def guidance_step(A, p, o, s, so, dt, h, h_d, theta_hedge):
-    """Eq. 16 and the command filter; state (integral, theta_c, theta_c')."""
+def guidance_step(A, p, o, s, so, dt, h, h_d, h_hedge, theta_hedge):
+    """Eq. 16 and the command filter on the hedged altitude command ``h_d - h_hedge``
+    (``h_hedge`` = 0, as for the paper's controllers, leaves h_d as it is, bit for bit);
+    state (integral, theta_c, theta_c')."""
     th, th_dot, th_ddot, s[so], s[so + 1], s[so + 2] = guidance_kernel(
-        p, o, s[so], s[so + 1], s[so + 2], h, h_d, dt, theta_hedge)
+        p, o, s[so], s[so + 1], s[so + 2], h, h_d - h_hedge, dt, theta_hedge)
     return th, th_dot, th_ddot
 
 
@@ -159,7 +161,7 @@ def chain(controller: Block) -> tuple[Block, ...]:
         Block("references", references_mod.FIELDS, ("t",), ("V_d", "V_d_dot", "h_d"),
               kernel=references_step,
               pack=lambda run: references_mod.pack(run.spec.speed, run.spec.altitude)),
-        Block("guidance", guidance_mod.FIELDS, ("dt", "h", "h_d", "prev.theta_hedge"),
+        Block("guidance", guidance_mod.FIELDS, ("dt", "h", "h_d", "prev.h_hedge", "prev.theta_hedge"),
               ("theta_d", "theta_d_dot", "theta_d_ddot"), ("integral", "theta_c", "theta_c_dot"),
               kernel=guidance_step, init=_guidance_init,
               pack=lambda run: guidance_mod.pack(run.spec.params.guidance, run.spec.dt_control_s)),

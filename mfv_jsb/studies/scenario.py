@@ -26,10 +26,11 @@ value inherited from ``defaults`` is reported at its ``defaults.`` path.
 the elevator bias ``amplitude`` is in rad (paper Table 4: ``0.05 cos(0.01 t)`` rad), the
 throttle bias in throttle fraction.
 
-[choice] An SMC+PPC run is judged against its own envelopes (``gains.attitude``,
-``gains.velocity``); an ``envelope`` given for it must equal them, otherwise it is an error (a
-study that judges SMC+PPC against one envelope while the controller enforces another is a mistake
-worth stopping). The baselines have no envelope of their own, so theirs is required.
+[choice] A run of a PPC law (SMC+PPC, the fault-tolerant SMC+PPC: any controller whose
+parameters carry ``attitude`` and ``velocity`` envelopes) is judged against its own envelopes
+(``gains.attitude``, ``gains.velocity``); an ``envelope`` given for it must equal them, otherwise
+it is an error (a study that judges a law against one envelope while it enforces another is a
+mistake worth stopping). The baselines have no envelope of their own, so theirs is required.
 """
 
 from __future__ import annotations
@@ -403,7 +404,9 @@ def _run(node: YamlMap, loc: Loc, folder: str | None = None) -> RunSpec:
     gains, gains_loc = _located(s["gains"], loc)
     if gains is not None:
         params = read_section(_gains(cls.Params), gains, gains_loc, base=params)
-    own = _Envelopes(params.attitude, params.velocity) if controller == "smc_ppc" else None
+    own = (_Envelopes(params.attitude, params.velocity)   # a PPC law: judged by its own envelopes
+           if isinstance(getattr(params, "attitude", None), PerformanceEnvelope)
+           and isinstance(getattr(params, "velocity", None), PerformanceEnvelope) else None)
     envelope, env_loc = _located(s["envelope"], loc.child("envelope"))
     if envelope is None:
         if own is None:
@@ -413,8 +416,8 @@ def _run(node: YamlMap, loc: Loc, folder: str | None = None) -> RunSpec:
     else:
         envelopes = _read_envelope(envelope, env_loc)
         if own is not None and envelopes != own:
-            raise Invalid(env_loc, "differs from the smc_ppc controller's own envelopes, which are the "
-                                    "ones it is judged by; change them with gains.attitude / gains.velocity")
+            raise Invalid(env_loc, f"differs from the {controller} controller's own envelopes, which are "
+                                    "the ones it is judged by; change them with gains.attitude / gains.velocity")
     refs, time, vlim = s["references"], s["time"], s["speed_limits"]
     steps = round(time.duration_s / time.dt_control_s)
     if s["log_every"] > steps:

@@ -1,0 +1,314 @@
+"""Fault-tolerant SMC+PPC: the paper's law with disturbance observers and a thrust-limit hedge.
+
+Equation numbers ``F1``-``F9`` are those of docs/ftc.md; ``Eq. N`` are the paper's.
+
+Each channel is written as ``y' = f + g v + D`` (y = q for attitude, y = V for velocity) with
+v the controller command and D the *lumped* unknown input: the actuator fault
+``g ((lambda - 1) v + r u*)`` (Eqs. 7-8), the disturbance d (Eqs. 10-13) and model error.
+
+- **Observer** (F1-F3), per channel, a first-order nonlinear disturbance observer in the sense
+  of W.-H. Chen (2004): ``D_hat' = L (D - D_hat)``, realised from the measured y and the model
+  rate ``r = f + g v`` of the previous step (no derivative of y beyond the step difference):
+  ``D_hat[k] = D_hat[k-1] + L dt ((y[k] - y[k-1]) / dt - r[k-1] - D_hat[k-1])``  (F2).
+  One-sided conditional integration (F3): when the input applied over the last step sat at a
+  limit, only updates that move the command back from that limit are kept (anti-windup), so a
+  bias that pushes the input to its limit is still learnt.
+- **Compensated law** (F4-F5): the paper's Eqs. 25 and 41 with ``f_i`` replaced by
+  ``f_i + D_hat_i`` (:func:`mfv_jsb.control.smc_ppc.law`, unchanged), so that the switching
+  gains eta_i only need to dominate the estimation error ``D - D_hat``, not the fault.
+- **Thrust-limit hedge** (F6-F9), a pseudo-control hedge (Johnson and Calise) on the altitude
+  reference. The throttle the law asks of the plant is ``u_dem = v + phi_hat`` with phi the
+  measured offset u - v of the throttle path (F9; at a limit only a bound on it is known).
+  Above ``u_hi = throttle_max - margin`` the missing specific power is taken out of the climb:
+  ``x_i' = K V g2 (u_dem - u_hi) / g`` (F6), given back at the climb rate the headroom affords,
+  at most ``hedge_release`` m/s (F7), and the guidance flies
+  ``h_d - x_h``, ``x_h = x_i + K_P (u_dem - u_hi)`` (F8): altitude lags, the speed funnel keeps
+  its thrust. Symmetrically at the lower limit (x_h < 0).
+
+State is explicit per run (:data:`STATE_FIELDS`, the controller block's state in the run
+state); the parameters hold none. The step outputs ``x_h`` as ``h_hedge``, which the guidance
+block subtracts from h_d at the next control step (F8; :mod:`mfv_jsb.control.interface`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from mfv_jsb.control import smc_ppc
+from mfv_jsb.control.common import Command, Subsystems, Tracking, check_positive_floats
+from mfv_jsb.control.guidance import AltitudeGuidance
+from mfv_jsb.control.interface import Controller
+from mfv_jsb.control.ppc import PerformanceEnvelope
+from mfv_jsb.jit import block, kernel
+from mfv_jsb.mission.faults import ActuatorLimits
+
+#: [choice] g of the hedge's energy exchange (F6): the paper's 9.8 m/s^2.
+_G = 9.8
+#: An applied input within this of a limit counts as saturated (F3).
+_AT_LIMIT = 1e-9
+
+
+@dataclass(frozen=True, slots=True)
+class SmcPpcFtcParams:
+    """Parameters of the fault-tolerant SMC+PPC.
+
+    Parameters
+    ----------
+    attitude, velocity, c1, c2, k1, k2, eta1, eta2, w1, w2, guidance
+        As :class:`mfv_jsb.control.smc_ppc.SmcPpcParams` (Eqs. 25, 41; eta1 in deg/s^2).
+    L1, L2 : float
+        Observer bandwidths [1/s] of the attitude and velocity channels (F1).
+    hedge_gain : float
+        K of the hedge's integral part (F6) [-].
+    hedge_lead : float
+        K_P of the hedge's proportional part (F8) [m per unit of throttle beyond the headroom].
+    throttle_margin : float
+        Throttle headroom the hedge keeps below the upper and above the lower limit [-].
+    hedge_release : float
+        Largest rate at which the hedge gives the altitude back [m/s] (F7).
+    """
+
+    attitude: PerformanceEnvelope
+    velocity: PerformanceEnvelope
+    c1: float
+    c2: float
+    k1: float
+    k2: float
+    eta1: float
+    eta2: float
+    w1: float
+    w2: float
+    L1: float
+    L2: float
+    hedge_gain: float
+    hedge_lead: float
+    throttle_margin: float
+    hedge_release: float
+    guidance: AltitudeGuidance
+
+    __post_init__ = check_positive_floats
+
+    @property
+    def law(self) -> smc_ppc.SmcPpcParams:
+        """The compensated law's SMC+PPC parameters (F4-F5)."""
+        return smc_ppc.SmcPpcParams(self.attitude, self.velocity, self.c1, self.c2, self.k1,
+                                    self.k2, self.eta1, self.eta2, self.w1, self.w2, self.guidance)
+
+
+#: Parameter block: the SMC+PPC block first (read by smc_ppc.law at the same offset), then ours.
+FIELDS = smc_ppc.FIELDS + ("L1", "L2", "hedge_gain", "hedge_lead", "throttle_margin",
+                           "hedge_release")
+L1, L2, HEDGE_GAIN, LEAD, MARGIN, RELEASE = range(len(smc_ppc.FIELDS), len(FIELDS))
+
+#: Per-run controller state: observer estimates (D_hat1 in rad/s^2, D_hat2 in m/s^2), the
+#: previous measurements and model rates (F2), the altitude hedge x_h [m] and a flag set
+#: once the previous-step values exist.
+STATE_FIELDS = ("d1_hat", "d2_hat", "q_prev", "V_prev", "r1_prev", "r2_prev", "thr_prev",
+                "phi_t", "x_i", "x_h", "primed")
+(D1_HAT, D2_HAT, Q_PREV, V_PREV, R1_PREV, R2_PREV, THR_PREV, PHI_T, X_I, X_H,
+ PRIMED) = range(len(STATE_FIELDS))
+
+
+def pack(params: SmcPpcFtcParams) -> tuple[float, ...]:
+    """The FIELDS block of ``params`` (its guidance is packed separately)."""
+    p = params
+    return block(FIELDS, (*smc_ppc.pack(p.law), p.L1, p.L2, p.hedge_gain, p.hedge_lead,
+                          p.throttle_margin, p.hedge_release))
+
+
+def initial_state() -> np.ndarray:
+    """STATE_FIELDS at the start of a run: no estimate, no hedge, not primed."""
+    return np.zeros(len(STATE_FIELDS))
+
+
+@kernel
+def observer_update(d_hat: float, L: float, dt: float, y: float, y_prev: float, r_prev: float,
+                    g: float, at_limit: float) -> float:
+    """One step of the disturbance observer (F2) with one-sided conditional integration (F3).
+
+    With ``y' = r + D`` and D constant, the estimation error obeys
+    ``D - D_hat[k] = (1 - L dt)^k (D - D_hat[0])`` (F1 sampled): rate L for ``L dt << 1``.
+    ``at_limit`` is +1 (-1) when the input applied over the last step sat at its upper (lower)
+    limit, else 0. The command moves by ``-dD_hat / g`` (F4-F5), so at a limit an update is
+    kept only if it moves the command back from that limit; the others are dropped (anti-windup).
+    """
+    step = L * dt * ((y - y_prev) / dt - r_prev - d_hat)
+    if at_limit * step / g < 0.0:
+        return d_hat
+    return d_hat + step
+
+
+@kernel
+def limit_side(u: float, lo: float, hi: float) -> float:
+    """+1 if ``u`` is at (or beyond) ``hi``, -1 at ``lo``, else 0 (F3)."""
+    if u >= hi - _AT_LIMIT:
+        return 1.0
+    if u <= lo + _AT_LIMIT:
+        return -1.0
+    return 0.0
+
+
+@kernel
+def hedge_excess(u: float, u_lo: float, u_hi: float) -> float:
+    """Throttle demand beyond the kept headroom: ``u - u_hi`` above it, ``u - u_lo`` below, else 0."""
+    if u > u_hi:
+        return u - u_hi
+    if u < u_lo:
+        return u - u_lo
+    return 0.0
+
+
+@kernel
+def hedge_update(x_i: float, gain: float, release: float, dt: float, V: float, g2: float,
+                 u: float, u_lo: float, u_hi: float) -> float:
+    """The hedge's integral part one step on (F6-F7), from the throttle demand ``u``.
+
+    ``x_i > 0`` (altitude owed) grows at ``gain`` times the missing specific power's climb rate
+    ``V g2 (u - u_hi) / g`` while ``u > u_hi``, and is given back at the climb rate the
+    headroom affords, ``V g2 (u_hi - u) / g``, at most ``release`` m/s; it never changes sign.
+    ``x_i < 0`` is the mirror image at ``u_lo``.
+    """
+    k = V * g2 / _G                 # F6: climb rate per unit of throttle
+    if x_i > 0.0 or (x_i == 0.0 and u > u_hi):
+        rate = gain * k * (u - u_hi) if u > u_hi else max(k * (u - u_hi), -release)
+        return max(x_i + dt * rate, 0.0)
+    if x_i < 0.0 or u < u_lo:
+        rate = gain * k * (u - u_lo) if u < u_lo else min(k * (u - u_lo), release)
+        return min(x_i + dt * rate, 0.0)
+    return 0.0
+
+
+@kernel
+def law(p: np.ndarray, o: int, s: np.ndarray, c: int, t: float, dt: float, e1: float,
+        e1_dot: float, theta_d_ddot: float, e2: float, V_d_dot: float, f1: float, g1: float,
+        f2: float, g2: float, q: float, V: float, u_e_prev: float, u_t_prev: float,
+        de_min: float, de_max: float, thr_min: float, thr_max: float):
+    """One step of the fault-tolerant law with the FIELDS block at ``p[o:]`` and state ``s[c:]``.
+
+    Reads (SI, radians): time t and step dt; the tracking signals of
+    :class:`mfv_jsb.control.common.Tracking`; f1 g1 f2 g2 at the measured state; the measured
+    q and V; the inputs applied over the last step (after faults and limits) and the limits.
+    Updates the observer estimates and the hedge in ``s[c:]`` (F2, F3, F6, F7).
+
+    Returns (delta_e, throttle, s1, s2, eps1, eps2, breached1, breached2), as smc_ppc.law.
+    """
+    primed = s[c + PRIMED] != 0.0
+    if primed:   # F2-F3: estimate from the step that just ended
+        s[c + D1_HAT] = observer_update(s[c + D1_HAT], p[o + L1], dt, q, s[c + Q_PREV],
+                                        s[c + R1_PREV], g1, limit_side(u_e_prev, de_min, de_max))
+        s[c + D2_HAT] = observer_update(s[c + D2_HAT], p[o + L2], dt, V, s[c + V_PREV],
+                                        s[c + R2_PREV], g2, limit_side(u_t_prev, thr_min, thr_max))
+        # F9: the throttle path's offset phi = u - v (fault), measured while the throttle is
+        # off its limits; at a limit only a bound is known (u_max - v <= phi at the upper one,
+        # phi <= u_min - v at the lower), and the held value is moved onto it.
+        side = limit_side(u_t_prev, thr_min, thr_max)
+        phi = u_t_prev - s[c + THR_PREV]
+        if side == 0.0:
+            s[c + PHI_T] = phi
+        elif side > 0.0:
+            s[c + PHI_T] = max(s[c + PHI_T], phi)
+        else:
+            s[c + PHI_T] = min(s[c + PHI_T], phi)
+        u_lo, u_hi = thr_min + p[o + MARGIN], thr_max - p[o + MARGIN]
+        u_dem = s[c + THR_PREV] + s[c + PHI_T]      # the throttle the law asked of the plant
+        s[c + X_I] = hedge_update(s[c + X_I], p[o + HEDGE_GAIN], p[o + RELEASE], dt, V, g2,
+                                  u_dem, u_lo, u_hi)
+        s[c + X_H] = s[c + X_I] + p[o + LEAD] * hedge_excess(u_dem, u_lo, u_hi)   # F8
+    d1_hat, d2_hat = s[c + D1_HAT], s[c + D2_HAT]
+    # F4-F5: Eqs. 25 and 41 on the compensated drifts.
+    out = smc_ppc.law(p, o, t, e1, e1_dot, theta_d_ddot, e2, V_d_dot, f1 + d1_hat, g1,
+                      f2 + d2_hat, g2)
+    s[c + Q_PREV], s[c + V_PREV] = q, V
+    s[c + R1_PREV] = f1 + g1 * out[0]    # model rates without D, for F2 at the next step
+    s[c + R2_PREV] = f2 + g2 * out[1]
+    s[c + THR_PREV] = out[1]
+    s[c + PRIMED] = 1.0
+    return out
+
+
+@kernel
+def step_kernel(A, p, o, s, so, t, dt, e1, e1_dot, theta_d_ddot, e2, V_d_dot, f1, g1, f2, g2, q,
+                V, de_prev, throttle_prev, de_min, de_max, throttle_min, throttle_max):
+    """The closed loop's step (:mod:`mfv_jsb.control.interface`): :func:`law` on the block's
+    state, then the altitude hedge x_h (F8) as ``h_hedge`` for the guidance's next step."""
+    de, thr, s1, s2, eps1, eps2, b1, b2 = law(
+        p, o, s, so, t, dt, e1, e1_dot, theta_d_ddot, e2, V_d_dot, f1, g1, f2, g2, q, V,
+        de_prev, throttle_prev, de_min, de_max, throttle_min, throttle_max)
+    return de, thr, s1, s2, eps1, eps2, b1, b2, s[so + X_H]
+
+
+def control(params: SmcPpcFtcParams, tr: Tracking, sub: Subsystems,
+            state: np.ndarray | None = None, q: float = 0.0, V: float = 0.0,
+            applied: tuple[float, float] = (0.0, 0.5), limits: ActuatorLimits | None = None,
+            dt: float = 0.01) -> Command:
+    """One step of the fault-tolerant law (F2-F7 and Eqs. 25, 41), outside the loop.
+
+    Parameters
+    ----------
+    params : SmcPpcFtcParams
+    tr, sub : Tracking, Subsystems
+        As for every controller (SI, radians).
+    state : numpy.ndarray, optional
+        STATE_FIELDS array, updated in place; None: a fresh state (the first step of a run,
+        where the observer has no previous step and the command is smc_ppc's).
+    q, V : float
+        Measured pitch rate [rad/s] and airspeed [m/s].
+    applied : (float, float)
+        Elevator [rad] and throttle [-] applied over the last step, after faults and limits.
+    limits : ActuatorLimits, optional
+        The actuator limits (default: the physical ones).
+    dt : float
+        Control step [s].
+
+    Returns
+    -------
+    Command
+    """
+    s = initial_state() if state is None else state
+    lim = limits or ActuatorLimits()
+    return Command(*law(np.array(pack(params)), 0, s, 0, float(tr.t), float(dt),
+                        *(float(v) for v in (*tr[1:], *sub)), float(q), float(V),
+                        float(applied[0]), float(applied[1]), lim.de_min_rad, lim.de_max_rad,
+                        lim.throttle_min, lim.throttle_max))
+
+
+_STRICT = SmcPpcFtcParams(
+    # delta = 1: the guaranteed band is exactly the plotted one; Table 5 mu, kappa.
+    attitude=replace(smc_ppc.PRESETS["strict"].attitude, delta_lo=1.0, delta_hi=1.0),
+    velocity=replace(smc_ppc.PRESETS["strict"].velocity, delta_lo=1.0, delta_hi=1.0),
+    # Table 5's c1, k1, k2, w; [choice] c2 = 1 (|eps2| <= w2/c2 = 0.2 in the layer) and eta
+    # sized for the observer's residual, not for the fault (F4-F5, docs/ftc.md section 3).
+    c1=12.0, c2=1.0, k1=15.0, k2=5.0, eta1=1.0, eta2=0.1, w1=0.2, w2=0.2,
+    # [choice] L = 20 /s: a Table 4 bias onset (<= 1.04 m/s^2) moves e2 by ~ Delta/L = 0.05 m/s
+    # < mu2_inf; K_P = 10 m ~ g2/(g k_p) (docs/ftc.md F8); 5 % of throttle kept in reserve.
+    L1=20.0, L2=20.0, hedge_gain=2.0, hedge_lead=10.0, throttle_margin=0.05, hedge_release=1.0,
+    guidance=smc_ppc.PRESETS["strict"].guidance,
+)
+
+#: Presets: ``strict`` (delta = 1 on both channels: the guaranteed band is the plotted +-mu(t)
+#: of Table 5, mu1: 4.58 -> 0.57 deg, mu2: 0.5 -> 0.084 m/s).
+PRESETS: dict[str, SmcPpcFtcParams] = {"strict": _STRICT}
+
+
+class SmcPpcFtc(Controller):
+    """The fault-tolerant SMC+PPC as a loop block (:mod:`mfv_jsb.control.interface`)."""
+
+    name = "smc_ppc_ftc"
+    description = ("fault-tolerant SMC+PPC: per-channel disturbance observers, compensated "
+                   "Eqs. 25/41, altitude hedge on the throttle headroom (docs/ftc.md)")
+    Params = SmcPpcFtcParams
+    presets = PRESETS
+    fields = FIELDS
+    inputs = ("t", "dt", "e1", "e1_dot", "theta_d_ddot", "e2", "V_d_dot", "f1", "g1", "f2", "g2",
+              "q", "V", "prev.de", "prev.throttle", "de_min", "de_max", "throttle_min",
+              "throttle_max")
+    outputs = ("de_cmd", "throttle_cmd", "s1", "s2", "eps1", "eps2", "breached1", "breached2",
+               "h_hedge")
+    state = STATE_FIELDS
+    kernel = step_kernel
+    packer = staticmethod(pack)
+    # [choice] no reaching_conditions: eta need only dominate the observer's error D - D_hat,
+    # not the fault (F4-F5, docs/ftc.md section 3), so Theorem 1's test does not apply.
