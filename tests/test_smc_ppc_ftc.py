@@ -128,3 +128,80 @@ def test_the_paper_law_with_the_strict_funnel_breaches_where_the_ftc_law_holds(s
     r = run(replace(spec, controller="smc_ppc", params=p, envelopes=(p.attitude, p.velocity)))
     assert r.status == "funnel_breach"
     assert 12.0 < r.series["t"][-1] < 15.0
+
+
+def test_declared_on_the_blocks_interface_with_its_state_and_hedge_output():
+    """Registered and listed with its parameters; reads the applied inputs and the limits, keeps
+    the 11 floats of STATE_FIELDS per run, and writes the altitude hedge the guidance flies."""
+    from mfv_jsb.control.registry import resolve
+
+    cls = resolve("smc_ppc_ftc")
+    d = cls.describe()
+    assert d["compiled"] and d["presets"] == ["strict"]
+    assert d["state"] == list(ftc.STATE_FIELDS) and len(d["state"]) == 11
+    assert {"prev.de", "prev.throttle", "de_min", "throttle_max", "q", "V", "dt"} <= set(d["inputs"])
+    assert d["outputs"][-1] == "h_hedge"
+    names = [p["name"] for p in d["parameters"]]
+    assert {"L1", "L2", "hedge_gain", "hedge_lead", "throttle_margin", "hedge_release"} <= set(names)
+    assert cls.pack(STRICT) == ftc.pack(STRICT)
+
+
+def test_the_guidance_flies_the_hedged_altitude_command_one_step_late(tmp_path):
+    """F8 through the loop: a controller writing h_hedge = 2 m makes the guidance fly h_d - 2 m
+    from the next step on: theta_d equal at steps 0-1, then lower by exactly the command
+    filter's input gain x k_p x 2 m at step 2 (Eq. 16 is linear in h_d)."""
+    import textwrap
+
+    from mfv_jsb.control import guidance as guidance_mod
+    from mfv_jsb.control.registry import resolve
+    from mfv_jsb.loop.simulate import RunSpec
+
+    examples = Path(__file__).resolve().parents[1] / "docs" / "examples"
+    (tmp_path / "althedge.py").write_text(textwrap.dedent(f"""
+        import sys
+        sys.path.insert(0, {str(examples)!r})
+        from pitch_speed_pid import PitchSpeedPID, step
+
+        def hedged(*args):
+            return (*step(*args), 2.0)
+
+        class AltHedge(PitchSpeedPID):
+            name = "althedge"
+            outputs = PitchSpeedPID.outputs + ("h_hedge",)
+            step = staticmethod(hedged)
+    """))
+    pid = "../docs/examples/pitch_speed_pid.py:PitchSpeedPID"
+    folder = (str(SCENARIOS),)
+    base = RunSpec(name="pid", plant="reduced", controller=pid,
+                   params=resolve(pid, folder).presets["default"],
+                   envelopes=(STRICT.attitude, STRICT.velocity), search_path=folder, duration_s=5.0)
+    plain = run(base)
+    hedged = run(replace(base, controller="althedge:AltHedge", search_path=(str(tmp_path),)))
+    a, b = plain.series["theta_d_deg"], hedged.series["theta_d_deg"]
+    assert a[0] == b[0] and a[1] == b[1]
+    p = guidance_mod.pack(base.params.guidance, base.dt_control_s)
+    expected = math.degrees(p[guidance_mod.G1] * p[guidance_mod.K_P] * 2.0)
+    assert a[2] - b[2] == pytest.approx(expected, rel=1e-6)
+    assert (b[3:20] < a[3:20]).all()    # until the vehicle descends towards the lower command
+    np.testing.assert_array_equal(plain.series["h_d"], hedged.series["h_d"])  # logged: the reference
+
+
+def test_shipped_ftc_tuning_file_validates_and_a_tiny_budget_runs(tmp_path):
+    """scenarios/tune-smc-ppc-ftc-strict.yaml (issue 14's second file) validates; one generation
+    of two candidates on one training sample (and one held-out sample, no JSBSim) completes and
+    keeps the strict preset's compliance as its baseline."""
+    from mfv_jsb.studies.tune import tune
+    from mfv_jsb.studies.tune_spec import load_tuning
+
+    tuning = load_tuning(SCENARIOS / "tune-smc-ppc-ftc-strict.yaml")
+    assert tuning.controller == "smc_ppc_ftc" and tuning.preset == "strict"
+    assert tuning.start == STRICT
+    assert [r.name for r in tuning.runs] == [f"case{i}" for i in range(1, 6)]
+    tiny = replace(tuning, optimizer=replace(tuning.optimizer, population=2),
+                   training=replace(tuning.training, samples=1),
+                   validation=replace(tuning.validation, samples=1), jsbsim_samples=0)
+    out = tune(tiny, tmp_path, generations=1, workers=1)
+    assert out.state.generation == 1
+    assert out.state.baseline["gains"]["L2"] == STRICT.L2
+    assert out.state.best["objective"] <= out.state.baseline["objective"]
+    assert (out.tune_dir / "tuned.yaml").is_file()

@@ -1,7 +1,8 @@
 """Controllers (SMC+PPC and the SMC, SMC-RL baselines), the PPC transformation and the guidance.
 
 Every controller is ``control(params, tr: Tracking, sub: Subsystems) -> Command``;
-``CONTROLLERS[name] = (control, presets)`` for the package's three; ``preset(name, preset_name)``
+``CONTROLLERS[name] = (control, presets)`` for the package's three paper controllers (the
+stateful ``smc_ppc_ftc`` is reached through the registry); ``preset(name, preset_name)``
 returns a frozen parameter set of any controller (:mod:`mfv_jsb.control.registry`: registered
 names and ``module:Class`` paths), which carries its paired altitude guidance in ``.guidance``.
 The loop flies controllers through their declarations (:mod:`mfv_jsb.control.interface`).
