@@ -205,3 +205,23 @@ def test_shipped_ftc_tuning_file_validates_and_a_tiny_budget_runs(tmp_path):
     assert out.state.baseline["gains"]["L2"] == STRICT.L2
     assert out.state.best["objective"] <= out.state.baseline["objective"]
     assert (out.tune_dir / "tuned.yaml").is_file()
+
+
+def test_the_study_notes_say_which_controller_kept_which_band():
+    """Issue 13 item 5: strict-ftc-case2 (the four controllers, strict envelopes, case 2) on the
+    reduced plant: the notes list the bands each run kept at every step, and the paper's
+    ordering is checked on its three controllers only."""
+    from mfv_jsb.studies.study import comparison_notes
+
+    results = tuple(run(s) for s in load_study(SCENARIOS / "strict-ftc-case2.yaml",
+                                               plant_override="reduced").runs)
+    notes = comparison_notes(results, {r.spec.name: metrics_of(r) for r in results})
+    kept = next(n for n in notes if n.startswith("Bands kept at every logged step: "))
+    assert "smc_ppc_ftc (smc_ppc_ftc): ±mu1, ±mu2, guaranteed e1, guaranteed e2" in kept
+    # Table 5 SMC+PPC (delta ~ 100) leaves ±mu2 but not its wide guaranteed band; the baselines
+    # leave ±mu1 (and, having no delta of their own, the strict guaranteed band of e1).
+    assert "smc_ppc (smc_ppc): ±mu1, guaranteed e1, guaranteed e2;" in kept
+    assert "smc (smc): ±mu2, guaranteed e2;" in kept
+    assert any("smc_ppc_ftc left out" in n for n in notes)
+    orderings = [n for n in notes if n.startswith("Ordering by")]
+    assert len(orderings) == 2 and not any("smc_ppc_ftc" in n for n in orderings)

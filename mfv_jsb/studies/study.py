@@ -43,6 +43,20 @@ def metrics_of(result: RunResult) -> dict[str, Any]:
         events=faults, steps=result.steps, wall_s=result.wall_s)
 
 
+#: The controllers the paper compares (its ordering claims are about these).
+PAPER_CONTROLLERS = ("smc_ppc", "smc", "smc_rl")
+
+
+def _kept(m: dict[str, Any]) -> str:
+    """Which bands a run's errors stayed inside at every logged step (none: "none")."""
+    env = m.get("envelope") or {}
+    out = [label for label, ch, band in (("±mu1", "e1", "plotted"), ("±mu2", "e2", "plotted"),
+                                          ("guaranteed e1", "e1", "guaranteed"),
+                                          ("guaranteed e2", "e2", "guaranteed"))
+           if (env.get(ch) or {}).get(band) == 1.0]
+    return ", ".join(out) or "none"
+
+
 def _ranking(metrics: dict[str, dict[str, Any]], key: str) -> list[str]:
     vals = {name: m[key] for name, m in metrics.items() if m.get(key) is not None}
     return sorted(vals, key=vals.get)
@@ -78,9 +92,16 @@ def comparison_notes(results: tuple[RunResult, ...], metrics: dict[str, dict[str
         if hits:
             notes.append(f"Run {r.spec.name}: actuator limits reached ({', '.join(hits)}); "
                          "errors grow while an actuator saturates.")
+    kept = [f"{r.spec.name} ({r.spec.controller}): {_kept(metrics[r.spec.name])}" for r in results]
+    notes.append("Bands kept at every logged step: " + "; ".join(kept) + ".")
     by_ctrl = {r.spec.controller: r.spec.name for r in results}
-    if {"smc_ppc", "smc", "smc_rl"} <= set(by_ctrl) and len(by_ctrl) == len(results):
-        named = {c: metrics[n] for c, n in by_ctrl.items()}
+    if set(PAPER_CONTROLLERS) <= set(by_ctrl) and len(by_ctrl) == len(results):
+        # [choice] the paper's claims are about its three controllers: others stay out of the ordering
+        named = {c: metrics[by_ctrl[c]] for c in PAPER_CONTROLLERS}
+        others = sorted(set(by_ctrl) - set(PAPER_CONTROLLERS))
+        if others:
+            notes.append(f"The paper's ordering is checked on its three controllers ({', '.join(others)} "
+                         "left out).")
         for key, what in (("max_abs_e1_deg", "max |e1|"), ("max_abs_e2", "max |e2|")):
             order = _ranking(named, key)
             text = " < ".join(f"{c} ({named[c][key]:.3g})" for c in order)
