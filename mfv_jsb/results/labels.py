@@ -40,13 +40,14 @@ class ControllerLabel:
     s2: str
 
 
+# Eqs. 23 and 39: surfaces on the transformed errors eps (dimensionless), so s1 in 1/s
+_ON_EPS = ("on the transformed errors eps (Eqs. 23, 39)", "s1 = c1 eps1 + eps1' [1/s]", "s2 = c2 eps2 [-]")
 _ON_ERRORS = ("on the errors e", "s1 = c1 e1 + e1' [rad/s]", "s2 = c2 e2 [m/s]")
 
 #: Display names and sliding surfaces of the shipped controllers, by registered name.
 CONTROLLERS: dict[str, ControllerLabel] = {
-    # Eqs. 23 and 39: surfaces on the transformed errors eps (dimensionless), so s1 in 1/s
-    "smc_ppc": ControllerLabel("SMC+PPC", "on the transformed errors eps (Eqs. 23, 39)",
-                               "s1 = c1 eps1 + eps1' [1/s]", "s2 = c2 eps2 [-]"),
+    "smc_ppc": ControllerLabel("SMC+PPC", *_ON_EPS),
+    "smc_ppc_ftc": ControllerLabel("SMC+PPC-FTC", *_ON_EPS),   # the same surfaces (docs/ftc.md)
     "smc": ControllerLabel("SMC", *_ON_ERRORS),
     "smc_rl": ControllerLabel("SMC-RL", *_ON_ERRORS),
 }
