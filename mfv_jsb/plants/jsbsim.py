@@ -107,6 +107,8 @@ def new_fdm(root: Path | None = None, dt: float = 0.01) -> jsbsim.FGFDMExec:
     jsbsim.FGJSBBase().debug_lvl = 0
     fdm = jsbsim.FGFDMExec(str(root or paths.project_root()))
     fdm.set_debug_level(0)
+    # Before loading: FCS components (the realism actuators) keep the dt of their construction.
+    fdm.set_dt(dt)
     if not fdm.load_model("mfv"):
         raise RuntimeError("JSBSim could not load aircraft 'mfv' (see the log)")
     fdm.set_dt(dt)

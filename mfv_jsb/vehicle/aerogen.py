@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mfv_jsb.realism.config import PROFILES
 from mfv_jsb.vehicle import units
 from mfv_jsb.vehicle.model import SCALE_NAMES
 
@@ -194,6 +195,50 @@ def derivatives(xi: float, inp: AeroInputs = INPUTS) -> Derivatives:
     )
 
 
+#: Lateral-directional terms: XML name -> (AeroInputs field, span rule). Rules (coefficients
+#: referenced to S_w and the current span b, [choice] strip theory for the wing terms):
+#: ``"roll_damping"`` C_lp ~ a_w J2 / b^2, ``"dihedral"`` C_lbeta ~ a_w J1 / b, ``"wing_rate"``
+#: (C_lr, C_np) ~ J2 / b^2, ``"moment"`` (tail, fuselage, inboard aileron: dimensional moment
+#: unchanged) ~ 1 / b, ``"rate"`` (C_nr: dimensional damping unchanged) ~ 1 / b^2, ``"force"``
+#: (side force, referenced to S_w only) unchanged.
+LATERAL_TERMS = {
+    "CY_beta": ("CY_beta", "force"), "CY_dr": ("CY_dr", "force"),
+    "Cl_beta": ("Cl_beta", "dihedral"), "Cl_p": ("Cl_p", "roll_damping"), "Cl_r": ("Cl_r", "wing_rate"),
+    "Cl_da": ("Cl_da", "moment"), "Cl_dr": ("Cl_dr", "moment"),
+    "Cn_beta": ("Cn_beta", "moment"), "Cn_p": ("Cn_p", "wing_rate"), "Cn_r": ("Cn_r", "rate"),
+    "Cn_da": ("Cn_da", "moment"), "Cn_dr": ("Cn_dr", "moment"),
+}
+
+
+def chord_moment(n: int, xi: float, inp: AeroInputs = INPUTS) -> float:
+    """J_n = integral of c(y) y^n dy over the half span (m^(n+2)): the tapered inner wing
+    (root chord from S_w = b0 (c_r + c_tip) / 2) plus the telescoping panel of chord c_tip."""
+    b0, ct = inp.b0.value, inp.c_tip.value
+    cr = 2.0 * inp.S_w.value / b0 - ct
+    y0, y1 = 0.5 * b0, 0.5 * geometry(xi, inp).span_m
+    inner = cr * y0 ** (n + 1) / (n + 1) + (ct - cr) / y0 * y0 ** (n + 2) / (n + 2)
+    return inner + ct * (y1 ** (n + 1) - y0 ** (n + 1)) / (n + 1)
+
+
+def lateral_derivatives(xi: float, inp: AeroInputs = INPUTS) -> dict[str, float]:
+    """The Navion lateral-directional derivatives rescaled to span b(xi) by :data:`LATERAL_TERMS`."""
+    g0, g = geometry(0.0, inp), geometry(xi, inp)
+    r = g0.span_m / g.span_m
+    lift = lift_slope(g.aspect_ratio, inp) / lift_slope(g0.aspect_ratio, inp)
+    j1 = chord_moment(1, xi, inp) / chord_moment(1, 0.0, inp)
+    j2 = chord_moment(2, xi, inp) / chord_moment(2, 0.0, inp)
+    factor = {"force": 1.0, "moment": r, "rate": r * r, "dihedral": lift * j1 * r,
+              "roll_damping": lift * j2 * r * r, "wing_rate": j2 * r * r}
+    return {name: getattr(inp, f).value * factor[rule] for name, (f, rule) in LATERAL_TERMS.items()}
+
+
+def panel_centroid(xi: float, inp: AeroInputs = INPUTS) -> float:
+    """Spanwise position (m) of a telescoping panel's centroid: a panel of length span_gain b0 / 2,
+    stowed inside the wing tip at xi = 0 (assumption), moving out by span_gain b0 xi / 2."""
+    length = 0.5 * inp.span_gain.value * inp.b0.value
+    return 0.5 * inp.b0.value - 0.5 * length + length * xi
+
+
 def alpha_knee(d: Derivatives, inp: AeroInputs = INPUTS) -> float:
     """Angle of attack (rad) where the linear lift range ends (C_L = CL_knee)."""
     return (inp.CL_knee.value - d.CL0) / d.CL_alpha
@@ -253,6 +298,8 @@ def build_tables(inp: AeroInputs = INPUTS) -> TableSet:
     Cm = np.array([[moment_coefficient(a, d) for d in ders] for a in alpha])
     per_xi = {name: np.array([getattr(d, f) for d in ders]) for name, f in LINEAR_TERMS.items()}
     per_xi["alpha_knee"] = np.array([alpha_knee(d, inp) for d in ders])
+    lateral = [lateral_derivatives(float(x), inp) for x in xis]
+    per_xi.update({name: np.array([lat[name] for lat in lateral]) for name in LATERAL_TERMS})
     return TableSet(alpha, xis, CL, CD, Cm, per_xi)
 
 
@@ -295,18 +342,40 @@ def _term(name: str, desc: str, factors: list[str], coeff: str) -> str:
             f"{pad}  <product>\n{props}\n{coeff}\n{pad}  </product>\n{pad}</function>")
 
 
-def _value(v: float) -> str:
-    return f"          <value>{_fmt(v)}</value>"
-
-
 QS = ["aero/qbar-psf", "metrics/Sw-sqft"]
 QSC = QS + ["metrics/cbarw-ft"]
-QSB = QS + ["metrics/bw-ft"]
+#: The current span (ft) and b / (2 V): the lateral-directional moments are normalised by them.
+SPAN_FT = "morph/wingspan-ft"
+BI2VEL = "aero/mfv/bi2vel"
 #: Properties the generated XML declares as inputs (the plant writes them).
 ELEVATOR = "fcs/mfv/elevator-rad"
 AILERON = "fcs/mfv/aileron-rad"
 RUDDER = "fcs/mfv/rudder-rad"
 THROTTLE = "fcs/mfv/throttle"
+#: What the aerodynamics and the thrust read: the input itself when the actuator (engine)
+#: switch is 0, JSBSim's <actuator> output when it is 1 (a <switch>, bitwise the input when off).
+POSITION = {ELEVATOR: "fcs/mfv/elevator-pos-rad", AILERON: "fcs/mfv/aileron-pos-rad",
+            RUDDER: "fcs/mfv/rudder-pos-rad", THROTTLE: "fcs/mfv/throttle-pos"}
+#: Run-time realism switches (0 = ideal, 1 = on) and parameters, set by the JSBSim plant.
+ACTUATORS_ON = "realism/actuators-on"
+ENGINE_ON = "realism/engine-on"
+MASS_ON = "realism/mass-on"
+#: 1: the lateral-directional terms use the current span and the span rules; 0 (ideal): the
+#: Navion constants on the fixed metrics/bw-ft. Gated because the span rules move the paper
+#: numbers by ~4e-7 relative (the 6-DOF plant's tiny lateral motion), beyond the baseline's 1e-9.
+SPAN_ON = "realism/span-on"
+SPAN_OFF = "realism/span-off"
+PANEL_WEIGHT = "realism/mass/panel-weight-lbs"
+ENGINE_LAG = "realism/engine/lag-per-sec"
+
+
+def servo_properties(surface: str) -> dict[str, str]:
+    """The actuator parameters of ``surface`` (elevator, aileron, rudder): JSBSim lag coefficient
+    1 / tau [1/s], rate limit [rad/s], position limits [rad]."""
+    return {k: f"realism/{surface}/{k}" for k in ("lag-per-sec", "rate-limit-rad_sec", "min-rad", "max-rad")}
+
+
+SURFACES = {"elevator": ELEVATOR, "aileron": AILERON, "rudder": RUDDER}
 XI = "morph/xi"
 D1 = "disturbance/d1-rad_sec2"
 D2 = "disturbance/d2-mps2"
@@ -318,6 +387,100 @@ SCALE_PROPERTIES = {name: f"uncertainty/{name}-scale" for name in SCALE_NAMES}
 _SCALED_TERMS = {"CL": "basic lift C_L(alpha, xi)", "CD": "basic drag C_D(alpha, xi)",
                  "Cm": "basic pitching moment C_m(alpha, xi)", "CL_de": "lift due to elevator",
                  "CD_de": "drag due to elevator", "Cm_de": "pitching moment due to elevator"}
+
+
+def _actuator(name: str, surface: str, cmd: str, on: str) -> str:
+    """JSBSim <actuator> (lag, rate limit, clip) on ``cmd`` and the <switch> selecting it when
+    ``on`` is 1; off, the switch output is the command itself (a copy: bitwise identical)."""
+    pr = servo_properties(surface)
+    return f"""      <actuator name="{name}">
+        <input>{cmd}</input>
+        <lag>{pr["lag-per-sec"]}</lag>
+        <rate_limit>{pr["rate-limit-rad_sec"]}</rate_limit>
+        <clipto> <min>{pr["min-rad"]}</min> <max>{pr["max-rad"]}</max> </clipto>
+      </actuator>
+      <switch name="{POSITION[cmd]}">
+        <default value="{cmd}"/>
+        <test value="{name}">{on} == 1</test>
+      </switch>"""
+
+
+def _realism_system(inp: AeroInputs) -> str:
+    """The realism switches and parameters (defaults: the ``realistic`` profile, switched off),
+    the actuators, the engine lag and the moving panel masses."""
+    real = PROFILES["realistic"]
+    props = [f'    <property value="0">{p}</property>' for p in (ACTUATORS_ON, ENGINE_ON, MASS_ON, SPAN_ON)]
+    for surface in SURFACES:
+        servo = getattr(real.actuators, surface)
+        values = (1.0 / servo.time_constant_s, servo.rate_limit_rad_s, servo.min_rad, servo.max_rad)
+        props += [f'    <property value="{v:.9f}">{p}</property>'
+                  for p, v in zip(servo_properties(surface).values(), values)]
+    props.append(f'    <property value="{1.0 / real.engine.time_constant_s:.9f}">{ENGINE_LAG}</property>')
+    w_lbs = real.mass.panel_mass_kg * units.KG_TO_SLUG * units.SLUG_TO_LB
+    props.append(f'    <property value="{w_lbs:.9f}">{PANEL_WEIGHT}</property>')
+    actuators = "\n".join(_actuator(f"fcs/mfv/{surface}-actuator-rad", surface, cmd, ACTUATORS_ON)
+                          for surface, cmd in SURFACES.items())
+    y0_in = panel_centroid(0.0, inp) / units.FT_TO_M * 12.0
+    travel_in = (panel_centroid(1.0, inp) - panel_centroid(0.0, inp)) / units.FT_TO_M * 12.0
+    nl = "\n"
+    return f"""  <system name="mfv-realism">
+    <!-- Realism effects (docs/realism.md), each switched on per run by the JSBSim plant.
+         Off (0, the default) every output below equals its input exactly. -->
+{nl.join(props)}
+    <channel name="actuators">
+      <fcs_function name="{SPAN_OFF}">
+        <function> <difference> <value>1.0</value> <property>{SPAN_ON}</property> </difference> </function>
+      </fcs_function>
+{actuators}
+      <actuator name="fcs/mfv/throttle-lag">
+        <description>Engine: first-order thrust response, lag coefficient 1 / tau</description>
+        <input>{THROTTLE}</input>
+        <lag>{ENGINE_LAG}</lag>
+      </actuator>
+      <switch name="{POSITION[THROTTLE]}">
+        <default value="{THROTTLE}"/>
+        <test value="fcs/mfv/throttle-lag">{ENGINE_ON} == 1</test>
+      </switch>
+    </channel>
+    <channel name="panel-mass">
+      <!-- Point masses 0, 1: the panels at their current centroid y(xi); 2, 3: the same mass
+           removed at the stowed centroid y(0) (already in the base inertia). Net mass and CG
+           unchanged; Ixx and Izz grow by 2 m (y(xi)^2 - y(0)^2). Weight 0 when off. -->
+      <fcs_function name="fcs/mfv/panel-weight-lbs">
+        <function> <product> <property>{MASS_ON}</property> <property>{PANEL_WEIGHT}</property> </product> </function>
+        <output>inertia/pointmass-weight-lbs[0]</output>
+        <output>inertia/pointmass-weight-lbs[1]</output>
+      </fcs_function>
+      <fcs_function name="fcs/mfv/panel-weight-removed-lbs">
+        <function> <product> <value>-1.0</value> <property>fcs/mfv/panel-weight-lbs</property> </product> </function>
+        <output>inertia/pointmass-weight-lbs[2]</output>
+        <output>inertia/pointmass-weight-lbs[3]</output>
+      </fcs_function>
+      <fcs_function name="fcs/mfv/panel-y-in">
+        <description>Panel centroid y(xi) = y(0) + travel xi (inches)</description>
+        <function>
+          <sum> <value>{y0_in:.9f}</value> <product> <value>{travel_in:.9f}</value> <property>{XI}</property> </product> </sum>
+        </function>
+        <output>inertia/pointmass-location-Y-inches[0]</output>
+      </fcs_function>
+      <fcs_function name="fcs/mfv/panel-y-left-in">
+        <function> <product> <value>-1.0</value> <property>fcs/mfv/panel-y-in</property> </product> </function>
+        <output>inertia/pointmass-location-Y-inches[1]</output>
+      </fcs_function>
+    </channel>
+  </system>"""
+
+
+def _pointmasses(inp: AeroInputs) -> str:
+    y0 = panel_centroid(0.0, inp)
+    rows = []
+    for i, (name, y) in enumerate((("panel-right", y0), ("panel-left", -y0),
+                                   ("panel-right-stowed", y0), ("panel-left-stowed", -y0))):
+        rows.append(f"""    <pointmass name="{name}">
+      <weight unit="LBS"> 0.0 </weight>
+      <location unit="M"> <x>0.0</x> <y>{y:.9f}</y> <z>0.0</z> </location>
+    </pointmass>""")
+    return "\n".join(rows)
 
 
 def render_xml(t: TableSet, inp: AeroInputs = INPUTS, inputs: tuple[float, float] = (0.0, 0.0)) -> str:
@@ -337,12 +500,12 @@ def render_xml(t: TableSet, inp: AeroInputs = INPUTS, inputs: tuple[float, float
 
     lbf_per_N = units.LBF_PER_N
     rate_q, rate_ad = ["aero/ci2vel", "velocities/q-aero-rad_sec"], ["aero/ci2vel", "aero/alphadot-rad_sec"]
-    rate_p, rate_r = ["aero/bi2vel", "velocities/p-aero-rad_sec"], ["aero/bi2vel", "velocities/r-aero-rad_sec"]
+    rates = {"p": "velocities/p-aero-rad_sec", "r": "velocities/r-aero-rad_sec"}
 
     def longitudinal(kind: str, sym: str, coef: str, ref: list[str], what: str, data: np.ndarray,
                      terms: tuple[str, ...]) -> list[str]:
         """Basic table over (alpha, xi) plus the xi-scheduled linear terms named in ``terms``."""
-        extra = {"de": ([ELEVATOR], "elevator"), "q": (rate_q, "pitch rate"),
+        extra = {"de": ([POSITION[ELEVATOR]], "elevator"), "q": (rate_q, "pitch rate"),
                  "alphadot": (rate_ad, "alpha rate")}
         scaled = {"basic": coef, "de": f"{coef}_de"}   # the terms with an uncertainty factor
 
@@ -358,28 +521,41 @@ def render_xml(t: TableSet, inp: AeroInputs = INPUTS, inputs: tuple[float, float
                              factors_of(term), xi_tab(f"{coef}_{term}")))
         return out
 
-    def constant(kind: str, ref: list[str], rows: tuple[tuple[str, str, list[str], float], ...]) -> list[str]:
-        """Navion lateral-directional terms, constant over xi."""
-        return [_term(f"aero/{kind}/{name}", desc, ref + factors, _value(v)) for name, desc, factors, v in rows]
+    def lateral(kind: str, rows: tuple[tuple[str, str, str, str], ...]) -> list[str]:
+        """Navion lateral-directional terms, each twice: constant on b0 (times SPAN_OFF) and
+        rescaled over xi on the current span (times SPAN_ON); x * 1 + y * 0 is x exactly."""
+        out = []
+        for name, desc, var, coef in rows:
+            moment = kind == "moment"
+            fixed = [*QS, "metrics/bw-ft"] if moment else QS
+            current = [*QS, SPAN_FT] if moment else QS
+            f0 = ["aero/bi2vel", rates[var]] if var in rates else [var]
+            f1 = [BI2VEL, rates[var]] if var in rates else [var]
+            value = f"          <value>{_fmt(getattr(inp, coef).value)}</value>"
+            out.append(_term(f"aero/{kind}/{name}", f"{desc} (Navion, fixed span)", fixed + f0 + [SPAN_OFF], value))
+            out.append(_term(f"aero/{kind}/{name}_span", f"{desc}, {coef}(xi) on the current span",
+                             current + f1 + [SPAN_ON], xi_tab(coef)))
+        return out
 
     lift = longitudinal("force", "L", "CL", QS, "Lift", t.CL, ("de", "q", "alphadot"))
     drag = longitudinal("force", "D", "CD", QS, "Drag", t.CD, ("de",))
     pitch = longitudinal("moment", "m", "Cm", QSC, "Pitch", t.Cm, ("de", "q", "alphadot"))
-    side = constant("force", QS, (
-        ("Y_beta", "Side force due to sideslip", ["aero/beta-rad"], inp.CY_beta.value),
-        ("Y_dr", "Side force due to rudder", [RUDDER], inp.CY_dr.value)))
-    roll = constant("moment", QSB, (
-        ("l_beta", "Roll due to sideslip", ["aero/beta-rad"], inp.Cl_beta.value),
-        ("l_p", "Roll damping", rate_p, inp.Cl_p.value),
-        ("l_r", "Roll due to yaw rate", rate_r, inp.Cl_r.value),
-        ("l_da", "Roll due to aileron", [AILERON], inp.Cl_da.value),
-        ("l_dr", "Roll due to rudder", [RUDDER], inp.Cl_dr.value)))
-    yaw = constant("moment", QSB, (
-        ("n_beta", "Yaw due to sideslip", ["aero/beta-rad"], inp.Cn_beta.value),
-        ("n_p", "Yaw due to roll rate", rate_p, inp.Cn_p.value),
-        ("n_r", "Yaw damping", rate_r, inp.Cn_r.value),
-        ("n_da", "Yaw due to aileron", [AILERON], inp.Cn_da.value),
-        ("n_dr", "Yaw due to rudder", [RUDDER], inp.Cn_dr.value)))
+    dr, da = POSITION[RUDDER], POSITION[AILERON]
+    side = lateral("force", (
+        ("Y_beta", "Side force due to sideslip", "aero/beta-rad", "CY_beta"),
+        ("Y_dr", "Side force due to rudder", dr, "CY_dr")))
+    roll = lateral("moment", (
+        ("l_beta", "Roll due to sideslip", "aero/beta-rad", "Cl_beta"),
+        ("l_p", "Roll damping", "p", "Cl_p"),
+        ("l_r", "Roll due to yaw rate", "r", "Cl_r"),
+        ("l_da", "Roll due to aileron", da, "Cl_da"),
+        ("l_dr", "Roll due to rudder", dr, "Cl_dr")))
+    yaw = lateral("moment", (
+        ("n_beta", "Yaw due to sideslip", "aero/beta-rad", "Cn_beta"),
+        ("n_p", "Yaw due to roll rate", "p", "Cn_p"),
+        ("n_r", "Yaw damping", "r", "Cn_r"),
+        ("n_da", "Yaw due to aileron", da, "Cn_da"),
+        ("n_dr", "Yaw due to rudder", dr, "Cn_dr")))
 
     def axis(name: str, terms: list[str]) -> str:
         return f'    <axis name="{name}">\n' + "\n".join(terms) + "\n    </axis>"
@@ -420,6 +596,7 @@ def render_xml(t: TableSet, inp: AeroInputs = INPUTS, inputs: tuple[float, float
     <ixz unit="SLUG*FT2"> 0.0 </ixz>
     <emptywt unit="LBS"> {w_lbs:.9f} </emptywt>
     <location name="CG" unit="M"> <x>0.0</x> <y>0.0</y> <z>0.0</z> </location>
+{_pointmasses(inp)}
   </mass_balance>
 
   <!-- No ground reactions: the simulation watches position/h-agl-ft itself. -->
@@ -450,6 +627,21 @@ def render_xml(t: TableSet, inp: AeroInputs = INPUTS, inputs: tuple[float, float
           </product>
         </function>
       </fcs_function>
+      <fcs_function name="{SPAN_FT}">
+        <description>Current span in ft: the lateral-directional moments' reference length</description>
+        <function>
+          <product><value>{1.0 / units.FT_TO_M:.9f}</value><property>morph/wingspan-m</property></product>
+        </function>
+      </fcs_function>
+      <fcs_function name="{BI2VEL}">
+        <description>b(xi) / (2 V): normalises p and r in the lateral-directional terms</description>
+        <function>
+          <quotient>
+            <product><value>0.5</value><property>{SPAN_FT}</property></product>
+            <property>velocities/vt-fps</property>
+          </quotient>
+        </function>
+      </fcs_function>
       <fcs_function name="aero/alpha-linear-max-rad">
         <description>End of the linear lift range at the current xi</description>
         <function>
@@ -459,11 +651,13 @@ def render_xml(t: TableSet, inp: AeroInputs = INPUTS, inputs: tuple[float, float
     </channel>
   </system>
 
+{_realism_system(inp)}
+
   <external_reactions>
     <!-- Thrust T = T_dt throttle along the body x axis through the CG ({inp.thrust_max.value} N). -->
     <force name="thrust" frame="BODY">
       <function>
-        <product><value>{thrust_lbf:.9f}</value><property>{THROTTLE}</property></product>
+        <product><value>{thrust_lbf:.9f}</value><property>{POSITION[THROTTLE]}</property></product>
       </function>
       <location unit="M"> <x>0.0</x> <y>0.0</y> <z>0.0</z> </location>
       <direction> <x>1.0</x> <y>0.0</y> <z>0.0</z> </direction>

@@ -1,0 +1,5 @@
+"""Realism effects between controller and plant: actuators, engine, sensors, turbulence, mass.
+
+``config`` holds the ``realism:`` settings and the two profiles; ``actuator``, ``sensor`` and
+``turbulence`` hold the per-step kernels and the seeded series both plants share.
+"""

@@ -1,0 +1,190 @@
+"""The ``realism:`` settings of a run: frozen dataclasses and the ``ideal`` / ``realistic`` profiles.
+
+Every effect has an ``enabled`` flag and its parameters; the ``ideal`` profile switches all of
+them off (the paper's plant: ideal actuators, instantaneous thrust, perfect measurements, still
+air, constant inertia), the ``realistic`` profile switches all of them on with the values of
+``docs/realism.md`` (each with its source). Units are SI (rad, rad/s, m, m/s, kg, s); the YAML
+writes angles in degrees (``mfv_jsb.studies.scenario``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Literal
+
+from mfv_jsb.checks import require_finite, require_non_negative, require_positive
+
+__all__ = ["Servo", "Actuators", "Engine", "Sensor", "Sensors", "Turbulence", "Gust", "Mass",
+           "Realism", "PROFILES", "profile", "SENSOR_CHANNELS", "POE_LEVELS"]
+
+_rad = math.radians
+
+
+@dataclass(frozen=True, slots=True)
+class Servo:
+    """One control-surface actuator: first-order lag, rate limit, position limits (JSBSim's
+    ``<actuator>``: lag coefficient ``1 / time_constant_s``, ``<rate_limit>``, ``<clipto>``)."""
+
+    time_constant_s: float = 1.0 / 20.2
+    rate_limit_rad_s: float = _rad(60.0)
+    min_rad: float = _rad(-20.0)
+    max_rad: float = _rad(20.0)
+
+    def __post_init__(self) -> None:
+        require_positive(self, "time_constant_s", "rate_limit_rad_s")
+        require_finite(self, "min_rad", "max_rad")
+        if not self.min_rad < self.max_rad:
+            raise ValueError(f"Servo.max_rad must be > min_rad, got {self.min_rad!r}, {self.max_rad!r}")
+
+
+@dataclass(frozen=True, slots=True)
+class Actuators:
+    """Elevator, aileron and rudder servos (Stevens & Lewis F-16 actuator model, docs/realism.md)."""
+
+    enabled: bool = False
+    elevator: Servo = Servo()
+    aileron: Servo = Servo(rate_limit_rad_s=_rad(80.0))
+    rudder: Servo = Servo(rate_limit_rad_s=_rad(120.0), min_rad=_rad(-25.0), max_rad=_rad(25.0))
+
+
+@dataclass(frozen=True, slots=True)
+class Engine:
+    """First-order thrust response T' = (T_cmd - T) / time_constant_s (Cook 2007, Eq. 2.34)."""
+
+    enabled: bool = False
+    time_constant_s: float = 0.5
+
+    def __post_init__(self) -> None:
+        require_positive(self, "time_constant_s")
+
+
+@dataclass(frozen=True, slots=True)
+class Sensor:
+    """One measured channel: lag, white noise, bias, transport delay, quantization (that order,
+    JSBSim's ``FGSensor`` order). Zero disables a stage (``time_constant_s``, ``delay_s``,
+    ``quantum``); units are the channel's SI unit (m/s, rad, rad/s, m)."""
+
+    noise_std: float = 0.0
+    bias: float = 0.0
+    time_constant_s: float = 0.0
+    delay_s: float = 0.0
+    quantum: float = 0.0
+
+    def __post_init__(self) -> None:
+        require_finite(self, "bias")
+        require_non_negative(self, "noise_std", "time_constant_s", "delay_s", "quantum")
+
+
+#: Measured channels, in the order of the sensor kernels' state and the ``*_meas`` columns.
+SENSOR_CHANNELS = ("V", "alpha", "theta", "q", "h")
+
+
+@dataclass(frozen=True, slots=True)
+class Sensors:
+    """What the controller reads: airspeed, angle of attack, pitch, pitch rate, altitude."""
+
+    enabled: bool = False
+    V: Sensor = Sensor(0.2, 0.5, 0.05, 0.02, 0.02)
+    alpha: Sensor = Sensor(_rad(0.1), _rad(0.25), 0.02, 0.02, _rad(360.0 / 4096))
+    theta: Sensor = Sensor(_rad(0.05), _rad(0.2), 0.0, 0.01, _rad(0.01))
+    q: Sensor = Sensor(_rad(0.03), _rad(0.05), 0.0, 0.01, _rad(500.0 / 65536))
+    h: Sensor = Sensor(0.3, 1.0, 0.1, 0.02, 0.1)
+
+
+#: MIL-F-8785C Fig. 7 probability-of-exceedance curves (the index JSBSim's ``severity`` takes).
+POE_LEVELS = {2e-1: 1, 1e-1: 2, 1e-2: 3, 1e-3: 4, 1e-4: 5, 1e-5: 6, 1e-6: 7}
+
+
+@dataclass(frozen=True, slots=True)
+class Turbulence:
+    """Continuous turbulence: the shared seeded Dryden field (``"dryden"``, both plants) or
+    JSBSim's own MIL-F-8785C models (``"jsbsim_milspec"``, ``"jsbsim_tustin"``; JSBSim only).
+
+    ``probability_of_exceedance`` picks the intensity curve of MIL-F-8785C Fig. 7 (1e-2 light,
+    1e-3 moderate, 1e-5 severe); ``wind20_mps`` is the wind at 20 ft for the low-altitude model
+    (15 kt light). ``scale`` multiplies the intensities (a campaign can disperse it).
+    """
+
+    enabled: bool = False
+    model: Literal["dryden", "jsbsim_milspec", "jsbsim_tustin"] = "dryden"
+    probability_of_exceedance: float = 1e-2
+    wind20_mps: float = 15.0 * 1852.0 / 3600.0
+    scale: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.model not in ("dryden", "jsbsim_milspec", "jsbsim_tustin"):
+            raise ValueError(f"Turbulence.model must be dryden, jsbsim_milspec or jsbsim_tustin, "
+                             f"got {self.model!r}")
+        if self.probability_of_exceedance not in POE_LEVELS:
+            raise ValueError(f"Turbulence.probability_of_exceedance must be one of "
+                             f"{', '.join(f'{p:g}' for p in POE_LEVELS)}, got {self.probability_of_exceedance!r}")
+        require_non_negative(self, "wind20_mps", "scale")
+
+
+@dataclass(frozen=True, slots=True)
+class Gust:
+    """MIL-F-8785C 3.7.3 discrete gust: v = (amplitude / 2)(1 - cos(pi x / half_length)),
+    0 <= x = V (t - t_start) <= 2 half_length; ``axis`` ``"w"`` (vertical, + down) or ``"u"``."""
+
+    enabled: bool = False
+    amplitude_mps: float = 3.0
+    half_length_m: float = 50.0
+    t_start_s: float = 60.0
+    axis: Literal["u", "w"] = "w"
+
+    def __post_init__(self) -> None:
+        if self.axis not in ("u", "w"):
+            raise ValueError(f"Gust.axis must be 'u' or 'w', got {self.axis!r}")
+        require_finite(self, "amplitude_mps")
+        require_positive(self, "half_length_m")
+        require_non_negative(self, "t_start_s")
+
+
+@dataclass(frozen=True, slots=True)
+class Mass:
+    """Telescoping panel mass moving outboard with xi (JSBSim point masses; Ixx, Izz change)."""
+
+    enabled: bool = False
+    panel_mass_kg: float = 30.0
+
+    def __post_init__(self) -> None:
+        require_non_negative(self, "panel_mass_kg")
+
+
+@dataclass(frozen=True, slots=True)
+class Realism:
+    """The ``realism:`` section: a profile name and its effects (each may be overridden)."""
+
+    profile: Literal["ideal", "realistic"] = "ideal"
+    actuators: Actuators = field(default_factory=Actuators)
+    engine: Engine = field(default_factory=Engine)
+    sensors: Sensors = field(default_factory=Sensors)
+    turbulence: Turbulence = field(default_factory=Turbulence)
+    gust: Gust = field(default_factory=Gust)
+    mass: Mass = field(default_factory=Mass)
+
+    @property
+    def effects(self) -> tuple[str, ...]:
+        """Names of the effects switched on."""
+        return tuple(name for name in _EFFECTS if getattr(self, name).enabled)
+
+
+_EFFECTS = ("actuators", "engine", "sensors", "turbulence", "gust", "mass")
+
+
+def _all_on() -> Realism:
+    on = {name: replace(getattr(Realism(), name), enabled=True) for name in _EFFECTS}
+    return Realism(profile="realistic", **on)
+
+
+#: The two profiles: ``ideal`` (every effect off, the paper's plant) and ``realistic``.
+PROFILES: dict[str, Realism] = {"ideal": Realism(), "realistic": _all_on()}
+
+
+def profile(name: str) -> Realism:
+    """The named profile (``"ideal"`` or ``"realistic"``)."""
+    try:
+        return PROFILES[name]
+    except KeyError:
+        raise ValueError(f"unknown realism profile {name!r}; valid: {', '.join(PROFILES)}") from None
