@@ -12,8 +12,8 @@ of length dt (the channel's dt when the component was built):
 * rate limit on the lag output: y_k = y_{k-1} +- r dt when |y_k - y_{k-1}| > r dt;
 * clip to [min, max] *after* the rate limiter's memory is written (the lag and rate states are
   unclipped, as in JSBSim);
-* the first frame (``initialized = 0``) passes the input through and fills the states with it,
-  so a run starting at a trim starts with the actuator at rest there.
+* the first frame (``initialized = 0``) passes the input through and fills the states with it;
+  ``run_ic`` runs two frames at the initial command (:func:`actuator_start`).
 
 Parameters (one block per actuator, :data:`FIELDS`): lag coefficient c = 1 / tau [1/s] (0: no
 lag), rate limit [unit/s] (0: none), min, max (min >= max: no clip), dt [s]. State
@@ -89,3 +89,15 @@ def actuator_step(p: np.ndarray, po: int, s: np.ndarray, so: int, u: float) -> f
     if hi > lo:
         y = min(max(y, lo), hi)
     return y
+
+
+@kernel
+def actuator_start(p: np.ndarray, po: int, s: np.ndarray, so: int, u0: float) -> float:
+    """Start an actuator at rest at command ``u0`` as JSBSim's ``run_ic`` does.
+
+    ``FGFDMExec::RunIC`` runs the models twice (``Initialize`` runs once, then ``RunIC`` again),
+    so the FCS takes an initialising frame and one lag frame at ``u0`` before the first step; the
+    lag frame can move the output by an ulp. Two frames here keep the kernel bitwise on JSBSim.
+    """
+    actuator_step(p, po, s, so, u0)
+    return actuator_step(p, po, s, so, u0)

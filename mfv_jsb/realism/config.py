@@ -16,7 +16,7 @@ from typing import Literal
 from mfv_jsb.checks import require_finite, require_non_negative, require_positive
 
 __all__ = ["Servo", "Actuators", "Engine", "Sensor", "Sensors", "Turbulence", "Gust", "Mass",
-           "Realism", "PROFILES", "profile", "SENSOR_CHANNELS", "POE_LEVELS"]
+           "Span", "Realism", "PROFILES", "profile", "SENSOR_CHANNELS", "POE_LEVELS"]
 
 _rad = math.radians
 
@@ -153,6 +153,14 @@ class Mass:
 
 
 @dataclass(frozen=True, slots=True)
+class Span:
+    """Lateral-directional moments on the current span b(xi) with the span rules of
+    docs/aero-data.md instead of the Navion constants on b0 (gated: it moves the paper numbers)."""
+
+    enabled: bool = False
+
+
+@dataclass(frozen=True, slots=True)
 class Realism:
     """The ``realism:`` section: a profile name and its effects (each may be overridden)."""
 
@@ -163,6 +171,7 @@ class Realism:
     turbulence: Turbulence = field(default_factory=Turbulence)
     gust: Gust = field(default_factory=Gust)
     mass: Mass = field(default_factory=Mass)
+    span: Span = field(default_factory=Span)
 
     @property
     def effects(self) -> tuple[str, ...]:
@@ -170,7 +179,7 @@ class Realism:
         return tuple(name for name in _EFFECTS if getattr(self, name).enabled)
 
 
-_EFFECTS = ("actuators", "engine", "sensors", "turbulence", "gust", "mass")
+_EFFECTS = ("actuators", "engine", "sensors", "turbulence", "gust", "mass", "span")
 
 
 def _all_on() -> Realism:

@@ -1,0 +1,71 @@
+"""What each plant gets from a run's :class:`~mfv_jsb.realism.config.Realism`: JSBSim properties
+(set once per FDM) and the reduced plant's kernel parameter blocks, plus the per-run series.
+
+JSBSim models the actuators and the engine lag with its own FCS components (``aerogen``),
+the panel mass with point masses and the span rules with its aerodynamics; the reduced plant
+models the actuators and the engine with :func:`mfv_jsb.realism.actuator.actuator_step` (same
+discrete dynamics), keeps the paper's I_y and its longitudinal aerodynamics. Sensors, the Dryden
+field and the discrete gust are computed outside both plants from the run seed, identically.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mfv_jsb.realism import actuator
+from mfv_jsb.realism.config import POE_LEVELS, Realism
+from mfv_jsb.realism.turbulence import dryden_series, gust_series
+from mfv_jsb.vehicle import aerogen, units
+
+#: JSBSim's turbulence models by name (atmosphere/turb-type; 3 = Milspec Dryden, 4 = Tustin).
+JSBSIM_TURB_TYPE = {"jsbsim_milspec": 3, "jsbsim_tustin": 4}
+#: JSBSim wind inputs the shared gust series (u, v, w) go to, in ft/s, each step.
+GUST_PROPERTIES = ("atmosphere/gust-north-fps", "atmosphere/gust-east-fps", "atmosphere/gust-down-fps")
+
+
+def jsbsim_properties(realism: Realism, seed: int = 0) -> dict[str, float]:
+    """The property values that put ``realism`` into a freshly loaded mfv FDM (before run_ic).
+
+    The ideal profile gives only zeros on the switches (the XML defaults), so writing it is a
+    no-op. JSBSim's own turbulence (``turbulence.model`` jsbsim_*) is seeded with ``seed``.
+    """
+    a, e, m = realism.actuators, realism.engine, realism.mass
+    props = {aerogen.ACTUATORS_ON: float(a.enabled), aerogen.ENGINE_ON: float(e.enabled),
+             aerogen.MASS_ON: float(m.enabled), aerogen.SPAN_ON: float(realism.span.enabled),
+             aerogen.ENGINE_LAG: 1.0 / e.time_constant_s,
+             aerogen.PANEL_WEIGHT: m.panel_mass_kg * units.KG_TO_SLUG * units.SLUG_TO_LB}
+    for surface in aerogen.SURFACES:
+        servo = getattr(a, surface)
+        names = aerogen.servo_properties(surface)
+        props.update({names["lag-per-sec"]: 1.0 / servo.time_constant_s,
+                      names["rate-limit-rad_sec"]: servo.rate_limit_rad_s,
+                      names["min-rad"]: servo.min_rad, names["max-rad"]: servo.max_rad})
+    t = realism.turbulence
+    if t.enabled and t.model in JSBSIM_TURB_TYPE:
+        props.update({"atmosphere/randomseed": float(seed), "atmosphere/turb-type": float(JSBSIM_TURB_TYPE[t.model]),
+                      "atmosphere/turbulence/milspec/severity": float(POE_LEVELS[t.probability_of_exceedance]),
+                      "atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps": t.wind20_mps / units.FT_TO_M,
+                      "atmosphere/turb-gain": t.scale})
+    return props
+
+
+def reduced_actuators(realism: Realism, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Parameter blocks and fresh state of the reduced plant's [elevator, throttle] actuators.
+
+    An effect switched off gets a pass-through block (no lag, no rate limit, no clip), whose
+    output is its input exactly. Elevator at ``p[0:5]`` / ``s[0:4]``, throttle at ``p[5:10]`` / ``s[4:8]``.
+    """
+    servo, eng = realism.actuators.elevator, realism.engine
+    none = actuator.params(0.0, 0.0, 0.0, 0.0, dt)
+    elev = (actuator.params(servo.time_constant_s, servo.rate_limit_rad_s, servo.min_rad, servo.max_rad, dt)
+            if realism.actuators.enabled else none)
+    thr = actuator.params(eng.time_constant_s, 0.0, 0.0, 0.0, dt) if eng.enabled else none
+    return np.array(elev + thr), actuator.new_state(2)
+
+
+def wind_series(realism: Realism, seed: int, n_steps: int, dt: float, V: float, h_m: float) -> np.ndarray:
+    """The run's shared wind (Dryden field plus discrete gust), ``(n_steps, 3)`` (u_g, v_g, w_g) [m/s]:
+    to JSBSim as gust-north/east/down (heading north), to the reduced model via
+    :func:`mfv_jsb.realism.turbulence.air_relative`."""
+    return (dryden_series(seed, n_steps, dt, V, h_m, realism.turbulence)
+            + gust_series(realism.gust, n_steps, dt, V))
