@@ -52,7 +52,8 @@ def state_size(sensor: Sensor, dt: float) -> int:
 
 
 def layout(sensors: Sensors, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Parameters, fresh state and state offsets of the five channels (:data:`SENSOR_CHANNELS`).
+    """Parameters, fresh state and state offsets of the five channels (:data:`SENSOR_CHANNELS`);
+    perfect sensors (output = input exactly) when ``sensors.enabled`` is false.
 
     Returns
     -------
@@ -63,7 +64,7 @@ def layout(sensors: Sensors, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndar
     offsets : ndarray of int64
         Where each channel's state starts in ``s``.
     """
-    chans = [getattr(sensors, name) for name in SENSOR_CHANNELS]
+    chans = [getattr(sensors, name) if sensors.enabled else Sensor() for name in SENSOR_CHANNELS]
     p = np.array([v for c in chans for v in params(c, dt)])
     sizes = [state_size(c, dt) for c in chans]
     offsets = np.cumsum([0] + sizes[:-1]).astype(np.int64)
