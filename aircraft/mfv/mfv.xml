@@ -29,19 +29,19 @@
     <location name="CG" unit="M"> <x>0.0</x> <y>0.0</y> <z>0.0</z> </location>
     <pointmass name="panel-right">
       <weight unit="LBS"> 0.0 </weight>
-      <location unit="M"> <x>0.0</x> <y>4.072000000</y> <z>0.0</z> </location>
+      <location unit="IN"> <x>0.0</x> <y>160.314960630</y> <z>0.0</z> </location>
     </pointmass>
     <pointmass name="panel-left">
       <weight unit="LBS"> 0.0 </weight>
-      <location unit="M"> <x>0.0</x> <y>-4.072000000</y> <z>0.0</z> </location>
+      <location unit="IN"> <x>0.0</x> <y>-160.314960630</y> <z>0.0</z> </location>
     </pointmass>
     <pointmass name="panel-right-stowed">
       <weight unit="LBS"> 0.0 </weight>
-      <location unit="M"> <x>0.0</x> <y>4.072000000</y> <z>0.0</z> </location>
+      <location unit="IN"> <x>0.0</x> <y>160.314960630</y> <z>0.0</z> </location>
     </pointmass>
     <pointmass name="panel-left-stowed">
       <weight unit="LBS"> 0.0 </weight>
-      <location unit="M"> <x>0.0</x> <y>-4.072000000</y> <z>0.0</z> </location>
+      <location unit="IN"> <x>0.0</x> <y>-160.314960630</y> <z>0.0</z> </location>
     </pointmass>
   </mass_balance>
 

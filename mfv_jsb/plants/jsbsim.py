@@ -15,6 +15,8 @@ from pathlib import Path
 import jsbsim
 import numpy as np
 
+from mfv_jsb.realism.config import Realism
+from mfv_jsb.realism.plant import jsbsim_properties
 from mfv_jsb.vehicle import aerogen
 from mfv_jsb.vehicle import paths
 from mfv_jsb.vehicle import units
@@ -132,14 +134,20 @@ class JSBSimPlant:
         Uncertainty factors on the aerodynamic terms by :data:`mfv_jsb.vehicle.model.SCALE_NAMES`
         (default all 1), written to the aircraft's ``uncertainty/*-scale`` properties
         (:data:`mfv_jsb.vehicle.aerogen.SCALE_PROPERTIES`) of every FDM this plant builds.
+    realism, seed
+        The run's realism effects (default: ideal, which writes nothing) and the seed of JSBSim's
+        own turbulence; written to every FDM this plant builds, before its ``run_ic``
+        (:func:`mfv_jsb.realism.plant.jsbsim_properties`).
     """
 
     name = "jsbsim"
 
     def __init__(self, dt: float = 0.01, root: Path | None = None,
                  latitude_deg: float = 0.0, heading_deg: float = 0.0,
-                 scales: Mapping[str, float] | None = None) -> None:
+                 scales: Mapping[str, float] | None = None, realism: Realism | None = None,
+                 seed: int = 0) -> None:
         self.dt = dt
+        self._realism = jsbsim_properties(realism, seed) if realism is not None and realism.effects else {}
         self._root = root
         self._lat, self._psi = latitude_deg, heading_deg
         self.scales = dict(scales or {})
@@ -161,6 +169,8 @@ class JSBSimPlant:
         self._agl = p("position/h-agl-ft")
         for name, value in self.scales.items():
             self.props.set(aerogen.SCALE_PROPERTIES[name], float(value))
+        for name, value in self._realism.items():
+            self.props.set(name, value)
         # Bound methods, looked up once: the closed loop calls these every step.
         self._set = tuple(n.set_double_value for n in self._in)
         self._get = tuple(n.get_double_value for n in self._out)

@@ -472,13 +472,15 @@ def _realism_system(inp: AeroInputs) -> str:
 
 
 def _pointmasses(inp: AeroInputs) -> str:
-    y0 = panel_centroid(0.0, inp)
+    # [choice] In inches, the unit of the run-time location properties: JSBSim's M->IN constant
+    # (39.3701) is rounded, so a location in M would not cancel the moving masses at xi = 0.
+    y0 = panel_centroid(0.0, inp) / units.FT_TO_M * 12.0
     rows = []
     for i, (name, y) in enumerate((("panel-right", y0), ("panel-left", -y0),
                                    ("panel-right-stowed", y0), ("panel-left-stowed", -y0))):
         rows.append(f"""    <pointmass name="{name}">
       <weight unit="LBS"> 0.0 </weight>
-      <location unit="M"> <x>0.0</x> <y>{y:.9f}</y> <z>0.0</z> </location>
+      <location unit="IN"> <x>0.0</x> <y>{y:.9f}</y> <z>0.0</z> </location>
     </pointmass>""")
     return "\n".join(rows)
 
