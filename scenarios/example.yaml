@@ -128,6 +128,18 @@ defaults:
     dV: 0.0                      # [m/s], default 0
     dh: 0.0                      # [m], default 0
 
+  realism:                       # plant realism (docs/realism.md); not yet flown by the loop
+    profile: ideal               # ideal (default: every effect off) | realistic (every effect on)
+    # Any effect below overrides the profile key by key, e.g. the realistic profile without gusts:
+    #   profile: realistic
+    #   gust: {enabled: false}
+    #   actuators: {elevator: {time_constant_s: 0.05, rate_limit_deg_s: 60, min_deg: -20, max_deg: 20}}
+    #   engine: {time_constant_s: 0.5}
+    #   sensors: {q: {noise_std_dps: 0.03, bias_dps: 0.05, time_constant_s: 0, delay_s: 0.01, quantum_dps: 0.0076}}
+    #   turbulence: {model: dryden, probability_of_exceedance: 0.01, wind20_mps: 7.7, scale: 1.0}
+    #   mass: {panel_mass_kg: 30}
+    #   span: {enabled: true}
+
 runs:                            # (required) non-empty list; names unique
   - name: smc_ppc                # (required) letters, digits, . _ - : names the run's output folder
   - name: smc_ppc_reduced

@@ -44,7 +44,7 @@ def test_panel_mass_moves_outboard_as_the_hand_calculation(trim0):
         assert got["iyy-slugs_ft2"] == base["iyy-slugs_ft2"]
         assert got["weight-lbs"] == pytest.approx(base["weight-lbs"], rel=1e-15)
         assert all(abs(got[f"cg-{a}-in"]) < 1e-9 for a in "xyz")
-    # xi = 1: Ixx from 1420.9 to about 2663 kg m^2 (+87 %), Izz from 4786 to about 6030 (+26 %).
+    # xi = 1: Ixx from 1420.9 to about 2665 kg m^2 (+88 %), Izz from 4786 to about 6030 (+26 %).
     assert 2.0 * m * (y1**2 - y0**2) == pytest.approx(1243.8, abs=0.5)
 
 

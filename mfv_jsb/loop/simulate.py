@@ -41,6 +41,7 @@ from mfv_jsb.jit import kernel
 from mfv_jsb.vehicle.model import ReducedModel, Trim, TrimError, subsystems_kernel
 from mfv_jsb.mission.morphing import MorphingSchedule, xi_at, xi_kernel
 from mfv_jsb.plants.reduced import rk4_kernel
+from mfv_jsb.realism.config import Realism
 from mfv_jsb.mission.references import (AltitudeProfile, SpeedReference, altitude_at, altitude_kernel,
                                 speed_at, speed_kernel)
 
@@ -89,6 +90,9 @@ class RunSpec:
     V0_offset, h0_offset
         Offsets (m/s, m) of the initial trim from the references' initial speed and altitude
         (default 0: the run starts on its references).
+    realism
+        Actuator, engine, sensor, turbulence, gust, mass and span effects (default: ideal, the
+        paper's plant; :mod:`mfv_jsb.realism`). Not yet flown by the loop (issue 12 wiring).
     """
 
     name: str
@@ -112,6 +116,7 @@ class RunSpec:
     plant_scales: tuple[tuple[str, float], ...] = ()
     V0_offset: float = 0.0
     h0_offset: float = 0.0
+    realism: Realism = field(default_factory=Realism)
 
     def __post_init__(self) -> None:
         unknown = [name for name, _ in self.plant_scales if name not in model_mod.SCALE_NAMES]

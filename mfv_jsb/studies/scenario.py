@@ -48,8 +48,9 @@ from mfv_jsb.mission.faults import ActuatorFault, ActuatorLimits, Bias, FaultSet
 from mfv_jsb.vehicle.model import SCALE_NAMES
 from mfv_jsb.mission.morphing import MorphingSchedule
 from mfv_jsb.mission.references import AltitudeProfile, SpeedReference
+from mfv_jsb.realism import config as realism
 from mfv_jsb.studies.schema import (AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, REQUIRED, ROOT, UNIT_INTERVAL,
-                            Choice, Conv, F, Integer, Invalid, Loc, Located, Number, Raw, Rule,
+                            Boolean, Choice, Conv, F, Integer, Invalid, Loc, Located, Number, Raw, Rule,
                             ScenarioError, Section, Sub, Text, YamlList, YamlMap, as_map, describe,
                             dump_section, merge, read_section, read_yaml, tree)
 from mfv_jsb.loop.simulate import RunSpec
@@ -221,6 +222,62 @@ _UNCERTAINTY = Section(_scales, {name: F(Number(POSITIVE), default=1.0) for name
 _INITIAL = Section(_Initial, {"dV": F(Number()), "dh": F(Number())},
                    hint="start offsets from the references' initial speed [m/s] and altitude [m]")
 
+def _servo() -> Section:
+    return Section(realism.Servo, {
+        "time_constant_s": F(Number(POSITIVE)), "rate_limit_deg_s": F(Number(POSITIVE, deg=True), "rate_limit_rad_s"),
+        "min_deg": F(Number(deg=True), "min_rad"), "max_deg": F(Number(deg=True), "max_rad")},
+        rules=(Rule("max_deg", lambda v: v["min_deg"] < v["max_deg"], "must be > min_deg"),))
+
+
+def _sensor(unit: str) -> Section:
+    """A sensor channel; angles and rates are written in degrees (``unit`` "_deg" or "_dps")."""
+    deg = bool(unit)
+    return Section(realism.Sensor, {
+        f"noise_std{unit}": F(Number(NON_NEGATIVE, deg=deg), "noise_std"),
+        f"bias{unit}": F(Number(deg=deg), "bias"), "time_constant_s": F(Number(NON_NEGATIVE)),
+        "delay_s": F(Number(NON_NEGATIVE)), f"quantum{unit}": F(Number(NON_NEGATIVE, deg=deg), "quantum")})
+
+
+_ON = F(Boolean())
+_REALISM = Section(realism.Realism, {
+    "profile": F(Choice(tuple(realism.PROFILES), "realism profile")),
+    "actuators": F(Sub(Section(realism.Actuators, {
+        "enabled": _ON, **{k: F(Sub(_servo(), inherit=True)) for k in ("elevator", "aileron", "rudder")}}),
+        inherit=True)),
+    "engine": F(Sub(Section(realism.Engine, {"enabled": _ON, "time_constant_s": F(Number(POSITIVE))}),
+                    inherit=True)),
+    "sensors": F(Sub(Section(realism.Sensors, {
+        "enabled": _ON, "V": F(Sub(_sensor(""), inherit=True)), "alpha": F(Sub(_sensor("_deg"), inherit=True)),
+        "theta": F(Sub(_sensor("_deg"), inherit=True)), "q": F(Sub(_sensor("_dps"), inherit=True)),
+        "h": F(Sub(_sensor(""), inherit=True))}), inherit=True)),
+    "turbulence": F(Sub(Section(realism.Turbulence, {
+        "enabled": _ON, "model": F(Choice(_literal(realism.Turbulence, "model"), "turbulence model")),
+        "probability_of_exceedance": F(Number((lambda x: x in realism.POE_LEVELS, "must be one of "
+                                               + ", ".join(f"{p:g}" for p in realism.POE_LEVELS)))),
+        "wind20_mps": F(Number(NON_NEGATIVE)), "scale": F(Number(NON_NEGATIVE))}), inherit=True)),
+    "gust": F(Sub(Section(realism.Gust, {
+        "enabled": _ON, "amplitude_mps": F(Number()), "half_length_m": F(Number(POSITIVE)),
+        "t_start_s": F(Number(NON_NEGATIVE)), "axis": F(Choice(_literal(realism.Gust, "axis"), "gust axis"))}),
+        inherit=True)),
+    "mass": F(Sub(Section(realism.Mass, {"enabled": _ON, "panel_mass_kg": F(Number(NON_NEGATIVE))}), inherit=True)),
+    "span": F(Sub(Section(realism.Span, {"enabled": _ON}), inherit=True)),
+}, hint="profile: ideal | realistic, then per-effect overrides")
+
+
+class Realism(Conv):
+    """``{profile, <effect>: {...}}``: the named profile, with the keys given overriding it."""
+
+    def read(self, value: Any, loc: Loc, default: Any) -> realism.Realism:
+        node = as_map(value, loc)
+        name = "ideal"
+        if "profile" in node:
+            name = _REALISM.fields["profile"].conv.read(node["profile"], node.loc["profile"], None)
+        return read_section(_REALISM, node, loc, base=realism.PROFILES[name])
+
+    def dump(self, value: realism.Realism) -> dict[str, Any]:
+        return dump_section(_REALISM, value)
+
+
 _RUN = Section(dict, {
     "name": F(Text(name=True), default=REQUIRED),
     "plant": F(Choice(PLANTS, "plant"), default="jsbsim"),
@@ -239,6 +296,7 @@ _RUN = Section(dict, {
     "speed_limits": F(Sub(_SPEED_LIMITS), default=_SpeedLimits()),
     "uncertainty": F(Sub(_UNCERTAINTY), default=()),
     "initial": F(Sub(_INITIAL), default=_Initial()),
+    "realism": F(Realism(), default=realism.Realism()),
 })
 
 
@@ -321,7 +379,8 @@ def _run(node: YamlMap, loc: Loc) -> RunSpec:
         speed=refs.speed, altitude=refs.altitude, duration_s=time.duration_s,
         dt_plant_s=time.dt_plant_s, dt_control_s=time.dt_control_s, breach_rule=s["breach_rule"],
         log_every=s["log_every"], V_min=vlim.V_min, V_max=vlim.V_max,
-        plant_scales=s["uncertainty"], V0_offset=s["initial"].dV, h0_offset=s["initial"].dh)
+        plant_scales=s["uncertainty"], V0_offset=s["initial"].dV, h0_offset=s["initial"].dh,
+        realism=s["realism"])
 
 
 def _read_envelope(value: Any, loc: Loc) -> _Envelopes:
@@ -432,6 +491,7 @@ def _dump_run(spec: RunSpec) -> dict[str, Any]:
         "speed_limits": dump_section(_SPEED_LIMITS, _SpeedLimits(spec.V_min, spec.V_max)),
         "uncertainty": {name: float(spec.scales.get(name, 1.0)) for name in SCALE_NAMES},
         "initial": dump_section(_INITIAL, _Initial(spec.V0_offset, spec.h0_offset)),
+        "realism": f["realism"].conv.dump(spec.realism),
     }
 
 

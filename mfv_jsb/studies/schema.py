@@ -244,6 +244,15 @@ class Integer(Conv):
         return value
 
 
+class Boolean(Conv):
+    """``true`` or ``false``."""
+
+    def read(self, value: Any, loc: Loc, default: Any) -> bool:
+        if not isinstance(value, bool):
+            raise Invalid(loc, f"expected true or false, got {describe(value)}")
+        return value
+
+
 @dataclass(frozen=True)
 class Text(Conv):
     """A string; ``name=True`` asks for a folder-safe name."""
