@@ -264,7 +264,7 @@ _REALISM = Section(realism.Realism, {
 }, hint="profile: ideal | realistic, then per-effect overrides")
 
 
-class Realism(Conv):
+class RealismConv(Conv):
     """``{profile, <effect>: {...}}``: the named profile, with the keys given overriding it."""
 
     def read(self, value: Any, loc: Loc, default: Any) -> realism.Realism:
@@ -296,7 +296,7 @@ _RUN = Section(dict, {
     "speed_limits": F(Sub(_SPEED_LIMITS), default=_SpeedLimits()),
     "uncertainty": F(Sub(_UNCERTAINTY), default=()),
     "initial": F(Sub(_INITIAL), default=_Initial()),
-    "realism": F(Realism(), default=realism.Realism()),
+    "realism": F(RealismConv(), default=realism.Realism()),
 })
 
 
