@@ -10,7 +10,7 @@ import pytest
 from mfv_jsb.plants.jsbsim import JSBSimPlant, trim
 from mfv_jsb.realism import actuator
 from mfv_jsb.realism.config import PROFILES, Realism
-from mfv_jsb.realism.plant import jsbsim_properties, reduced_actuators
+from mfv_jsb.realism.plant import reduced_actuators
 from mfv_jsb.vehicle import aerogen
 
 DT = 0.01
@@ -25,10 +25,8 @@ def trim0():
 
 def _jsbsim(trim0, realism: Realism, commands: list[tuple[float, float]]):
     """(elevator position, throttle position) after each step of JSBSim flying ``commands``."""
-    plant = JSBSimPlant(dt=DT)
+    plant = JSBSimPlant(dt=DT, realism=realism)   # writes jsbsim_properties before run_ic
     plant.reset(trim0)
-    for name, value in jsbsim_properties(realism).items():
-        plant.props.set(name, value)
     out = []
     for de, thr in commands:
         plant.step(de, thr, 0.0, 0.0, 0.0)

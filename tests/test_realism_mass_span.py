@@ -68,7 +68,7 @@ def _moments(trim0, realism: Realism, xi: float) -> dict[str, float]:
     plant.fdm.run_ic()
     g = plant.props.get
     names = ("l_p", "l_beta", "n_r", "n_beta")
-    out = {n: g(f"aero/moment/{n}") + g(f"aero/moment/{n}_span") for n in names}
+    out = {n: g(f"aero/moment/{n}") for n in names}
     out["span_ft"] = g(aerogen.SPAN_FT)
     out["qbar"], out["vt"] = g("aero/qbar-psf"), g("velocities/vt-fps")
     return out

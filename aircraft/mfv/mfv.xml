@@ -84,15 +84,6 @@
           <product><value>3.280839895</value><property>morph/wingspan-m</property></product>
         </function>
       </fcs_function>
-      <fcs_function name="aero/mfv/bi2vel">
-        <description>b(xi) / (2 V): normalises p and r in the lateral-directional terms</description>
-        <function>
-          <quotient>
-            <product><value>0.5</value><property>morph/wingspan-ft</property></product>
-            <property>velocities/vt-fps</property>
-          </quotient>
-        </function>
-      </fcs_function>
       <fcs_function name="aero/alpha-linear-max-rad">
         <description>End of the linear lift range at the current xi</description>
         <function>
@@ -138,51 +129,355 @@
     <property value="0.436332313">realism/rudder/max-rad</property>
     <property value="2.000000000">realism/engine/lag-per-sec</property>
     <property value="66.138596696">realism/mass/panel-weight-lbs</property>
-    <channel name="actuators">
-      <fcs_function name="realism/span-off">
-        <function> <difference> <value>1.0</value> <property>realism/span-on</property> </difference> </function>
-      </fcs_function>
+    <!-- Effect channels run only when their switch is on (set before run_ic, not toggled in a run);
+         the "select" channel always runs and picks each effect's output or the ideal input. -->
+    <channel name="actuators" execute="realism/actuators-on">
       <actuator name="fcs/mfv/elevator-actuator-rad">
         <input>fcs/mfv/elevator-rad</input>
         <lag>realism/elevator/lag-per-sec</lag>
         <rate_limit>realism/elevator/rate-limit-rad_sec</rate_limit>
         <clipto> <min>realism/elevator/min-rad</min> <max>realism/elevator/max-rad</max> </clipto>
       </actuator>
-      <switch name="fcs/mfv/elevator-pos-rad">
-        <default value="fcs/mfv/elevator-rad"/>
-        <test value="fcs/mfv/elevator-actuator-rad">realism/actuators-on == 1</test>
-      </switch>
       <actuator name="fcs/mfv/aileron-actuator-rad">
         <input>fcs/mfv/aileron-rad</input>
         <lag>realism/aileron/lag-per-sec</lag>
         <rate_limit>realism/aileron/rate-limit-rad_sec</rate_limit>
         <clipto> <min>realism/aileron/min-rad</min> <max>realism/aileron/max-rad</max> </clipto>
       </actuator>
-      <switch name="fcs/mfv/aileron-pos-rad">
-        <default value="fcs/mfv/aileron-rad"/>
-        <test value="fcs/mfv/aileron-actuator-rad">realism/actuators-on == 1</test>
-      </switch>
       <actuator name="fcs/mfv/rudder-actuator-rad">
         <input>fcs/mfv/rudder-rad</input>
         <lag>realism/rudder/lag-per-sec</lag>
         <rate_limit>realism/rudder/rate-limit-rad_sec</rate_limit>
         <clipto> <min>realism/rudder/min-rad</min> <max>realism/rudder/max-rad</max> </clipto>
       </actuator>
-      <switch name="fcs/mfv/rudder-pos-rad">
-        <default value="fcs/mfv/rudder-rad"/>
-        <test value="fcs/mfv/rudder-actuator-rad">realism/actuators-on == 1</test>
-      </switch>
+    </channel>
+    <channel name="engine" execute="realism/engine-on">
       <actuator name="fcs/mfv/throttle-lag">
         <description>Engine: first-order thrust response, lag coefficient 1 / tau</description>
         <input>fcs/mfv/throttle</input>
         <lag>realism/engine/lag-per-sec</lag>
       </actuator>
+    </channel>
+    <channel name="span-rules" execute="realism/span-on">
+      <fcs_function name="aero/mfv/CY_beta-span">
+        <function>
+        <table name="aero/coefficient/CY_beta">
+          <independentVar lookup="row">morph/xi</independentVar>
+          <tableData>
+             0.00   -0.5640000
+             0.10   -0.5640000
+             0.20   -0.5640000
+             0.30   -0.5640000
+             0.40   -0.5640000
+             0.50   -0.5640000
+             0.60   -0.5640000
+             0.70   -0.5640000
+             0.80   -0.5640000
+             0.90   -0.5640000
+             1.00   -0.5640000
+          </tableData>
+        </table>
+        </function>
+      </fcs_function>
+      <fcs_function name="aero/mfv/CY_dr-span">
+        <function>
+        <table name="aero/coefficient/CY_dr">
+          <independentVar lookup="row">morph/xi</independentVar>
+          <tableData>
+             0.00    0.1570000
+             0.10    0.1570000
+             0.20    0.1570000
+             0.30    0.1570000
+             0.40    0.1570000
+             0.50    0.1570000
+             0.60    0.1570000
+             0.70    0.1570000
+             0.80    0.1570000
+             0.90    0.1570000
+             1.00    0.1570000
+          </tableData>
+        </table>
+        </function>
+      </fcs_function>
+      <fcs_function name="aero/mfv/Cl_beta-span">
+        <function>
+        <table name="aero/coefficient/Cl_beta">
+          <independentVar lookup="row">morph/xi</independentVar>
+          <tableData>
+             0.00   -0.0740000
+             0.10   -0.0767530
+             0.20   -0.0795202
+             0.30   -0.0823009
+             0.40   -0.0850948
+             0.50   -0.0879012
+             0.60   -0.0907196
+             0.70   -0.0935493
+             0.80   -0.0963899
+             0.90   -0.0992408
+             1.00   -0.1021014
+          </tableData>
+        </table>
+        </function>
+      </fcs_function>
+      <fcs_function name="aero/mfv/Cl_p-span">
+        <function>
+        <table name="aero/coefficient/Cl_p">
+          <independentVar lookup="row">morph/xi</independentVar>
+          <tableData>
+             0.00   -0.4100000
+             0.10   -0.4240694
+             0.20   -0.4385234
+             0.30   -0.4533179
+             0.40   -0.4684143
+             0.50   -0.4837793
+             0.60   -0.4993838
+             0.70   -0.5152023
+             0.80   -0.5312125
+             0.90   -0.5473946
+             1.00   -0.5637316
+          </tableData>
+        </table>
+        </function>
+      </fcs_function>
+      <fcs_function name="aero/mfv/Cl_r-span">
+        <function>
+        <table name="aero/coefficient/Cl_r">
+          <independentVar lookup="row">morph/xi</independentVar>
+          <tableData>
+             0.00    0.1070000
+             0.10    0.1091501
+             0.20    0.1114521
+             0.30    0.1138845
+             0.40    0.1164297
+             0.50    0.1190729
+             0.60    0.1218017
+             0.70    0.1246055
+             0.80    0.1274754
+             0.90    0.1304037
+             1.00    0.1333839
+          </tableData>
+        </table>
+        </function>
+      </fcs_function>
+      <fcs_function name="aero/mfv/Cl_da-span">
+        <function>
+        <table name="aero/coefficient/Cl_da">
+          <independentVar lookup="row">morph/xi</independentVar>
+          <tableData>
+             0.00   -0.1340000
+             0.10   -0.1288462
+             0.20   -0.1240741
+             0.30   -0.1196429
+             0.40   -0.1155172
+             0.50   -0.1116667
+             0.60   -0.1080645
+             0.70   -0.1046875
+             0.80   -0.1015152
+             0.90   -0.0985294
+             1.00   -0.0957143
+          </tableData>
+        </table>
+        </function>
+      </fcs_function>
+      <fcs_function name="aero/mfv/Cl_dr-span">
+        <function>
+        <table name="aero/coefficient/Cl_dr">
+          <independentVar lookup="row">morph/xi</independentVar>
+          <tableData>
+             0.00    0.1070000
+             0.10    0.1028846
+             0.20    0.0990741
+             0.30    0.0955357
+             0.40    0.0922414
+             0.50    0.0891667
+             0.60    0.0862903
+             0.70    0.0835937
+             0.80    0.0810606
+             0.90    0.0786765
+             1.00    0.0764286
+          </tableData>
+        </table>
+        </function>
+      </fcs_function>
+      <fcs_function name="aero/mfv/Cn_beta-span">
+        <function>
+        <table name="aero/coefficient/Cn_beta">
+          <independentVar lookup="row">morph/xi</independentVar>
+          <tableData>
+             0.00    0.0710000
+             0.10    0.0682692
+             0.20    0.0657407
+             0.30    0.0633929
+             0.40    0.0612069
+             0.50    0.0591667
+             0.60    0.0572581
+             0.70    0.0554687
+             0.80    0.0537879
+             0.90    0.0522059
+             1.00    0.0507143
+          </tableData>
+        </table>
+        </function>
+      </fcs_function>
+      <fcs_function name="aero/mfv/Cn_p-span">
+        <function>
+        <table name="aero/coefficient/Cn_p">
+          <independentVar lookup="row">morph/xi</independentVar>
+          <tableData>
+             0.00   -0.0575000
+             0.10   -0.0586555
+             0.20   -0.0598925
+             0.30   -0.0611996
+             0.40   -0.0625673
+             0.50   -0.0639878
+             0.60   -0.0654542
+             0.70   -0.0669609
+             0.80   -0.0685031
+             0.90   -0.0700768
+             1.00   -0.0716783
+          </tableData>
+        </table>
+        </function>
+      </fcs_function>
+      <fcs_function name="aero/mfv/Cn_r-span">
+        <function>
+        <table name="aero/coefficient/Cn_r">
+          <independentVar lookup="row">morph/xi</independentVar>
+          <tableData>
+             0.00   -0.1250000
+             0.10   -0.1155695
+             0.20   -0.1071674
+             0.30   -0.0996492
+             0.40   -0.0928954
+             0.50   -0.0868056
+             0.60   -0.0812955
+             0.70   -0.0762939
+             0.80   -0.0717401
+             0.90   -0.0675822
+             1.00   -0.0637755
+          </tableData>
+        </table>
+        </function>
+      </fcs_function>
+      <fcs_function name="aero/mfv/Cn_da-span">
+        <function>
+        <table name="aero/coefficient/Cn_da">
+          <independentVar lookup="row">morph/xi</independentVar>
+          <tableData>
+             0.00   -0.0035000
+             0.10   -0.0033654
+             0.20   -0.0032407
+             0.30   -0.0031250
+             0.40   -0.0030172
+             0.50   -0.0029167
+             0.60   -0.0028226
+             0.70   -0.0027344
+             0.80   -0.0026515
+             0.90   -0.0025735
+             1.00   -0.0025000
+          </tableData>
+        </table>
+        </function>
+      </fcs_function>
+      <fcs_function name="aero/mfv/Cn_dr-span">
+        <function>
+        <table name="aero/coefficient/Cn_dr">
+          <independentVar lookup="row">morph/xi</independentVar>
+          <tableData>
+             0.00   -0.0720000
+             0.10   -0.0692308
+             0.20   -0.0666667
+             0.30   -0.0642857
+             0.40   -0.0620690
+             0.50   -0.0600000
+             0.60   -0.0580645
+             0.70   -0.0562500
+             0.80   -0.0545455
+             0.90   -0.0529412
+             1.00   -0.0514286
+          </tableData>
+        </table>
+        </function>
+      </fcs_function>
+      <fcs_function name="aero/mfv/span-ratio-span">
+        <function> <quotient> <property>morph/wingspan-m</property> <value>10.18</value> </quotient> </function>
+      </fcs_function>
+    </channel>
+    <channel name="select">
+      <switch name="fcs/mfv/elevator-pos-rad">
+        <default value="fcs/mfv/elevator-rad"/>
+        <test value="fcs/mfv/elevator-actuator-rad">realism/actuators-on == 1</test>
+      </switch>
+      <switch name="fcs/mfv/aileron-pos-rad">
+        <default value="fcs/mfv/aileron-rad"/>
+        <test value="fcs/mfv/aileron-actuator-rad">realism/actuators-on == 1</test>
+      </switch>
+      <switch name="fcs/mfv/rudder-pos-rad">
+        <default value="fcs/mfv/rudder-rad"/>
+        <test value="fcs/mfv/rudder-actuator-rad">realism/actuators-on == 1</test>
+      </switch>
       <switch name="fcs/mfv/throttle-pos">
         <default value="fcs/mfv/throttle"/>
         <test value="fcs/mfv/throttle-lag">realism/engine-on == 1</test>
       </switch>
+      <switch name="aero/mfv/CY_beta">
+        <default value="-0.5640000"/>
+        <test value="aero/mfv/CY_beta-span">realism/span-on == 1</test>
+      </switch>
+      <switch name="aero/mfv/CY_dr">
+        <default value="0.1570000"/>
+        <test value="aero/mfv/CY_dr-span">realism/span-on == 1</test>
+      </switch>
+      <switch name="aero/mfv/Cl_beta">
+        <default value="-0.0740000"/>
+        <test value="aero/mfv/Cl_beta-span">realism/span-on == 1</test>
+      </switch>
+      <switch name="aero/mfv/Cl_p">
+        <default value="-0.4100000"/>
+        <test value="aero/mfv/Cl_p-span">realism/span-on == 1</test>
+      </switch>
+      <switch name="aero/mfv/Cl_r">
+        <default value="0.1070000"/>
+        <test value="aero/mfv/Cl_r-span">realism/span-on == 1</test>
+      </switch>
+      <switch name="aero/mfv/Cl_da">
+        <default value="-0.1340000"/>
+        <test value="aero/mfv/Cl_da-span">realism/span-on == 1</test>
+      </switch>
+      <switch name="aero/mfv/Cl_dr">
+        <default value="0.1070000"/>
+        <test value="aero/mfv/Cl_dr-span">realism/span-on == 1</test>
+      </switch>
+      <switch name="aero/mfv/Cn_beta">
+        <default value="0.0710000"/>
+        <test value="aero/mfv/Cn_beta-span">realism/span-on == 1</test>
+      </switch>
+      <switch name="aero/mfv/Cn_p">
+        <default value="-0.0575000"/>
+        <test value="aero/mfv/Cn_p-span">realism/span-on == 1</test>
+      </switch>
+      <switch name="aero/mfv/Cn_r">
+        <default value="-0.1250000"/>
+        <test value="aero/mfv/Cn_r-span">realism/span-on == 1</test>
+      </switch>
+      <switch name="aero/mfv/Cn_da">
+        <default value="-0.0035000"/>
+        <test value="aero/mfv/Cn_da-span">realism/span-on == 1</test>
+      </switch>
+      <switch name="aero/mfv/Cn_dr">
+        <default value="-0.0720000"/>
+        <test value="aero/mfv/Cn_dr-span">realism/span-on == 1</test>
+      </switch>
+      <switch name="aero/mfv/span-ref-ft">
+        <default value="metrics/bw-ft"/>
+        <test value="morph/wingspan-ft">realism/span-on == 1</test>
+      </switch>
+      <switch name="aero/mfv/span-ratio">
+        <default value="1.0"/>
+        <test value="aero/mfv/span-ratio-span">realism/span-on == 1</test>
+      </switch>
     </channel>
-    <channel name="panel-mass">
+    <channel name="panel-mass" execute="realism/mass-on">
       <!-- Point masses 0, 1: the panels at their current centroid y(xi); 2, 3: the same mass
            removed at the stowed centroid y(0) (already in the base inertia). Net mass and CG
            unchanged; Ixx and Izz grow by 2 m (y(xi)^2 - y(0)^2). Weight 0 when off. -->
@@ -349,73 +644,21 @@
     </axis>
     <axis name="SIDE">
       <function name="aero/force/Y_beta">
-        <description>Side force due to sideslip (Navion, fixed span)</description>
+        <description>Side force due to sideslip, CY_beta</description>
         <product>
           <property>aero/qbar-psf</property>
           <property>metrics/Sw-sqft</property>
           <property>aero/beta-rad</property>
-          <property>realism/span-off</property>
-          <value>-0.5640000</value>
-        </product>
-      </function>
-      <function name="aero/force/Y_beta_span">
-        <description>Side force due to sideslip, CY_beta(xi) on the current span</description>
-        <product>
-          <property>aero/qbar-psf</property>
-          <property>metrics/Sw-sqft</property>
-          <property>aero/beta-rad</property>
-          <property>realism/span-on</property>
-          <table name="aero/coefficient/CY_beta">
-            <independentVar lookup="row">morph/xi</independentVar>
-            <tableData>
-               0.00   -0.5640000
-               0.10   -0.5640000
-               0.20   -0.5640000
-               0.30   -0.5640000
-               0.40   -0.5640000
-               0.50   -0.5640000
-               0.60   -0.5640000
-               0.70   -0.5640000
-               0.80   -0.5640000
-               0.90   -0.5640000
-               1.00   -0.5640000
-            </tableData>
-          </table>
+          <property>aero/mfv/CY_beta</property>
         </product>
       </function>
       <function name="aero/force/Y_dr">
-        <description>Side force due to rudder (Navion, fixed span)</description>
+        <description>Side force due to rudder, CY_dr</description>
         <product>
           <property>aero/qbar-psf</property>
           <property>metrics/Sw-sqft</property>
           <property>fcs/mfv/rudder-pos-rad</property>
-          <property>realism/span-off</property>
-          <value>0.1570000</value>
-        </product>
-      </function>
-      <function name="aero/force/Y_dr_span">
-        <description>Side force due to rudder, CY_dr(xi) on the current span</description>
-        <product>
-          <property>aero/qbar-psf</property>
-          <property>metrics/Sw-sqft</property>
-          <property>fcs/mfv/rudder-pos-rad</property>
-          <property>realism/span-on</property>
-          <table name="aero/coefficient/CY_dr">
-            <independentVar lookup="row">morph/xi</independentVar>
-            <tableData>
-               0.00    0.1570000
-               0.10    0.1570000
-               0.20    0.1570000
-               0.30    0.1570000
-               0.40    0.1570000
-               0.50    0.1570000
-               0.60    0.1570000
-               0.70    0.1570000
-               0.80    0.1570000
-               0.90    0.1570000
-               1.00    0.1570000
-            </tableData>
-          </table>
+          <property>aero/mfv/CY_dr</property>
         </product>
       </function>
     </axis>
@@ -574,192 +817,57 @@
     </axis>
     <axis name="ROLL">
       <function name="aero/moment/l_beta">
-        <description>Roll due to sideslip (Navion, fixed span)</description>
+        <description>Roll due to sideslip, Cl_beta</description>
         <product>
           <property>aero/qbar-psf</property>
           <property>metrics/Sw-sqft</property>
-          <property>metrics/bw-ft</property>
+          <property>aero/mfv/span-ref-ft</property>
           <property>aero/beta-rad</property>
-          <property>realism/span-off</property>
-          <value>-0.0740000</value>
-        </product>
-      </function>
-      <function name="aero/moment/l_beta_span">
-        <description>Roll due to sideslip, Cl_beta(xi) on the current span</description>
-        <product>
-          <property>aero/qbar-psf</property>
-          <property>metrics/Sw-sqft</property>
-          <property>morph/wingspan-ft</property>
-          <property>aero/beta-rad</property>
-          <property>realism/span-on</property>
-          <table name="aero/coefficient/Cl_beta">
-            <independentVar lookup="row">morph/xi</independentVar>
-            <tableData>
-               0.00   -0.0740000
-               0.10   -0.0767530
-               0.20   -0.0795202
-               0.30   -0.0823009
-               0.40   -0.0850948
-               0.50   -0.0879012
-               0.60   -0.0907196
-               0.70   -0.0935493
-               0.80   -0.0963899
-               0.90   -0.0992408
-               1.00   -0.1021014
-            </tableData>
-          </table>
+          <property>aero/mfv/Cl_beta</property>
         </product>
       </function>
       <function name="aero/moment/l_p">
-        <description>Roll damping (Navion, fixed span)</description>
+        <description>Roll damping, Cl_p</description>
         <product>
           <property>aero/qbar-psf</property>
           <property>metrics/Sw-sqft</property>
-          <property>metrics/bw-ft</property>
+          <property>aero/mfv/span-ref-ft</property>
           <property>aero/bi2vel</property>
+          <property>aero/mfv/span-ratio</property>
           <property>velocities/p-aero-rad_sec</property>
-          <property>realism/span-off</property>
-          <value>-0.4100000</value>
-        </product>
-      </function>
-      <function name="aero/moment/l_p_span">
-        <description>Roll damping, Cl_p(xi) on the current span</description>
-        <product>
-          <property>aero/qbar-psf</property>
-          <property>metrics/Sw-sqft</property>
-          <property>morph/wingspan-ft</property>
-          <property>aero/mfv/bi2vel</property>
-          <property>velocities/p-aero-rad_sec</property>
-          <property>realism/span-on</property>
-          <table name="aero/coefficient/Cl_p">
-            <independentVar lookup="row">morph/xi</independentVar>
-            <tableData>
-               0.00   -0.4100000
-               0.10   -0.4240694
-               0.20   -0.4385234
-               0.30   -0.4533179
-               0.40   -0.4684143
-               0.50   -0.4837793
-               0.60   -0.4993838
-               0.70   -0.5152023
-               0.80   -0.5312125
-               0.90   -0.5473946
-               1.00   -0.5637316
-            </tableData>
-          </table>
+          <property>aero/mfv/Cl_p</property>
         </product>
       </function>
       <function name="aero/moment/l_r">
-        <description>Roll due to yaw rate (Navion, fixed span)</description>
+        <description>Roll due to yaw rate, Cl_r</description>
         <product>
           <property>aero/qbar-psf</property>
           <property>metrics/Sw-sqft</property>
-          <property>metrics/bw-ft</property>
+          <property>aero/mfv/span-ref-ft</property>
           <property>aero/bi2vel</property>
+          <property>aero/mfv/span-ratio</property>
           <property>velocities/r-aero-rad_sec</property>
-          <property>realism/span-off</property>
-          <value>0.1070000</value>
-        </product>
-      </function>
-      <function name="aero/moment/l_r_span">
-        <description>Roll due to yaw rate, Cl_r(xi) on the current span</description>
-        <product>
-          <property>aero/qbar-psf</property>
-          <property>metrics/Sw-sqft</property>
-          <property>morph/wingspan-ft</property>
-          <property>aero/mfv/bi2vel</property>
-          <property>velocities/r-aero-rad_sec</property>
-          <property>realism/span-on</property>
-          <table name="aero/coefficient/Cl_r">
-            <independentVar lookup="row">morph/xi</independentVar>
-            <tableData>
-               0.00    0.1070000
-               0.10    0.1091501
-               0.20    0.1114521
-               0.30    0.1138845
-               0.40    0.1164297
-               0.50    0.1190729
-               0.60    0.1218017
-               0.70    0.1246055
-               0.80    0.1274754
-               0.90    0.1304037
-               1.00    0.1333839
-            </tableData>
-          </table>
+          <property>aero/mfv/Cl_r</property>
         </product>
       </function>
       <function name="aero/moment/l_da">
-        <description>Roll due to aileron (Navion, fixed span)</description>
+        <description>Roll due to aileron, Cl_da</description>
         <product>
           <property>aero/qbar-psf</property>
           <property>metrics/Sw-sqft</property>
-          <property>metrics/bw-ft</property>
+          <property>aero/mfv/span-ref-ft</property>
           <property>fcs/mfv/aileron-pos-rad</property>
-          <property>realism/span-off</property>
-          <value>-0.1340000</value>
-        </product>
-      </function>
-      <function name="aero/moment/l_da_span">
-        <description>Roll due to aileron, Cl_da(xi) on the current span</description>
-        <product>
-          <property>aero/qbar-psf</property>
-          <property>metrics/Sw-sqft</property>
-          <property>morph/wingspan-ft</property>
-          <property>fcs/mfv/aileron-pos-rad</property>
-          <property>realism/span-on</property>
-          <table name="aero/coefficient/Cl_da">
-            <independentVar lookup="row">morph/xi</independentVar>
-            <tableData>
-               0.00   -0.1340000
-               0.10   -0.1288462
-               0.20   -0.1240741
-               0.30   -0.1196429
-               0.40   -0.1155172
-               0.50   -0.1116667
-               0.60   -0.1080645
-               0.70   -0.1046875
-               0.80   -0.1015152
-               0.90   -0.0985294
-               1.00   -0.0957143
-            </tableData>
-          </table>
+          <property>aero/mfv/Cl_da</property>
         </product>
       </function>
       <function name="aero/moment/l_dr">
-        <description>Roll due to rudder (Navion, fixed span)</description>
+        <description>Roll due to rudder, Cl_dr</description>
         <product>
           <property>aero/qbar-psf</property>
           <property>metrics/Sw-sqft</property>
-          <property>metrics/bw-ft</property>
+          <property>aero/mfv/span-ref-ft</property>
           <property>fcs/mfv/rudder-pos-rad</property>
-          <property>realism/span-off</property>
-          <value>0.1070000</value>
-        </product>
-      </function>
-      <function name="aero/moment/l_dr_span">
-        <description>Roll due to rudder, Cl_dr(xi) on the current span</description>
-        <product>
-          <property>aero/qbar-psf</property>
-          <property>metrics/Sw-sqft</property>
-          <property>morph/wingspan-ft</property>
-          <property>fcs/mfv/rudder-pos-rad</property>
-          <property>realism/span-on</property>
-          <table name="aero/coefficient/Cl_dr">
-            <independentVar lookup="row">morph/xi</independentVar>
-            <tableData>
-               0.00    0.1070000
-               0.10    0.1028846
-               0.20    0.0990741
-               0.30    0.0955357
-               0.40    0.0922414
-               0.50    0.0891667
-               0.60    0.0862903
-               0.70    0.0835937
-               0.80    0.0810606
-               0.90    0.0786765
-               1.00    0.0764286
-            </tableData>
-          </table>
+          <property>aero/mfv/Cl_dr</property>
         </product>
       </function>
     </axis>
@@ -922,192 +1030,57 @@
     </axis>
     <axis name="YAW">
       <function name="aero/moment/n_beta">
-        <description>Yaw due to sideslip (Navion, fixed span)</description>
+        <description>Yaw due to sideslip, Cn_beta</description>
         <product>
           <property>aero/qbar-psf</property>
           <property>metrics/Sw-sqft</property>
-          <property>metrics/bw-ft</property>
+          <property>aero/mfv/span-ref-ft</property>
           <property>aero/beta-rad</property>
-          <property>realism/span-off</property>
-          <value>0.0710000</value>
-        </product>
-      </function>
-      <function name="aero/moment/n_beta_span">
-        <description>Yaw due to sideslip, Cn_beta(xi) on the current span</description>
-        <product>
-          <property>aero/qbar-psf</property>
-          <property>metrics/Sw-sqft</property>
-          <property>morph/wingspan-ft</property>
-          <property>aero/beta-rad</property>
-          <property>realism/span-on</property>
-          <table name="aero/coefficient/Cn_beta">
-            <independentVar lookup="row">morph/xi</independentVar>
-            <tableData>
-               0.00    0.0710000
-               0.10    0.0682692
-               0.20    0.0657407
-               0.30    0.0633929
-               0.40    0.0612069
-               0.50    0.0591667
-               0.60    0.0572581
-               0.70    0.0554687
-               0.80    0.0537879
-               0.90    0.0522059
-               1.00    0.0507143
-            </tableData>
-          </table>
+          <property>aero/mfv/Cn_beta</property>
         </product>
       </function>
       <function name="aero/moment/n_p">
-        <description>Yaw due to roll rate (Navion, fixed span)</description>
+        <description>Yaw due to roll rate, Cn_p</description>
         <product>
           <property>aero/qbar-psf</property>
           <property>metrics/Sw-sqft</property>
-          <property>metrics/bw-ft</property>
+          <property>aero/mfv/span-ref-ft</property>
           <property>aero/bi2vel</property>
+          <property>aero/mfv/span-ratio</property>
           <property>velocities/p-aero-rad_sec</property>
-          <property>realism/span-off</property>
-          <value>-0.0575000</value>
-        </product>
-      </function>
-      <function name="aero/moment/n_p_span">
-        <description>Yaw due to roll rate, Cn_p(xi) on the current span</description>
-        <product>
-          <property>aero/qbar-psf</property>
-          <property>metrics/Sw-sqft</property>
-          <property>morph/wingspan-ft</property>
-          <property>aero/mfv/bi2vel</property>
-          <property>velocities/p-aero-rad_sec</property>
-          <property>realism/span-on</property>
-          <table name="aero/coefficient/Cn_p">
-            <independentVar lookup="row">morph/xi</independentVar>
-            <tableData>
-               0.00   -0.0575000
-               0.10   -0.0586555
-               0.20   -0.0598925
-               0.30   -0.0611996
-               0.40   -0.0625673
-               0.50   -0.0639878
-               0.60   -0.0654542
-               0.70   -0.0669609
-               0.80   -0.0685031
-               0.90   -0.0700768
-               1.00   -0.0716783
-            </tableData>
-          </table>
+          <property>aero/mfv/Cn_p</property>
         </product>
       </function>
       <function name="aero/moment/n_r">
-        <description>Yaw damping (Navion, fixed span)</description>
+        <description>Yaw damping, Cn_r</description>
         <product>
           <property>aero/qbar-psf</property>
           <property>metrics/Sw-sqft</property>
-          <property>metrics/bw-ft</property>
+          <property>aero/mfv/span-ref-ft</property>
           <property>aero/bi2vel</property>
+          <property>aero/mfv/span-ratio</property>
           <property>velocities/r-aero-rad_sec</property>
-          <property>realism/span-off</property>
-          <value>-0.1250000</value>
-        </product>
-      </function>
-      <function name="aero/moment/n_r_span">
-        <description>Yaw damping, Cn_r(xi) on the current span</description>
-        <product>
-          <property>aero/qbar-psf</property>
-          <property>metrics/Sw-sqft</property>
-          <property>morph/wingspan-ft</property>
-          <property>aero/mfv/bi2vel</property>
-          <property>velocities/r-aero-rad_sec</property>
-          <property>realism/span-on</property>
-          <table name="aero/coefficient/Cn_r">
-            <independentVar lookup="row">morph/xi</independentVar>
-            <tableData>
-               0.00   -0.1250000
-               0.10   -0.1155695
-               0.20   -0.1071674
-               0.30   -0.0996492
-               0.40   -0.0928954
-               0.50   -0.0868056
-               0.60   -0.0812955
-               0.70   -0.0762939
-               0.80   -0.0717401
-               0.90   -0.0675822
-               1.00   -0.0637755
-            </tableData>
-          </table>
+          <property>aero/mfv/Cn_r</property>
         </product>
       </function>
       <function name="aero/moment/n_da">
-        <description>Yaw due to aileron (Navion, fixed span)</description>
+        <description>Yaw due to aileron, Cn_da</description>
         <product>
           <property>aero/qbar-psf</property>
           <property>metrics/Sw-sqft</property>
-          <property>metrics/bw-ft</property>
+          <property>aero/mfv/span-ref-ft</property>
           <property>fcs/mfv/aileron-pos-rad</property>
-          <property>realism/span-off</property>
-          <value>-0.0035000</value>
-        </product>
-      </function>
-      <function name="aero/moment/n_da_span">
-        <description>Yaw due to aileron, Cn_da(xi) on the current span</description>
-        <product>
-          <property>aero/qbar-psf</property>
-          <property>metrics/Sw-sqft</property>
-          <property>morph/wingspan-ft</property>
-          <property>fcs/mfv/aileron-pos-rad</property>
-          <property>realism/span-on</property>
-          <table name="aero/coefficient/Cn_da">
-            <independentVar lookup="row">morph/xi</independentVar>
-            <tableData>
-               0.00   -0.0035000
-               0.10   -0.0033654
-               0.20   -0.0032407
-               0.30   -0.0031250
-               0.40   -0.0030172
-               0.50   -0.0029167
-               0.60   -0.0028226
-               0.70   -0.0027344
-               0.80   -0.0026515
-               0.90   -0.0025735
-               1.00   -0.0025000
-            </tableData>
-          </table>
+          <property>aero/mfv/Cn_da</property>
         </product>
       </function>
       <function name="aero/moment/n_dr">
-        <description>Yaw due to rudder (Navion, fixed span)</description>
+        <description>Yaw due to rudder, Cn_dr</description>
         <product>
           <property>aero/qbar-psf</property>
           <property>metrics/Sw-sqft</property>
-          <property>metrics/bw-ft</property>
+          <property>aero/mfv/span-ref-ft</property>
           <property>fcs/mfv/rudder-pos-rad</property>
-          <property>realism/span-off</property>
-          <value>-0.0720000</value>
-        </product>
-      </function>
-      <function name="aero/moment/n_dr_span">
-        <description>Yaw due to rudder, Cn_dr(xi) on the current span</description>
-        <product>
-          <property>aero/qbar-psf</property>
-          <property>metrics/Sw-sqft</property>
-          <property>morph/wingspan-ft</property>
-          <property>fcs/mfv/rudder-pos-rad</property>
-          <property>realism/span-on</property>
-          <table name="aero/coefficient/Cn_dr">
-            <independentVar lookup="row">morph/xi</independentVar>
-            <tableData>
-               0.00   -0.0720000
-               0.10   -0.0692308
-               0.20   -0.0666667
-               0.30   -0.0642857
-               0.40   -0.0620690
-               0.50   -0.0600000
-               0.60   -0.0580645
-               0.70   -0.0562500
-               0.80   -0.0545455
-               0.90   -0.0529412
-               1.00   -0.0514286
-            </tableData>
-          </table>
+          <property>aero/mfv/Cn_dr</property>
         </product>
       </function>
     </axis>

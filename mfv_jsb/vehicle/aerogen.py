@@ -344,9 +344,11 @@ def _term(name: str, desc: str, factors: list[str], coeff: str) -> str:
 
 QS = ["aero/qbar-psf", "metrics/Sw-sqft"]
 QSC = QS + ["metrics/cbarw-ft"]
-#: The current span (ft) and b / (2 V): the lateral-directional moments are normalised by them.
+#: The current span (ft); the lateral-directional moments' reference length (a switch: b0 or
+#: b(xi)) and b / b0 (a switch: 1 or b(xi) / b0; times aero/bi2vel it is b(xi) / 2V).
 SPAN_FT = "morph/wingspan-ft"
-BI2VEL = "aero/mfv/bi2vel"
+SPAN_REF = "aero/mfv/span-ref-ft"
+SPAN_RATIO = "aero/mfv/span-ratio"
 #: Properties the generated XML declares as inputs (the plant writes them).
 ELEVATOR = "fcs/mfv/elevator-rad"
 AILERON = "fcs/mfv/aileron-rad"
@@ -362,9 +364,9 @@ ENGINE_ON = "realism/engine-on"
 MASS_ON = "realism/mass-on"
 #: 1: the lateral-directional terms use the current span and the span rules; 0 (ideal): the
 #: Navion constants on the fixed metrics/bw-ft. Gated because the span rules move the paper
-#: numbers by ~4e-7 relative (the 6-DOF plant's tiny lateral motion), beyond the baseline's 1e-9.
+#: numbers by up to 2.1e-6 relative (scenarios 1 and 2; via the 6-DOF plant's tiny lateral
+#: motion), beyond the baseline's 1e-9.
 SPAN_ON = "realism/span-on"
-SPAN_OFF = "realism/span-off"
 PANEL_WEIGHT = "realism/mass/panel-weight-lbs"
 ENGINE_LAG = "realism/engine/lag-per-sec"
 
@@ -389,23 +391,51 @@ _SCALED_TERMS = {"CL": "basic lift C_L(alpha, xi)", "CD": "basic drag C_D(alpha,
                  "CD_de": "drag due to elevator", "Cm_de": "pitching moment due to elevator"}
 
 
-def _actuator(name: str, surface: str, cmd: str, on: str) -> str:
-    """JSBSim <actuator> (lag, rate limit, clip) on ``cmd`` and the <switch> selecting it when
-    ``on`` is 1; off, the switch output is the command itself (a copy: bitwise identical)."""
+def _actuator(name: str, surface: str, cmd: str) -> str:
+    """JSBSim <actuator> (lag, rate limit, clip) on ``cmd``; a <switch> selects it (a copy of
+    the command when off: bitwise identical)."""
     pr = servo_properties(surface)
     return f"""      <actuator name="{name}">
         <input>{cmd}</input>
         <lag>{pr["lag-per-sec"]}</lag>
         <rate_limit>{pr["rate-limit-rad_sec"]}</rate_limit>
         <clipto> <min>{pr["min-rad"]}</min> <max>{pr["max-rad"]}</max> </clipto>
-      </actuator>
-      <switch name="{POSITION[cmd]}">
-        <default value="{cmd}"/>
-        <test value="{name}">{on} == 1</test>
-      </switch>"""
+      </actuator>"""
 
 
-def _realism_system(inp: AeroInputs) -> str:
+def lateral_coefficient(name: str) -> str:
+    """The property the aerodynamics read for a lateral derivative (a switch, see below)."""
+    return f"aero/mfv/{name}"
+
+
+def _switch(name: str, default: str, on_value: str, on: str) -> str:
+    return (f'      <switch name="{name}">\n        <default value="{default}"/>\n'
+            f'        <test value="{on_value}">{on} == 1</test>\n      </switch>')
+
+
+def _span_channels(t: TableSet, inp: AeroInputs) -> tuple[str, str]:
+    """The span rules (evaluated only when realism/span-on = 1) and the switches selecting them.
+
+    Off, every switch copies the Navion value (the same decimal text as a <value>) or metrics/bw-ft
+    and the ratio 1.0, so the lateral terms multiply exactly the numbers of the fixed-span terms.
+    """
+    pad = "        "
+    rules = [f"""      <fcs_function name="{lateral_coefficient(c)}-span">
+        <function>
+{_table_1d(f"aero/coefficient/{c}", t.per_xi[c], t.xi, pad)}
+        </function>
+      </fcs_function>""" for c in LATERAL_TERMS]
+    rules.append(f"""      <fcs_function name="{SPAN_RATIO}-span">
+        <function> <quotient> <property>morph/wingspan-m</property> <value>{inp.b0.value}</value> </quotient> </function>
+      </fcs_function>""")
+    select = [_switch(lateral_coefficient(c), _fmt(getattr(inp, c).value), f"{lateral_coefficient(c)}-span", SPAN_ON)
+              for c in LATERAL_TERMS]
+    select += [_switch(SPAN_REF, "metrics/bw-ft", SPAN_FT, SPAN_ON),
+               _switch(SPAN_RATIO, "1.0", f"{SPAN_RATIO}-span", SPAN_ON)]
+    return "\n".join(rules), "\n".join(select)
+
+
+def _realism_system(inp: AeroInputs, t: TableSet) -> str:
     """The realism switches and parameters (defaults: the ``realistic`` profile, switched off),
     the actuators, the engine lag and the moving panel masses."""
     real = PROFILES["realistic"]
@@ -418,8 +448,11 @@ def _realism_system(inp: AeroInputs) -> str:
     props.append(f'    <property value="{1.0 / real.engine.time_constant_s:.9f}">{ENGINE_LAG}</property>')
     w_lbs = real.mass.panel_mass_kg * units.KG_TO_SLUG * units.SLUG_TO_LB
     props.append(f'    <property value="{w_lbs:.9f}">{PANEL_WEIGHT}</property>')
-    actuators = "\n".join(_actuator(f"fcs/mfv/{surface}-actuator-rad", surface, cmd, ACTUATORS_ON)
-                          for surface, cmd in SURFACES.items())
+    servos = [_actuator(f"fcs/mfv/{surface}-actuator-rad", surface, cmd) for surface, cmd in SURFACES.items()]
+    select = [_switch(POSITION[cmd], cmd, f"fcs/mfv/{surface}-actuator-rad", ACTUATORS_ON)
+              for surface, cmd in SURFACES.items()]
+    select.append(_switch(POSITION[THROTTLE], THROTTLE, "fcs/mfv/throttle-lag", ENGINE_ON))
+    span_rules, span_select = _span_channels(t, inp)
     y0_in = panel_centroid(0.0, inp) / units.FT_TO_M * 12.0
     travel_in = (panel_centroid(1.0, inp) - panel_centroid(0.0, inp)) / units.FT_TO_M * 12.0
     nl = "\n"
@@ -427,22 +460,26 @@ def _realism_system(inp: AeroInputs) -> str:
     <!-- Realism effects (docs/realism.md), each switched on per run by the JSBSim plant.
          Off (0, the default) every output below equals its input exactly. -->
 {nl.join(props)}
-    <channel name="actuators">
-      <fcs_function name="{SPAN_OFF}">
-        <function> <difference> <value>1.0</value> <property>{SPAN_ON}</property> </difference> </function>
-      </fcs_function>
-{actuators}
+    <!-- Effect channels run only when their switch is on (set before run_ic, not toggled in a run);
+         the "select" channel always runs and picks each effect's output or the ideal input. -->
+    <channel name="actuators" execute="{ACTUATORS_ON}">
+{nl.join(servos)}
+    </channel>
+    <channel name="engine" execute="{ENGINE_ON}">
       <actuator name="fcs/mfv/throttle-lag">
         <description>Engine: first-order thrust response, lag coefficient 1 / tau</description>
         <input>{THROTTLE}</input>
         <lag>{ENGINE_LAG}</lag>
       </actuator>
-      <switch name="{POSITION[THROTTLE]}">
-        <default value="{THROTTLE}"/>
-        <test value="fcs/mfv/throttle-lag">{ENGINE_ON} == 1</test>
-      </switch>
     </channel>
-    <channel name="panel-mass">
+    <channel name="span-rules" execute="{SPAN_ON}">
+{span_rules}
+    </channel>
+    <channel name="select">
+{nl.join(select)}
+{span_select}
+    </channel>
+    <channel name="panel-mass" execute="{MASS_ON}">
       <!-- Point masses 0, 1: the panels at their current centroid y(xi); 2, 3: the same mass
            removed at the stowed centroid y(0) (already in the base inertia). Net mass and CG
            unchanged; Ixx and Izz grow by 2 m (y(xi)^2 - y(0)^2). Weight 0 when off. -->
@@ -524,20 +561,14 @@ def render_xml(t: TableSet, inp: AeroInputs = INPUTS, inputs: tuple[float, float
         return out
 
     def lateral(kind: str, rows: tuple[tuple[str, str, str, str], ...]) -> list[str]:
-        """Navion lateral-directional terms, each twice: constant on b0 (times SPAN_OFF) and
-        rescaled over xi on the current span (times SPAN_ON); x * 1 + y * 0 is x exactly."""
-        out = []
-        for name, desc, var, coef in rows:
-            moment = kind == "moment"
-            fixed = [*QS, "metrics/bw-ft"] if moment else QS
-            current = [*QS, SPAN_FT] if moment else QS
-            f0 = ["aero/bi2vel", rates[var]] if var in rates else [var]
-            f1 = [BI2VEL, rates[var]] if var in rates else [var]
-            value = f"          <value>{_fmt(getattr(inp, coef).value)}</value>"
-            out.append(_term(f"aero/{kind}/{name}", f"{desc} (Navion, fixed span)", fixed + f0 + [SPAN_OFF], value))
-            out.append(_term(f"aero/{kind}/{name}_span", f"{desc}, {coef}(xi) on the current span",
-                             current + f1 + [SPAN_ON], xi_tab(coef)))
-        return out
+        """Lateral-directional terms on switched reference length and coefficient
+        (:func:`_span_channels`): with realism/span-on = 0 they multiply the same numbers in the
+        same order as the Navion terms on b0 (the rate terms by an extra exact 1.0)."""
+        ref = [*QS, SPAN_REF] if kind == "moment" else QS
+        return [_term(f"aero/{kind}/{name}", f"{desc}, {coef}", ref + (
+                    ["aero/bi2vel", SPAN_RATIO, rates[var]] if var in rates else [var]),
+                      f"          <property>{lateral_coefficient(coef)}</property>")
+                for name, desc, var, coef in rows]
 
     lift = longitudinal("force", "L", "CL", QS, "Lift", t.CL, ("de", "q", "alphadot"))
     drag = longitudinal("force", "D", "CD", QS, "Drag", t.CD, ("de",))
@@ -635,15 +666,6 @@ def render_xml(t: TableSet, inp: AeroInputs = INPUTS, inputs: tuple[float, float
           <product><value>{1.0 / units.FT_TO_M:.9f}</value><property>morph/wingspan-m</property></product>
         </function>
       </fcs_function>
-      <fcs_function name="{BI2VEL}">
-        <description>b(xi) / (2 V): normalises p and r in the lateral-directional terms</description>
-        <function>
-          <quotient>
-            <product><value>0.5</value><property>{SPAN_FT}</property></product>
-            <property>velocities/vt-fps</property>
-          </quotient>
-        </function>
-      </fcs_function>
       <fcs_function name="aero/alpha-linear-max-rad">
         <description>End of the linear lift range at the current xi</description>
         <function>
@@ -653,7 +675,7 @@ def render_xml(t: TableSet, inp: AeroInputs = INPUTS, inputs: tuple[float, float
     </channel>
   </system>
 
-{_realism_system(inp)}
+{_realism_system(inp, t)}
 
   <external_reactions>
     <!-- Thrust T = T_dt throttle along the body x axis through the CG ({inp.thrust_max.value} N). -->
@@ -765,9 +787,10 @@ def render_datasheet(t: TableSet, inp: AeroInputs = INPUTS) -> str:
         "  then falls to the plateau CL_floor; C_m stays linear in alpha (assumption).",
         "- Lateral-directional derivatives, two paths chosen at run time by `realism/span-on`:",
         "  0 (ideal, the paper studies): the Navion values at every xi on the fixed b0 (`metrics/bw-ft`,",
-        "  `aero/bi2vel`); 1: normalised by the current span (`morph/wingspan-ft`, `aero/mfv/bi2vel`",
-        "  = b(xi) / 2V) with the span rules below. Gated because the 6-DOF plant's tiny lateral motion",
-        "  (Earth rate, ~1e-6 rad) makes the rules move the paper numbers by ~4e-7 relative.",
+        "  `aero/bi2vel`); 1: normalised by the current span (`morph/wingspan-ft`; rates by",
+        "  `aero/bi2vel` x b(xi) / b0 = b(xi) / 2V) with the span rules below. Switches select each",
+        "  coefficient (`aero/mfv/<name>`), the reference length and the span ratio. Gated because the 6-DOF plant's tiny lateral motion",
+        "  (Earth rate, ~1e-6 rad) makes the rules move the paper numbers by up to 2.1e-6 relative.",
         "",
         "## Lateral-directional span rules (`realism/span-on` = 1)",
         "",
