@@ -41,6 +41,7 @@ from mfv_jsb.mission.references import AltitudeProfile, SpeedReference, altitude
 from mfv_jsb.vehicle import aero as aero_mod
 from mfv_jsb.vehicle import model as model_mod
 from mfv_jsb.vehicle.model import ReducedModel, Trim, TrimError
+from mfv_jsb.realism.config import Realism
 
 C_OK, C_DIVERGED, C_GROUND, C_ALPHA, C_SPEED, C_BREACH = (CODES[s] for s in STATUSES)
 
@@ -85,6 +86,9 @@ class RunSpec:
         Folders made importable before ``controller`` is resolved (a scenario naming its
         controller by import path ``module:Class``: the scenario file's folder). Not compared:
         where a module was found is not part of what the run is.
+    realism
+        Actuator, engine, sensor, turbulence, gust, mass and span effects (default: ideal, the
+        paper's plant; :mod:`mfv_jsb.realism`). Present in the chain only where a run asks for it.
     """
 
     name: str
@@ -109,6 +113,7 @@ class RunSpec:
     V0_offset: float = 0.0
     h0_offset: float = 0.0
     search_path: tuple[str, ...] = field(default=(), compare=False)
+    realism: Realism = field(default_factory=Realism)
 
     def __post_init__(self) -> None:
         unknown = [name for name, _ in self.plant_scales if name not in model_mod.SCALE_NAMES]
