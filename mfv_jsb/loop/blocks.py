@@ -78,6 +78,9 @@ class Block:
         exogenous signals and, later, actuator dynamics).
     columns
         Logged columns of its outputs beyond the contract columns.
+    tail
+        ``tail(run, trim) -> array`` appended to the run state after the named entries (state
+        whose size depends on the run, e.g. a noise series; at most one block of a chain).
     refs
         Where the generated loop imports ``kernel`` and ``step`` from, as ``(module, qualified
         name)`` pairs (default: the functions' own names).
@@ -94,6 +97,7 @@ class Block:
     init: Callable[[Any, Any], Sequence[float]] | None = None
     rate: str = "control"
     columns: tuple[Column, ...] = ()
+    tail: Callable[[Any, Any], Any] | None = None
     refs: tuple[tuple[str, str] | None, tuple[str, str] | None] = (None, None)
 
     def __post_init__(self) -> None:
@@ -147,7 +151,13 @@ class Layout:
         for sig in PLANT_INPUTS + tuple(c.signal for c in self.columns):
             if sig not in produced and sig not in DEFAULTS:
                 raise ValueError(f"no block writes {sig!r}")
-        kept = list(dict.fromkeys(KEPT_STATE + ("breached1", "breached2") + tuple(prev)))
+        if sum(b.tail is not None for b in self.blocks) > 1:
+            raise ValueError("at most one block of a chain may have a tail")
+        # Control-rate signals a plant-rate block reads are held in the run state between steps.
+        plant_out = {o for b in self.blocks if b.rate == "plant" for o in b.outputs}
+        held = tuple(i for b in self.blocks if b.rate == "plant" for i in b.inputs
+                     if i not in ("t", "de", "throttle") and i not in plant_out)
+        kept = list(dict.fromkeys(KEPT_STATE + ("breached1", "breached2") + tuple(prev) + held))
         state = ["rows"] + [f"bus.{k}" for k in kept]
         s_off = {}
         for b in self.blocks:

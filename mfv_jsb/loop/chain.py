@@ -36,11 +36,13 @@ from mfv_jsb.vehicle.model import MODEL_FIELDS, subsystems_kernel
 
 
 class RunContext(NamedTuple):
-    """What a block's ``pack`` may read: the spec, the aircraft data and the plant's model."""
+    """What a block's ``pack`` may read: the spec, the aircraft data, the plant's model and the
+    run's layout."""
 
     spec: Any
     aero: Any
     plant_model: Any
+    layout: Any = None
 
 
 #: The packed run's header (the loop's own parameters).
@@ -188,7 +190,11 @@ def chain(controller: Block) -> tuple[Block, ...]:
 
 
 @lru_cache(maxsize=None)
-def layout_for(cls: type[Controller]) -> Layout:
-    """The layout of a run flying controller ``cls`` (cached: one per controller)."""
+def layout_for(cls: type[Controller], effects: tuple[str, ...] = ()) -> Layout:
+    """The layout of a run flying controller ``cls`` with the realism blocks ``effects``
+    (:func:`mfv_jsb.realism.blocks.wanted`; cached: one per controller and effects)."""
+    from mfv_jsb.realism.blocks import with_realism
     ctrl = controller_block(cls)
-    return Layout(HEADER, chain(ctrl), COLUMNS + ctrl.columns, EVENTS)
+    blocks = with_realism(chain(ctrl), effects)
+    extra = tuple(c for b in blocks if b.name != "controller" for c in b.columns)
+    return Layout(HEADER, blocks, COLUMNS + ctrl.columns + extra, EVENTS)

@@ -146,10 +146,9 @@ def generate(layout: Layout, compiled: bool) -> str:
     plant_rate = [b for b in L.blocks if b.rate == "plant" and b.outputs]
     src += [f"{deco}def plant_inputs(A, p, s, t, de, throttle):"]
     for b in plant_rate:
-        bad = [i for i in b.inputs if i not in ("t", "de", "throttle")
-               and not any(i in o.outputs for o in plant_rate)]
-        if bad:
-            raise ValueError(f"plant-rate block {b.name!r} reads control-rate signals {bad}")
+        for i in b.inputs:
+            if i not in ("t", "de", "throttle") and not any(i in o.outputs for o in plant_rate):
+                src.append(f"    {i} = s[{bus[i]}]")     # held from the control step (Layout.kept)
         src += call(b, "    ")
     src += [f"    return {ret}", ""]
 

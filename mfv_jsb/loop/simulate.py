@@ -41,6 +41,7 @@ from mfv_jsb.mission.references import AltitudeProfile, SpeedReference, altitude
 from mfv_jsb.vehicle import aero as aero_mod
 from mfv_jsb.vehicle import model as model_mod
 from mfv_jsb.vehicle.model import ReducedModel, Trim, TrimError
+from mfv_jsb.realism.blocks import wanted
 from mfv_jsb.realism.config import Realism
 
 C_OK, C_DIVERGED, C_GROUND, C_ALPHA, C_SPEED, C_BREACH = (CODES[s] for s in STATUSES)
@@ -89,6 +90,9 @@ class RunSpec:
     realism
         Actuator, engine, sensor, turbulence, gust, mass and span effects (default: ideal, the
         paper's plant; :mod:`mfv_jsb.realism`). Present in the chain only where a run asks for it.
+    seed
+        Seed of the run's randomness (sensor noise, turbulence): the study's ``seed``, a
+        campaign sample's seed.
     """
 
     name: str
@@ -114,6 +118,7 @@ class RunSpec:
     h0_offset: float = 0.0
     search_path: tuple[str, ...] = field(default=(), compare=False)
     realism: Realism = field(default_factory=Realism)
+    seed: int = 0
 
     def __post_init__(self) -> None:
         unknown = [name for name, _ in self.plant_scales if name not in model_mod.SCALE_NAMES]
@@ -154,7 +159,7 @@ def make_plant(spec: RunSpec, aero: aero_mod.AeroData):
     """The plant a spec asks for, at its plant step."""
     if spec.plant == "jsbsim":
         from mfv_jsb.plants.jsbsim import JSBSimPlant
-        return JSBSimPlant(dt=spec.dt_plant_s, scales=spec.scales)
+        return JSBSimPlant(dt=spec.dt_plant_s, scales=spec.scales, realism=spec.realism, seed=spec.seed)
     if spec.plant == "reduced":
         from mfv_jsb.plants.reduced import ReducedPlant
         return ReducedPlant(dt=spec.dt_plant_s, aero=aero, scales=spec.scales)
@@ -220,7 +225,7 @@ def controller_of(spec: RunSpec) -> type[Controller]:
 
 def layout_of(spec: RunSpec) -> Layout:
     """The layout of ``spec``'s packed parameters, run state and columns."""
-    return layout_for(controller_of(spec))
+    return layout_for(controller_of(spec), wanted(spec.realism, spec.plant))
 
 
 #: Every entry of a packed SMC+PPC run, as "block.field" (header fields bare); any
@@ -245,7 +250,7 @@ def pack_run(spec: RunSpec, aero: aero_mod.AeroData, plant_model: ReducedModel |
     header = (round(spec.duration_s / spec.dt_control_s), n_sub, spec.dt_control_s,
               spec.dt_plant_s, spec.breach_rule == "stop", spec.log_every, spec.V_min, spec.V_max,
               alpha_lo, alpha_hi)
-    ctx = RunContext(spec, aero, plant_model or ReducedModel(aero))
+    ctx = RunContext(spec, aero, plant_model or ReducedModel(aero), layout)
     values = list(header)
     for b in layout.blocks:
         part = tuple(float(v) for v in b.pack(ctx))
@@ -268,7 +273,7 @@ def initial_state(spec: RunSpec, trim: Trim, aero: aero_mod.AeroData | None = No
                "throttle_cmd": trim.throttle, "throttle": trim.throttle}
     for name in layout.kept:
         s[layout.s(f"bus.{name}")] = at_trim.get(name, 0.0)
-    ctx = RunContext(spec, aero, None)
+    ctx = RunContext(spec, aero, None, layout)
     for b in layout.blocks:
         if b.state:
             values = b.init(ctx, trim) if b.init else (0.0,) * len(b.state)
@@ -276,7 +281,8 @@ def initial_state(spec: RunSpec, trim: Trim, aero: aero_mod.AeroData | None = No
             s[o:o + len(b.state)] = values
     for e in layout.events:
         s[layout.s(f"event.t_{e.name}")] = s[layout.s(f"event.v_{e.name}")] = math.nan
-    return s
+    tails = [np.asarray(b.tail(ctx, trim), dtype=float) for b in layout.blocks if b.tail]
+    return np.concatenate([s, *tails]) if tails else s
 
 
 # ----------------------------------------------------------------------------- the run
@@ -353,6 +359,11 @@ def run(spec: RunSpec, aero: aero_mod.AeroData | None = None, python: bool = Fal
         measure, advance = plant.measure, plant.step
         code, k = C_OK, 0
         dtc = spec.dt_control_s
+        # With JSBSim's actuators or engine lag on, the log's de / throttle are the applied
+        # positions after the step's first frame (the reduced plant's actuator block logs the same).
+        applied = plant.applied if {"actuators", "engine"} & set(spec.realism.effects) else None
+        cols = layout.column_names.index("de_deg"), layout.column_names.index("throttle")
+        rows_at, every = layout.s("rows"), spec.log_every
         for k in range(n_steps + 1):
             V, alpha, theta, q, h, agl = measure()
             t = k * dtc                    # from the step count, not JSBSim's summed clock
@@ -361,6 +372,9 @@ def run(spec: RunSpec, aero: aero_mod.AeroData | None = None, python: bool = Fal
             if code or k == n_steps:
                 break
             advance(u_e, u_t, xi, d1, d2)
+            if applied is not None and k % every == 0 and int(s[rows_at]) - 1 < log.shape[1]:
+                row, (de_pos, thr_pos) = int(s[rows_at]) - 1, applied()
+                log[cols[0], row], log[cols[1], row] = math.degrees(de_pos), thr_pos
             for j in range(1, n_sub):
                 advance(*inputs(A, p, s, t + j * dtp, u_e, u_t))
     message = stop_message(code, s, spec, aero)

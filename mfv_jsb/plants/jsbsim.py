@@ -176,6 +176,8 @@ class JSBSimPlant:
         self._set = tuple(n.set_double_value for n in self._in)
         self._get = tuple(n.get_double_value for n in self._out)
         self._get_agl = self._agl.get_double_value
+        pos = (p(aerogen.POSITION[aerogen.ELEVATOR]), p(aerogen.POSITION[aerogen.THROTTLE]))
+        self._get_pos = tuple(n.get_double_value for n in pos)
         self._run = self.fdm.run
         self._fresh = True                        # never initialised nor stepped
 
@@ -258,6 +260,12 @@ class JSBSimPlant:
         (the closed loop's per-step read; the same values as :meth:`state` and :meth:`height_agl`)."""
         _, vt, a, th, q, h = self._get
         return vt() * units.FT_TO_M, a(), th(), q(), h(), self._get_agl() * units.FT_TO_M
+
+    def applied(self) -> tuple[float, float]:
+        """The applied elevator [rad] and throttle [-]: the FCS actuator and engine-lag outputs
+        (equal to the commands when those effects are switched off)."""
+        e, t = self._get_pos
+        return e(), t()
 
 
 def trim(V: float, h: float, xi: float, gamma: float = 0.0, root: Path | None = None,

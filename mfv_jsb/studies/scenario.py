@@ -580,6 +580,8 @@ def _study(root: Any, plant_override: str | None, folder: str | None = None) -> 
         first[spec.name] = i
         specs.append(spec if plant_override is None else replace(spec, plant=plant_override))
     info = top["study"]
+    # [choice] every run of a study draws its realism randomness from the study's seed
+    specs = [replace(spec, seed=top["seed"]) for spec in specs]
     return Study(info.name, info.description, tuple(specs), top["seed"])
 
 

@@ -1,0 +1,159 @@
+"""The realism effects as blocks of the closed loop (:mod:`mfv_jsb.loop.chain`), present only
+when a run asks for them, so an ideal run's chain, generated loop and numbers are the paper's.
+
+* ``sensors`` (control rate, first): the true (V, alpha, theta, q, h) through
+  :func:`mfv_jsb.realism.sensor.sensor_step`, one seeded unit-noise row per control step; every
+  later block reads the measured values, except the stall event and a second ``truth`` tracking
+  block, whose e1 / e1' / e2 (true state) are logged and judge the run. The controller reads
+  the measured errors ``e1_meas``, ``e1_dot_meas``, ``e2_meas``.
+* ``actuators`` (plant rate, reduced plant only: JSBSim runs the same dynamics in its own FCS):
+  the faulted, limited commands (``de_f``, ``throttle_f``) through
+  :func:`mfv_jsb.realism.actuator.actuator_step` at every plant step; the plant and the log get
+  the applied positions ``de``, ``throttle``.
+
+The sensor channels' states (delay buffers vary in length) and the noise series live in the
+run state after the named entries (the block's ``tail``); the block's ``tail`` field is where.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from mfv_jsb.jit import kernel
+from mfv_jsb.loop.blocks import Block, Column
+from mfv_jsb.realism import actuator, sensor
+from mfv_jsb.realism.actuator import actuator_start, actuator_step
+from mfv_jsb.realism.config import SENSOR_CHANNELS, Realism
+from mfv_jsb.realism.plant import reduced_actuators
+from mfv_jsb.realism.sensor import sensor_step
+
+#: The truth the sensors measure, and what every later block reads instead.
+MEASURED = {name: f"{name}_meas" for name in SENSOR_CHANNELS}
+#: Tracking errors the controller reads when sensors are on (from the measured state).
+MEASURED_ERRORS = {name: f"{name}_meas" for name in ("e1", "e1_dot", "e2")}
+#: Logged measured columns (``*_meas``, angles in degrees).
+SENSOR_COLUMNS = (Column("V_meas", "V_meas"), Column("alpha_meas_deg", "alpha_meas", True),
+                  Column("theta_meas_deg", "theta_meas", True), Column("q_meas_dps", "q_meas", True),
+                  Column("h_meas", "h_meas"))
+_NF = len(sensor.FIELDS)
+_CH = len(SENSOR_CHANNELS)
+#: Sensor block fields: the five channels' parameter blocks, their state offsets in the tail,
+#: the noise series' offset in the tail, the tail's start in the run state.
+SENSOR_FIELDS = (tuple(f"{c}.{f}" for c in SENSOR_CHANNELS for f in sensor.FIELDS)
+                 + tuple(f"{c}.at" for c in SENSOR_CHANNELS) + ("noise_at", "tail"))
+_AT, _NOISE_AT, _TAIL = _NF * _CH, _NF * _CH + _CH, _NF * _CH + _CH + 1
+ACTUATOR_FIELDS = (tuple(f"elevator.{f}" for f in actuator.FIELDS)
+                   + tuple(f"throttle.{f}" for f in actuator.FIELDS))
+ACTUATOR_STATE = (tuple(f"elevator.{x}" for x in actuator.STATE)
+                  + tuple(f"throttle.{x}" for x in actuator.STATE))
+
+
+def wanted(realism: Realism, plant: str) -> tuple[str, ...]:
+    """The realism blocks a run on ``plant`` needs (empty for the ideal profile)."""
+    out = ()
+    if realism.sensors.enabled:
+        out += ("sensors",)
+    if plant == "reduced" and (realism.actuators.enabled or realism.engine.enabled):
+        out += ("actuators",)
+    return out
+
+
+@kernel
+def sensors_step(A, p, o, s, so, t, dt, V, alpha, theta, q, h):
+    """The measured (V, alpha, theta, q, h) at control step round(t / dt)."""
+    tail = int(p[o + _TAIL])
+    w = tail + int(p[o + _NOISE_AT]) + _CH * int(t / dt + 0.5)
+    at = o + _AT
+    return (sensor_step(p, o, s, tail + int(p[at]), V, s[w]),
+            sensor_step(p, o + _NF, s, tail + int(p[at + 1]), alpha, s[w + 1]),
+            sensor_step(p, o + 2 * _NF, s, tail + int(p[at + 2]), theta, s[w + 2]),
+            sensor_step(p, o + 3 * _NF, s, tail + int(p[at + 3]), q, s[w + 3]),
+            sensor_step(p, o + 4 * _NF, s, tail + int(p[at + 4]), h, s[w + 4]))
+
+
+@kernel
+def actuators_step(A, p, o, s, so, de_f, throttle_f):
+    """Elevator and throttle positions after one plant step's frame (JSBSim's FGActuator)."""
+    return actuator_step(p, o, s, so, de_f), actuator_step(p, o + 5, s, so + 4, throttle_f)
+
+
+def _n_steps(spec) -> int:
+    return round(spec.duration_s / spec.dt_control_s)
+
+
+def _sensor_parts(spec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    return sensor.layout(spec.realism.sensors, spec.dt_control_s)
+
+
+def _sensor_pack(run) -> tuple[float, ...]:
+    p, s0, offsets = _sensor_parts(run.spec)
+    return (*p, *offsets, float(s0.size), float(len(run.layout.state_names)))
+
+
+def _sensor_tail(run, trim) -> np.ndarray:
+    """Fresh channel states, then one unit-noise row per control step (the run's seed)."""
+    _, s0, _ = _sensor_parts(run.spec)
+    return np.concatenate([s0, sensor.noise_series(run.spec.seed, _n_steps(run.spec) + 1).ravel()])
+
+
+def _actuator_params(run) -> np.ndarray:
+    return reduced_actuators(run.spec.realism, run.spec.dt_plant_s)[0]
+
+
+def _actuator_init(run, trim) -> tuple[float, ...]:
+    """Both actuators at rest at the trim's inputs, as JSBSim's run_ic leaves them."""
+    p, s = reduced_actuators(run.spec.realism, run.spec.dt_plant_s)
+    actuator_start(p, 0, s, 0, trim.delta_e)
+    actuator_start(p, 5, s, 4, trim.throttle)
+    return tuple(s)
+
+
+SENSORS = Block("sensors", SENSOR_FIELDS, ("t", "dt", *SENSOR_CHANNELS), tuple(MEASURED.values()),
+                kernel=sensors_step, pack=_sensor_pack, tail=_sensor_tail, columns=SENSOR_COLUMNS)
+ACTUATORS = Block("actuators", ACTUATOR_FIELDS, ("de_f", "throttle_f"), ("de", "throttle"),
+                  ACTUATOR_STATE, kernel=actuators_step, pack=_actuator_params, init=_actuator_init,
+                  rate="plant")
+
+
+def _renamed(b: Block, names: dict[str, str]) -> Block:
+    return dataclasses.replace(b, inputs=tuple(names.get(i, i) for i in b.inputs))
+
+
+def with_realism(blocks: tuple[Block, ...], effects: tuple[str, ...]) -> tuple[Block, ...]:
+    """``blocks`` (the ideal chain) with the realism blocks ``effects`` inserted and wired."""
+    if not effects:
+        return blocks
+    out: list[Block] = []
+    reads = {**MEASURED, **MEASURED_ERRORS} if "sensors" in effects else {}
+    if reads:
+        out.append(SENSORS)
+    for b in blocks:
+        if b.name == "tracking" and reads:
+            out.append(dataclasses.replace(_renamed(b, MEASURED), name="tracking_meas",
+                                           outputs=tuple(MEASURED_ERRORS.values())))
+            out.append(dataclasses.replace(b, name="truth"))
+        elif b.name == "faults" and "actuators" in effects:
+            out.append(dataclasses.replace(b, outputs=("de_f", "throttle_f") + b.outputs[2:]))
+            out.append(ACTUATORS)
+        elif b.name == "stall":
+            out.append(b)                      # a physical event: the true alpha
+        else:
+            out.append(_renamed(b, reads))
+    return tuple(out)
+
+
+def effects_by_plant(realism: Realism) -> dict[str, tuple[str, ...]]:
+    """Which switched-on effects each plant models (``--plant both``): JSBSim all of them, the
+    reduced plant all but the lateral ones (mass, span) and JSBSim's own turbulence; turbulence
+    and gust are not yet wired into either closed loop (issue 12)."""
+    on = realism.effects
+    loop = ("actuators", "engine", "sensors", "mass", "span")
+    jsb = tuple(e for e in on if e in loop)
+    red = tuple(e for e in on if e in ("actuators", "engine", "sensors"))
+    return {"jsbsim": jsb, "reduced": red}
+
+
+__all__ = ["wanted", "with_realism", "effects_by_plant", "SENSORS", "ACTUATORS", "MEASURED",
+           "SENSOR_COLUMNS"]
