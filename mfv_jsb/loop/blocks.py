@@ -75,12 +75,15 @@ class Block:
         ``init(run, trim) -> initial state values`` (default: zeros).
     rate
         ``"control"`` (once per control step) or ``"plant"`` (at every plant step, e.g. the
-        exogenous signals and, later, actuator dynamics).
+        exogenous signals, actuator dynamics) or ``"integrator"`` (called by the reduced
+        plant's loop before each RK4 step only; its outputs ``wind_n``, ``wind_d`` are the air
+        the step flies in).
     columns
         Logged columns of its outputs beyond the contract columns.
     tail
-        ``tail(run, trim) -> array`` appended to the run state after the named entries (state
-        whose size depends on the run, e.g. a noise series; at most one block of a chain).
+        ``tail(run) -> array`` appended to the run state after the named entries (state whose
+        size depends on the run, e.g. a noise series); such a block has a field ``tail``, which
+        the packing fills with where its tail starts in the run state.
     refs
         Where the generated loop imports ``kernel`` and ``step`` from, as ``(module, qualified
         name)`` pairs (default: the functions' own names).
@@ -97,14 +100,16 @@ class Block:
     init: Callable[[Any, Any], Sequence[float]] | None = None
     rate: str = "control"
     columns: tuple[Column, ...] = ()
-    tail: Callable[[Any, Any], Any] | None = None
+    tail: Callable[[Any], Any] | None = None
     refs: tuple[tuple[str, str] | None, tuple[str, str] | None] = (None, None)
 
     def __post_init__(self) -> None:
         if self.outputs and self.kernel is None and self.step is None:
             raise ValueError(f"block {self.name!r} has outputs but neither a kernel nor a step")
-        if self.rate not in ("control", "plant"):
-            raise ValueError(f"block {self.name!r}: rate must be 'control' or 'plant'")
+        if self.rate not in ("control", "plant", "integrator"):
+            raise ValueError(f"block {self.name!r}: rate must be 'control', 'plant' or 'integrator'")
+        if self.tail is not None and "tail" not in self.fields:
+            raise ValueError(f"block {self.name!r} has a tail but no field 'tail'")
 
 
 @dataclass(frozen=True)
@@ -151,8 +156,6 @@ class Layout:
         for sig in PLANT_INPUTS + tuple(c.signal for c in self.columns):
             if sig not in produced and sig not in DEFAULTS:
                 raise ValueError(f"no block writes {sig!r}")
-        if sum(b.tail is not None for b in self.blocks) > 1:
-            raise ValueError("at most one block of a chain may have a tail")
         # Control-rate signals a plant-rate block reads are held in the run state between steps.
         plant_out = {o for b in self.blocks if b.rate == "plant" for o in b.outputs}
         held = tuple(i for b in self.blocks if b.rate == "plant" for i in b.inputs

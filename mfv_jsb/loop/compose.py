@@ -19,6 +19,7 @@ Generated functions::
         # log: (columns, rows), row s[rows] written on logged steps; acc: streamed metrics or empty
     plant_inputs(A, p, s, t, de, throttle) -> PLANT_INPUTS     # the plant-rate blocks at t
     fly_reduced(A, p, s, log, acc) -> (code, last step)        # a whole reduced-plant run
+        # integrator-rate blocks (the wind) before each RK4 step, then rk4(_wind)_kernel
     fly_batch(A, P, S, logs, acc, codes, steps)                # fly_reduced per row (prange)
 """
 
@@ -82,7 +83,7 @@ def generate(layout: Layout, compiled: bool) -> str:
              "import math", "from mfv_jsb.jit import kernel, prange",
              "from mfv_jsb.loop.compose import resolve",
              "from mfv_jsb.loop.metrics_stream import accumulate",
-             "from mfv_jsb.plants.reduced import rk4_kernel", "_DEG = 180.0 / math.pi",
+             "from mfv_jsb.plants.reduced import rk4_kernel, rk4_wind_kernel", "_DEG = 180.0 / math.pi",
              "_NAN = math.nan"]
     for name, (mod, qual) in fns.items():
         lines.append(f"_k_{name} = resolve({mod!r}, {qual!r})")
@@ -123,7 +124,7 @@ def generate(layout: Layout, compiled: bool) -> str:
             if name in bus:
                 src.append(f"    s[{bus[name]}] = {name}")
     for b in L.blocks:
-        if b.outputs:
+        if b.outputs and b.rate != "integrator":
             src += call(b, "    ")
     for e in L.events:
         i = L.s(f"event.t_{e.name}")
@@ -154,6 +155,11 @@ def generate(layout: Layout, compiled: bool) -> str:
 
     plant = L.param_offset["plant"]
     sv = {k: bus[k] for k in KEPT_STATE}
+    air = [b for b in L.blocks if b.rate == "integrator"]
+    if any(b.inputs != ("t",) for b in air):
+        raise ValueError("an integrator-rate block reads only t")
+    rk4 = (f"rk4_wind_kernel(A, p, {plant}, dtp, V, alpha, theta, q, h, {ret}, wind_n, wind_d)" if air
+           else f"rk4_kernel(A, p, {plant}, dtp, V, alpha, theta, q, h, {ret})")
     src += [f"{deco}def fly_reduced(A, p, s, log, acc):",
             f"    n_steps, n_sub, dtp = int(p[{h['n_steps']}]), int(p[{h['n_sub']}]), p[{h['dt_plant']}]",
             f"    t0, V, alpha, theta, q, h = s[{sv['t']}], s[{sv['V']}], s[{sv['alpha']}], "
@@ -167,7 +173,9 @@ def generate(layout: Layout, compiled: bool) -> str:
             "        for j in range(n_sub):",
             "            if j > 0:",
             f"                {ret} = plant_inputs(A, p, s, t + j * dtp, de, throttle)",
-            f"            V, alpha, theta, q, h = rk4_kernel(A, p, {plant}, dtp, V, alpha, theta, q, h, {ret})",
+            *(f"            {', '.join(b.outputs)}, = _k_{b.name}(A, p, {L.param_offset[b.name]}, s, "
+              f"{L.state_offset[b.name]}, t + j * dtp)" for b in air),
+            f"            V, alpha, theta, q, h = {rk4}",
             "    return 0, k", ""]
     src += [("@kernel(parallel=True)\n" if compiled else "") +
             "def fly_batch(A, P, S, logs, acc, codes, steps):",

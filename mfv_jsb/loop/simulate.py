@@ -41,7 +41,7 @@ from mfv_jsb.mission.references import AltitudeProfile, SpeedReference, altitude
 from mfv_jsb.vehicle import aero as aero_mod
 from mfv_jsb.vehicle import model as model_mod
 from mfv_jsb.vehicle.model import ReducedModel, Trim, TrimError
-from mfv_jsb.realism.blocks import wanted
+from mfv_jsb.realism.blocks import has_wind, wanted, wind
 from mfv_jsb.realism.config import Realism
 
 C_OK, C_DIVERGED, C_GROUND, C_ALPHA, C_SPEED, C_BREACH = (CODES[s] for s in STATUSES)
@@ -257,6 +257,11 @@ def pack_run(spec: RunSpec, aero: aero_mod.AeroData, plant_model: ReducedModel |
         if len(part) != len(b.fields):
             raise ValueError(f"block {b.name!r} packed {len(part)} values for {len(b.fields)} fields")
         values += part
+    at = len(layout.state_names)
+    for b in layout.blocks:                      # where each block's tail starts (Block.tail)
+        if b.tail is not None:
+            values[layout.p(f"{b.name}.tail")] = at
+            at += len(b.tail(ctx))
     return np.array([float(v) for v in values])
 
 
@@ -281,7 +286,7 @@ def initial_state(spec: RunSpec, trim: Trim, aero: aero_mod.AeroData | None = No
             s[o:o + len(b.state)] = values
     for e in layout.events:
         s[layout.s(f"event.t_{e.name}")] = s[layout.s(f"event.v_{e.name}")] = math.nan
-    tails = [np.asarray(b.tail(ctx, trim), dtype=float) for b in layout.blocks if b.tail]
+    tails = [np.asarray(b.tail(ctx), dtype=float) for b in layout.blocks if b.tail]
     return np.concatenate([s, *tails]) if tails else s
 
 
@@ -364,6 +369,9 @@ def run(spec: RunSpec, aero: aero_mod.AeroData | None = None, python: bool = Fal
         applied = plant.applied if {"actuators", "engine"} & set(spec.realism.effects) else None
         cols = layout.column_names.index("de_deg"), layout.column_names.index("throttle")
         rows_at, every = layout.s("rows"), spec.log_every
+        # The shared wind series, one row per plant step, to JSBSim's gust properties.
+        gust = plant.set_gust if has_wind(spec.realism) else None
+        gusts = wind(spec) if gust else None
         for k in range(n_steps + 1):
             V, alpha, theta, q, h, agl = measure()
             t = k * dtc                    # from the step count, not JSBSim's summed clock
@@ -371,11 +379,15 @@ def run(spec: RunSpec, aero: aero_mod.AeroData | None = None, python: bool = Fal
                                               agl)
             if code or k == n_steps:
                 break
+            if gust:
+                gust(*gusts[k * n_sub])
             advance(u_e, u_t, xi, d1, d2)
             if applied is not None and k % every == 0 and int(s[rows_at]) - 1 < log.shape[1]:
                 row, (de_pos, thr_pos) = int(s[rows_at]) - 1, applied()
                 log[cols[0], row], log[cols[1], row] = math.degrees(de_pos), thr_pos
             for j in range(1, n_sub):
+                if gust:
+                    gust(*gusts[k * n_sub + j])
                 advance(*inputs(A, p, s, t + j * dtp, u_e, u_t))
     message = stop_message(code, s, spec, aero)
     breaches = {ch: float(s[layout.s(f"event.t_breach_{ch}")]) for ch in ("e1", "e2")}

@@ -17,7 +17,7 @@ import jsbsim
 import numpy as np
 
 from mfv_jsb.realism.config import Realism
-from mfv_jsb.realism.plant import jsbsim_properties
+from mfv_jsb.realism.plant import GUST_PROPERTIES, jsbsim_properties
 from mfv_jsb.vehicle import aerogen
 from mfv_jsb.vehicle import paths
 from mfv_jsb.vehicle import units
@@ -178,6 +178,7 @@ class JSBSimPlant:
         self._get_agl = self._agl.get_double_value
         pos = (p(aerogen.POSITION[aerogen.ELEVATOR]), p(aerogen.POSITION[aerogen.THROTTLE]))
         self._get_pos = tuple(n.get_double_value for n in pos)
+        self._gust = tuple(p(n).set_double_value for n in GUST_PROPERTIES)
         self._run = self.fdm.run
         self._fresh = True                        # never initialised nor stepped
 
@@ -260,6 +261,11 @@ class JSBSimPlant:
         (the closed loop's per-step read; the same values as :meth:`state` and :meth:`height_agl`)."""
         _, vt, a, th, q, h = self._get
         return vt() * units.FT_TO_M, a(), th(), q(), h(), self._get_agl() * units.FT_TO_M
+
+    def set_gust(self, north: float, east: float, down: float) -> None:
+        """The wind [m/s] held over the next steps (``atmosphere/gust-{north,east,down}-fps``)."""
+        for node, v in zip(self._gust, (north, east, down)):
+            node(v / units.FT_TO_M)
 
     def applied(self) -> tuple[float, float]:
         """The applied elevator [rad] and throttle [-]: the FCS actuator and engine-lag outputs

@@ -8,22 +8,30 @@ import numpy as np
 
 from mfv_jsb.vehicle.aero import AeroData, load_aircraft
 from mfv_jsb.jit import kernel
-from mfv_jsb.vehicle.model import G_PAPER, ReducedModel, Trim, derivatives_kernel
+from mfv_jsb.vehicle.model import G_PAPER, ReducedModel, Trim, wind_derivatives_kernel
 
 
 @kernel
 def rk4_kernel(A: np.ndarray, p: np.ndarray, o: int, dt: float, V: float, alpha: float,
                theta: float, q: float, h: float, delta_e: float, throttle: float, xi: float,
                d1: float, d2: float):
-    """One classical RK4 step of Eq. 1 (model block ``p[o:]``) with the inputs held."""
-    f, hh = derivatives_kernel, 0.5 * dt
-    k1 = f(A, p, o, V, alpha, theta, q, h, delta_e, throttle, xi, d1, d2)
+    """One classical RK4 step of Eq. 1 (model block ``p[o:]``) with the inputs held, in still air."""
+    return rk4_wind_kernel(A, p, o, dt, V, alpha, theta, q, h, delta_e, throttle, xi, d1, d2, 0.0, 0.0)
+
+
+@kernel
+def rk4_wind_kernel(A: np.ndarray, p: np.ndarray, o: int, dt: float, V: float, alpha: float,
+                    theta: float, q: float, h: float, delta_e: float, throttle: float, xi: float,
+                    d1: float, d2: float, wn: float, wd: float):
+    """One classical RK4 step of Eq. 1 with the inputs and the wind (north, down) [m/s] held."""
+    f, hh = wind_derivatives_kernel, 0.5 * dt
+    k1 = f(A, p, o, V, alpha, theta, q, h, delta_e, throttle, xi, d1, d2, wn, wd)
     k2 = f(A, p, o, V + hh * k1[0], alpha + hh * k1[1], theta + hh * k1[2], q + hh * k1[3],
-           h + hh * k1[4], delta_e, throttle, xi, d1, d2)
+           h + hh * k1[4], delta_e, throttle, xi, d1, d2, wn, wd)
     k3 = f(A, p, o, V + hh * k2[0], alpha + hh * k2[1], theta + hh * k2[2], q + hh * k2[3],
-           h + hh * k2[4], delta_e, throttle, xi, d1, d2)
+           h + hh * k2[4], delta_e, throttle, xi, d1, d2, wn, wd)
     k4 = f(A, p, o, V + dt * k3[0], alpha + dt * k3[1], theta + dt * k3[2], q + dt * k3[3],
-           h + dt * k3[4], delta_e, throttle, xi, d1, d2)
+           h + dt * k3[4], delta_e, throttle, xi, d1, d2, wn, wd)
     w = dt / 6.0
     return (V + w * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
             alpha + w * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),

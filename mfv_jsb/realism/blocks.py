@@ -10,9 +10,13 @@ when a run asks for them, so an ideal run's chain, generated loop and numbers ar
   the faulted, limited commands (``de_f``, ``throttle_f``) through
   :func:`mfv_jsb.realism.actuator.actuator_step` at every plant step; the plant and the log get
   the applied positions ``de``, ``throttle``.
+* ``wind`` (integrator rate, reduced plant only): the shared wind series (:func:`wind`) at each
+  RK4 step, which flies Eq. 1 at the air-relative speed and angle of attack
+  (:func:`mfv_jsb.vehicle.model.air_terms_kernel`); JSBSim takes the same series through its
+  ``atmosphere/gust-*-fps`` properties (:func:`mfv_jsb.loop.simulate.run`).
 
-The sensor channels' states (delay buffers vary in length) and the noise series live in the
-run state after the named entries (the block's ``tail``); the block's ``tail`` field is where.
+The sensor channels' states (delay buffers vary in length), the noise series and the wind
+series live in the run state after the named entries (:attr:`Block.tail`).
 """
 
 from __future__ import annotations
@@ -23,10 +27,11 @@ import numpy as np
 
 from mfv_jsb.jit import kernel
 from mfv_jsb.loop.blocks import Block, Column
+from mfv_jsb.mission.references import altitude_at, speed_at
 from mfv_jsb.realism import actuator, sensor
 from mfv_jsb.realism.actuator import actuator_start, actuator_step
 from mfv_jsb.realism.config import SENSOR_CHANNELS, Realism
-from mfv_jsb.realism.plant import reduced_actuators
+from mfv_jsb.realism.plant import reduced_actuators, wind_series
 from mfv_jsb.realism.sensor import sensor_step
 
 #: The truth the sensors measure, and what every later block reads instead.
@@ -50,14 +55,31 @@ ACTUATOR_STATE = (tuple(f"elevator.{x}" for x in actuator.STATE)
                   + tuple(f"throttle.{x}" for x in actuator.STATE))
 
 
+def has_wind(realism: Realism) -> bool:
+    """True when the run flies in the shared wind series (Dryden field and/or 1-cosine gust)."""
+    return (realism.turbulence.enabled and realism.turbulence.model == "dryden") or realism.gust.enabled
+
+
 def wanted(realism: Realism, plant: str) -> tuple[str, ...]:
-    """The realism blocks a run on ``plant`` needs (empty for the ideal profile)."""
+    """The realism blocks a run on ``plant`` needs (empty for the ideal profile). JSBSim runs
+    actuators and engine in its FCS and takes the wind through its gust properties."""
     out = ()
     if realism.sensors.enabled:
         out += ("sensors",)
     if plant == "reduced" and (realism.actuators.enabled or realism.engine.enabled):
         out += ("actuators",)
+    if plant == "reduced" and has_wind(realism):
+        out += ("wind",)
     return out
+
+
+def wind(spec) -> np.ndarray:
+    """The run's wind, ``(plant steps + 1, 3)`` [m/s] (:func:`mfv_jsb.realism.plant.wind_series`
+    from the run's seed at its start point): the same array for both plants."""
+    V0 = speed_at(spec.speed, 0.0)[0] + spec.V0_offset          # the run's start point
+    h0 = altitude_at(spec.altitude, 0.0)[0] + spec.h0_offset
+    n = round(spec.duration_s / spec.dt_plant_s) + 1
+    return wind_series(spec.realism, spec.seed, n, spec.dt_plant_s, V0, h0)
 
 
 @kernel
@@ -71,6 +93,13 @@ def sensors_step(A, p, o, s, so, t, dt, V, alpha, theta, q, h):
             sensor_step(p, o + 2 * _NF, s, tail + int(p[at + 2]), theta, s[w + 2]),
             sensor_step(p, o + 3 * _NF, s, tail + int(p[at + 3]), q, s[w + 3]),
             sensor_step(p, o + 4 * _NF, s, tail + int(p[at + 4]), h, s[w + 4]))
+
+
+@kernel
+def wind_step(A, p, o, s, so, t):
+    """(w_north, w_down) [m/s] of the shared series at plant step round(t / dt)."""
+    i = int(p[o + 1]) + 3 * int(t / p[o] + 0.5)
+    return s[i], s[i + 2]
 
 
 @kernel
@@ -89,10 +118,10 @@ def _sensor_parts(spec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def _sensor_pack(run) -> tuple[float, ...]:
     p, s0, offsets = _sensor_parts(run.spec)
-    return (*p, *offsets, float(s0.size), float(len(run.layout.state_names)))
+    return (*p, *offsets, float(s0.size), 0.0)      # tail: filled by the packing
 
 
-def _sensor_tail(run, trim) -> np.ndarray:
+def _sensor_tail(run) -> np.ndarray:
     """Fresh channel states, then one unit-noise row per control step (the run's seed)."""
     _, s0, _ = _sensor_parts(run.spec)
     return np.concatenate([s0, sensor.noise_series(run.spec.seed, _n_steps(run.spec) + 1).ravel()])
@@ -112,6 +141,9 @@ def _actuator_init(run, trim) -> tuple[float, ...]:
 
 SENSORS = Block("sensors", SENSOR_FIELDS, ("t", "dt", *SENSOR_CHANNELS), tuple(MEASURED.values()),
                 kernel=sensors_step, pack=_sensor_pack, tail=_sensor_tail, columns=SENSOR_COLUMNS)
+WIND = Block("wind", ("dt", "tail"), ("t",), ("wind_n", "wind_d"), kernel=wind_step,
+             pack=lambda run: (run.spec.dt_plant_s, 0.0), tail=lambda run: wind(run.spec).ravel(),
+             rate="integrator")
 ACTUATORS = Block("actuators", ACTUATOR_FIELDS, ("de_f", "throttle_f"), ("de", "throttle"),
                   ACTUATOR_STATE, kernel=actuators_step, pack=_actuator_params, init=_actuator_init,
                   rate="plant")
@@ -130,6 +162,8 @@ def with_realism(blocks: tuple[Block, ...], effects: tuple[str, ...]) -> tuple[B
     if reads:
         out.append(SENSORS)
     for b in blocks:
+        if b.name == "plant" and "wind" in effects:
+            out.append(WIND)
         if b.name == "tracking" and reads:
             out.append(dataclasses.replace(_renamed(b, MEASURED), name="tracking_meas",
                                            outputs=tuple(MEASURED_ERRORS.values())))
@@ -146,14 +180,13 @@ def with_realism(blocks: tuple[Block, ...], effects: tuple[str, ...]) -> tuple[B
 
 def effects_by_plant(realism: Realism) -> dict[str, tuple[str, ...]]:
     """Which switched-on effects each plant models (``--plant both``): JSBSim all of them, the
-    reduced plant all but the lateral ones (mass, span) and JSBSim's own turbulence; turbulence
-    and gust are not yet wired into either closed loop (issue 12)."""
+    reduced plant all but the lateral ones (mass, span) and JSBSim's own turbulence; the Dryden
+    and gust from the shared series on both."""
     on = realism.effects
-    loop = ("actuators", "engine", "sensors", "mass", "span")
-    jsb = tuple(e for e in on if e in loop)
-    red = tuple(e for e in on if e in ("actuators", "engine", "sensors"))
-    return {"jsbsim": jsb, "reduced": red}
+    red = tuple(e for e in on if e not in ("mass", "span")
+                and not (e == "turbulence" and realism.turbulence.model != "dryden"))
+    return {"jsbsim": on, "reduced": red}
 
 
-__all__ = ["wanted", "with_realism", "effects_by_plant", "SENSORS", "ACTUATORS", "MEASURED",
+__all__ = ["wanted", "has_wind", "wind", "WIND", "with_realism", "effects_by_plant", "SENSORS", "ACTUATORS", "MEASURED",
            "SENSOR_COLUMNS"]

@@ -15,6 +15,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy.optimize import brentq
 
+from mfv_jsb.realism.turbulence import air_relative
 from mfv_jsb.vehicle.aero import AeroData, coefficients_kernel
 from mfv_jsb.vehicle.atmosphere import density, density_kernel
 from mfv_jsb.jit import block, kernel
@@ -126,6 +127,54 @@ def derivatives_kernel(A: np.ndarray, p: np.ndarray, o: int, V: float, alpha: fl
                        d1: float, d2: float):
     """(V', alpha', theta', q', h') of Eq. 1 with the disturbances of Eqs. 10-13."""
     _, Vd0, dVd, ad0, dad, qd0, dqd = terms_kernel(A, p, o, V, alpha, theta, q, h, xi, throttle)
+    return (Vd0 + dVd * delta_e + d2, ad0 + dad * delta_e, q, qd0 + dqd * delta_e + d1,
+            V * math.sin(theta - alpha))
+
+
+@kernel
+def air_terms_kernel(A: np.ndarray, p: np.ndarray, o: int, V: float, alpha: float, theta: float,
+                     q: float, h: float, xi: float, throttle: float, V_a: float, alpha_a: float):
+    """:func:`terms_kernel` in wind: the aerodynamics at the air-relative speed ``V_a`` and angle
+    of attack ``alpha_a`` (:func:`mfv_jsb.realism.turbulence.air_relative`), lift and drag
+    rotated by alpha_a - alpha into Eq. 1's inertial flight-path axes (lift L, drag D along
+    the air-relative velocity: -D cos d + L sin d along V, L cos d + D sin d normal to it).
+    [choice] The alpha-rate terms take the inertial alpha' (the wind's rate is not modelled).
+
+    Returns (QS, Vdot0, dVdot_dde, alphadot0, dalphadot_dde, qdot0, dqdot_dde), affine in delta_e.
+    """
+    CL, CD, Cm, CL_de, CL_q, CL_ad, CD_de, Cm_de, Cm_q, Cm_ad = scaled_coefficients(A, p, o, alpha_a, xi)
+    m, g = p[o + M_MASS], p[o + M_G]
+    QS = 0.5 * density_kernel(h) * V_a * V_a * p[o + M_S]
+    ci2v = p[o + M_HALF_C] / V_a
+    T = p[o + M_THRUST] * throttle
+    sa, ca = math.sin(alpha), math.cos(alpha)
+    sd, cd = math.sin(alpha_a - alpha), math.cos(alpha_a - alpha)
+    gamma = theta - alpha
+    # alpha' (Eq. 1) with the normal force L cos d + D sin d; the lift's alpha-rate term solved exactly.
+    den = 1.0 + QS * cd * CL_ad * ci2v / (m * V)
+    adot0 = (q - (T * sa + QS * (cd * (CL + CL_q * ci2v * q) + sd * CD)) / (m * V)
+             + g * math.cos(gamma) / V) / den
+    dadot = -QS * (cd * CL_de + sd * CD_de) / (m * V) / den
+    # V' (Eq. 1) with the path force -D cos d + L sin d.
+    Vdot0 = (T * ca + QS * (sd * (CL + CL_q * ci2v * q + CL_ad * ci2v * adot0) - cd * CD)) / m \
+        - g * math.sin(gamma)
+    dVdot = QS * (sd * (CL_de + CL_ad * ci2v * dadot) - cd * CD_de) / m
+    k = QS * p[o + M_C_I]
+    qdot0 = k * (Cm + ci2v * (Cm_q * q + Cm_ad * adot0))
+    dqdot = k * (Cm_de + ci2v * Cm_ad * dadot)
+    return QS, Vdot0, dVdot, adot0, dadot, qdot0, dqdot
+
+
+@kernel
+def wind_derivatives_kernel(A: np.ndarray, p: np.ndarray, o: int, V: float, alpha: float,
+                            theta: float, q: float, h: float, delta_e: float, throttle: float,
+                            xi: float, d1: float, d2: float, w_north: float, w_down: float):
+    """:func:`derivatives_kernel` in the wind (w_north, w_down) [m/s] (exactly it in still air)."""
+    if w_north == 0.0 and w_down == 0.0:
+        return derivatives_kernel(A, p, o, V, alpha, theta, q, h, delta_e, throttle, xi, d1, d2)
+    V_a, alpha_a = air_relative(V, alpha, theta, w_north, w_down)
+    _, Vd0, dVd, ad0, dad, qd0, dqd = air_terms_kernel(A, p, o, V, alpha, theta, q, h, xi,
+                                                       throttle, V_a, alpha_a)
     return (Vd0 + dVd * delta_e + d2, ad0 + dad * delta_e, q, qd0 + dqd * delta_e + d1,
             V * math.sin(theta - alpha))
 
