@@ -28,6 +28,7 @@ is compared, the tracking metrics of *both* runs are recomputed over that overla
     ``metrics``: {metric: {``jsbsim``, ``reduced``, ``diff``}} for :data:`TRACKING_METRICS`
     (dotted paths into ``metrics.json``) and ``recovery_s@<t>s <actuator> <kind>`` per fault
     event (None where a value is None),
+    ``effects``: {plant: realism effects that plant models} (only when the run has any on),
     ``figures``: overlay PNGs relative to the folder, each with its PDF beside it}};
 - ``only_on``: {plant: run names flown on that plant only}.
 
@@ -50,6 +51,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from mfv_jsb.realism.blocks import effects_by_plant
 from mfv_jsb.results.metrics import metric_at
 from mfv_jsb.results.plots import (Panel, draw_envelope, draw_faults, draw_limits, new_figure, run_colours,
                                    markdown_figure, run_label, single_line, write_figure)
@@ -172,9 +174,12 @@ def compare_runs(jsbsim: RunResult, reduced: RunResult) -> dict[str, Any]:
                 f"compared over the overlap {t0:g}-{t1:g} s, metrics of both recomputed over it")
     series = {c: _stats(_on_grid(jsbsim, c, grid) - _on_grid(reduced, c, grid), grid) for c in SERIES}
     mj, mr = (metrics_of(_until(r, t1)) for r in (jsbsim, reduced))
-    return {"status": {p: r.status for p, r in pair.items()}, "t_end_s": t_end,
-            "overlap_s": [t0, t1], "samples": int(grid.size), "truncated": truncated,
-            "note": note, "series": series, "metrics": _metric_diffs(mj, mr)}
+    out = {"status": {p: r.status for p, r in pair.items()}, "t_end_s": t_end,
+           "overlap_s": [t0, t1], "samples": int(grid.size), "truncated": truncated,
+           "note": note, "series": series, "metrics": _metric_diffs(mj, mr)}
+    if jsbsim.spec.realism.effects:          # which realism effects each plant models (issue 12)
+        out["effects"] = effects_by_plant(jsbsim.spec.realism)
+    return out
 
 
 # ----------------------------------------------------------------------------- figures
@@ -250,6 +255,11 @@ def _compare_md(doc: Mapping[str, Any]) -> str:
     metrics = list(dict.fromkeys(k for n in names for k in runs[n]["metrics"]))
     md += markdown_table(["metric", *names], [[k, *(_triple(runs[n]["metrics"].get(k)) for n in names)]
                                       for k in metrics])
+    effects = [[n, *(", ".join(runs[n]["effects"][p]) or "none" for p in PLANTS)]
+               for n in names if runs[n].get("effects")]
+    if effects:
+        md += ["", "## Realism effects each plant models", "",
+               *markdown_table(["run", *PLANTS], effects)]
     notes = [f"{n}: {runs[n]['note']}." for n in names if runs[n]["note"]]
     notes += [f"Flown on {p} only (not compared): {', '.join(rs)}."
               for p, rs in doc["only_on"].items() if rs]
