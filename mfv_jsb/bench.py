@@ -7,6 +7,9 @@ Not a test: it measures and prints, absolute figures and ratios. Repetitions are
 - ``closed_jsbsim_step_us``: one closed-loop step on JSBSim with SMC+PPC, guidance, the paper's
   fault case 2, disturbances, morphing and full logging, through :func:`mfv_jsb.loop.simulate.run`:
   (wall of a 140 s run - wall of a 0 s run) / control steps, so set-up and trim are excluded.
+- ``closed_jsbsim_realistic_step_us`` / ``closed_reduced_realistic_step_us``: the same run with
+  ``realism: {profile: realistic}`` (servo and engine lags, sensors, Dryden turbulence and gust,
+  panel masses, span rules; docs/realism.md), beside the ideal one.
 - ``closed_reduced_step_us``: the same on the reduced plant.
 - ``python_jsbsim_step_us`` / ``python_reduced_step_us``: the same run through the Python loop
   (``simulate.run(spec, python=True)``: the loop in Python, each block's compiled kernel called
@@ -44,14 +47,16 @@ DURATION_S = 140.0
 BATCH_SIZES = (1, 100, 1000)
 
 
-def _spec(plant: str, duration_s: float = DURATION_S):
+def _spec(plant: str, duration_s: float = DURATION_S, realism: str = "ideal"):
     from mfv_jsb.control import preset
     from mfv_jsb.mission.faults import paper_case
     from mfv_jsb.loop.simulate import RunSpec
+    from mfv_jsb.realism.config import profile
 
     p = preset("smc_ppc", "paper-scenario2")
     return RunSpec(name=f"bench-{plant}", plant=plant, controller="smc_ppc", params=p,
-                   envelopes=(p.attitude, p.velocity), faults=paper_case(2), duration_s=duration_s)
+                   envelopes=(p.attitude, p.velocity), faults=paper_case(2), duration_s=duration_s,
+                   realism=profile(realism))
 
 
 def bare_jsbsim_step(n: int = 14000) -> float:
@@ -67,12 +72,13 @@ def bare_jsbsim_step(n: int = 14000) -> float:
     return (time.perf_counter() - t0) / n
 
 
-def closed_loop_step(plant: str, python: bool = False) -> float:
+def closed_loop_step(plant: str, python: bool = False, realism: str = "ideal") -> float:
     """Seconds per closed-loop control step on ``plant`` (set-up and trim subtracted);
-    ``python``: through the Python loop."""
+    ``python``: through the Python loop; ``realism``: the profile flown."""
     from mfv_jsb.loop.simulate import run
 
-    full, empty = run(_spec(plant), python=python), run(_spec(plant, 0.0), python=python)
+    full = run(_spec(plant, realism=realism), python=python)
+    empty = run(_spec(plant, 0.0, realism), python=python)
     return (full.wall_s - empty.wall_s) / full.steps
 
 
@@ -217,11 +223,15 @@ def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bo
 
     closed_loop_step("reduced"), closed_loop_step("jsbsim"), batch_throughput(2)   # warm up
     closed_loop_step("reduced", python=True), pid_step()
+    closed_loop_step("jsbsim", realism="realistic"), closed_loop_step("reduced", realism="realistic")
     steps: dict[str, list[float]] = {k: [] for k in ("bare", "jsbsim", "reduced", "py_jsbsim",
-                                                     "py_reduced", "pid")}
+                                                     "py_reduced", "pid", "real_jsbsim",
+                                                     "real_reduced")}
     for _ in range(reps):
         steps["bare"].append(bare_jsbsim_step())
         steps["jsbsim"].append(closed_loop_step("jsbsim"))
+        steps["real_jsbsim"].append(closed_loop_step("jsbsim", realism="realistic"))
+        steps["real_reduced"].append(closed_loop_step("reduced", realism="realistic"))
         steps["reduced"].append(closed_loop_step("reduced"))
         steps["py_jsbsim"].append(closed_loop_step("jsbsim", python=True))
         steps["py_reduced"].append(closed_loop_step("reduced", python=True))
@@ -239,6 +249,8 @@ def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bo
         "bare_jsbsim_step_us": med["bare"] * 1e6,
         "closed_jsbsim_step_us": med["jsbsim"] * 1e6,
         "closed_reduced_step_us": med["reduced"] * 1e6,
+        "closed_jsbsim_realistic_step_us": med["real_jsbsim"] * 1e6,
+        "closed_reduced_realistic_step_us": med["real_reduced"] * 1e6,
         "ratio_closed_jsbsim_to_bare": med["jsbsim"] / med["bare"],
         "ratio_closed_reduced_to_closed_jsbsim": med["reduced"] / med["jsbsim"],
         "python_jsbsim_step_us": med["py_jsbsim"] * 1e6,
@@ -270,6 +282,10 @@ def format_report(r: dict) -> str:
              f"x{r['ratio_closed_jsbsim_to_bare']:.2f} bare",
              f"  closed-loop reduced step   {r['closed_reduced_step_us']:8.2f} us   "
              f"x{r['ratio_closed_reduced_to_closed_jsbsim']:.2f} closed-loop JSBSim",
+             f"  realistic, JSBSim step     {r['closed_jsbsim_realistic_step_us']:8.2f} us   "
+             f"x{r['closed_jsbsim_realistic_step_us'] / r['closed_jsbsim_step_us']:.2f} ideal",
+             f"  realistic, reduced step    {r['closed_reduced_realistic_step_us']:8.2f} us   "
+             f"x{r['closed_reduced_realistic_step_us'] / r['closed_reduced_step_us']:.2f} ideal",
              f"  Python loop, JSBSim step   {r['python_jsbsim_step_us']:8.2f} us   (compiled blocks)",
              f"  Python loop, reduced step  {r['python_reduced_step_us']:8.2f} us   (compiled blocks)",
              f"  plain-Python PID, reduced  {r['pid_reduced_step_us']:8.2f} us   (docs/examples)"]

@@ -35,7 +35,7 @@ import threading
 import time
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -164,6 +164,8 @@ def fly_task(task: Task) -> list[dict[str, Any]]:
         for spec in campaign.study.runs:
             try:
                 spec_i = apply_draws(spec, draws)
+                if spec_i.realism.effects:            # its noise and turbulence: the sample's seed
+                    spec_i = replace(spec_i, seed=sample_seed(campaign.seed, index))
             except Exception as exc:                  # noqa: BLE001 - a draw the run refuses
                 rows.append(_row(campaign, index, spec, draws, ERROR, _one_line(exc)))
                 continue

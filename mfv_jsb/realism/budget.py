@@ -51,8 +51,8 @@ def measure(spec) -> tuple[float, ...]:
     at = ((de <= lim.de_min_rad + eps) | (de >= lim.de_max_rad - eps)
           | (s["throttle"] <= lim.throttle_min + eps) | (s["throttle"] >= lim.throttle_max - eps))
     full = r.status in ("ok", "breached")
-    return (m["max_abs_e1_deg"], m["max_abs_e2"], m["envelope"]["e1"]["guaranteed"],
-            m["envelope"]["e2"]["guaranteed"], float(np.max(np.abs(np.diff(s["de_deg"]) / dt))),
+    inside = [float(np.mean(np.abs(s[e]) <= s[mu])) for e, mu in (("e1_deg", "mu1_deg"), ("e2", "mu2"))]
+    return (m["max_abs_e1_deg"], m["max_abs_e2"], *inside, float(np.max(np.abs(np.diff(s["de_deg"]) / dt))),
             float(np.max(np.abs(np.diff(s["throttle"]) / dt))), float(np.sum(dt[at[:-1]])),
             r.status if not full else "")
 
