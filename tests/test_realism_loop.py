@@ -141,3 +141,19 @@ def test_effects_by_plant():
     assert by["jsbsim"] == R.effects
     assert by["reduced"] == ("actuators", "engine", "sensors", "turbulence", "gust")
     assert effects_by_plant(Realism()) == {"jsbsim": (), "reduced": ()}
+
+
+def test_a_vertical_gust_moves_both_plants_alike():
+    """The shared 1-cosine gust (3 m/s down at 0.2 s, 1 s long at 50 m/s) reaches both plants:
+    JSBSim through its gust properties, the reduced model through the air-relative V and alpha;
+    the loop reads the air-relative alpha on both. Tolerance: 5 % of the alpha excursion (the
+    plants differ in the alpha-rate terms, which the reduced model takes inertial)."""
+    from mfv_jsb.realism.config import Gust
+    gust = Gust(enabled=True, amplitude_mps=3.0, half_length_m=25.0, t_start_s=0.2, axis="w")
+    swing = {}
+    for plant in PLANTS:
+        r = sim.run(_spec(plant, _only(gust=gust), duration=2.0))
+        assert r.status == "ok"
+        swing[plant] = np.ptp(r.series["alpha_deg"])
+    assert swing["jsbsim"] > 2.0                         # ~atan(3 / 50) = 3.4 deg at the peak
+    assert abs(swing["jsbsim"] - swing["reduced"]) < 0.05 * swing["jsbsim"]

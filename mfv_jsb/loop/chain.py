@@ -4,11 +4,9 @@
       -> controller -> disturbance* -> faults -> [actuators*] -> envelopes      (* plant rate)
 
 Each block wraps its module's kernel in the block signature (:mod:`mfv_jsb.loop.blocks`); the
-plant follows (its parameters are the ``plant`` block; JSBSim or the RK4 of Eq. 1), then
-[sensors] map the plant's state to the measured signals. Actuator, engine and sensor models
-(and turbulence) are blocks inserted into :func:`chain` here: an actuator block reads
-``de``/``throttle`` and writes the signals the plant takes, at the plant rate, with its state in
-the run state; a sensor block sits first and rewrites the measured signals.
+plant follows (its parameters are the ``plant`` block; JSBSim or the RK4 of Eq. 1). The
+realism effects (sensors first, actuators after the faults, the wind) are inserted by
+:func:`mfv_jsb.realism.blocks.with_realism` only when a run asks for them (:func:`layout_for`).
 """
 
 from __future__ import annotations
