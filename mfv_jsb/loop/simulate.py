@@ -389,6 +389,10 @@ def run(spec: RunSpec, aero: aero_mod.AeroData | None = None, python: bool = Fal
                 if gust:
                     gust(*gusts[k * n_sub + j])
                 advance(*inputs(A, p, s, t + j * dtp, u_e, u_t))
+        if applied is not None and k % every == 0 and int(s[rows_at]) == k // every + 1 <= log.shape[1]:
+            # [choice] the last logged row has no next frame: it holds the positions as they are
+            row, (de_pos, thr_pos) = k // every, applied()
+            log[cols[0], row], log[cols[1], row] = math.degrees(de_pos), thr_pos
     message = stop_message(code, s, spec, aero)
     breaches = {ch: float(s[layout.s(f"event.t_breach_{ch}")]) for ch in ("e1", "e2")}
     status = flown_status(STATUSES[code], breaches.values())
