@@ -4,11 +4,9 @@
       -> controller -> disturbance* -> faults -> [actuators*] -> envelopes      (* plant rate)
 
 Each block wraps its module's kernel in the block signature (:mod:`mfv_jsb.loop.blocks`); the
-plant follows (its parameters are the ``plant`` block; JSBSim or the RK4 of Eq. 1), then
-[sensors] map the plant's state to the measured signals. Actuator, engine and sensor models
-(and turbulence) are blocks inserted into :func:`chain` here: an actuator block reads
-``de``/``throttle`` and writes the signals the plant takes, at the plant rate, with its state in
-the run state; a sensor block sits first and rewrites the measured signals.
+plant follows (its parameters are the ``plant`` block; JSBSim or the RK4 of Eq. 1). The
+realism effects (sensors first, actuators after the faults, the wind) are inserted by
+:func:`mfv_jsb.realism.blocks.with_realism` only when a run asks for them (:func:`layout_for`).
 """
 
 from __future__ import annotations
@@ -36,11 +34,13 @@ from mfv_jsb.vehicle.model import MODEL_FIELDS, subsystems_kernel
 
 
 class RunContext(NamedTuple):
-    """What a block's ``pack`` may read: the spec, the aircraft data and the plant's model."""
+    """What a block's ``pack`` may read: the spec, the aircraft data, the plant's model and the
+    run's layout."""
 
     spec: Any
     aero: Any
     plant_model: Any
+    layout: Any = None
 
 
 #: The packed run's header (the loop's own parameters).
@@ -190,7 +190,11 @@ def chain(controller: Block) -> tuple[Block, ...]:
 
 
 @lru_cache(maxsize=None)
-def layout_for(cls: type[Controller]) -> Layout:
-    """The layout of a run flying controller ``cls`` (cached: one per controller)."""
+def layout_for(cls: type[Controller], effects: tuple[str, ...] = ()) -> Layout:
+    """The layout of a run flying controller ``cls`` with the realism blocks ``effects``
+    (:func:`mfv_jsb.realism.blocks.wanted`; cached: one per controller and effects)."""
+    from mfv_jsb.realism.blocks import with_realism
     ctrl = controller_block(cls)
-    return Layout(HEADER, chain(ctrl), COLUMNS + ctrl.columns, EVENTS)
+    blocks = with_realism(chain(ctrl), effects)
+    extra = tuple(c for b in blocks if b.name != "controller" for c in b.columns)
+    return Layout(HEADER, blocks, COLUMNS + ctrl.columns + extra, EVENTS)

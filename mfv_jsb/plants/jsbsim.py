@@ -16,6 +16,8 @@ from pathlib import Path
 import jsbsim
 import numpy as np
 
+from mfv_jsb.realism.config import Realism
+from mfv_jsb.realism.plant import GUST_PROPERTIES, jsbsim_properties
 from mfv_jsb.vehicle import aerogen
 from mfv_jsb.vehicle import paths
 from mfv_jsb.vehicle import units
@@ -108,6 +110,8 @@ def new_fdm(root: Path | None = None, dt: float = 0.01) -> jsbsim.FGFDMExec:
     jsbsim.FGJSBBase().debug_lvl = 0
     fdm = jsbsim.FGFDMExec(str(root or paths.project_root()))
     fdm.set_debug_level(0)
+    # Before loading: FCS components (the realism actuators) keep the dt of their construction.
+    fdm.set_dt(dt)
     if not fdm.load_model("mfv"):
         raise RuntimeError("JSBSim could not load aircraft 'mfv' (see the log)")
     fdm.set_dt(dt)
@@ -131,14 +135,20 @@ class JSBSimPlant:
         Uncertainty factors on the aerodynamic terms by :data:`mfv_jsb.vehicle.model.SCALE_NAMES`
         (default all 1), written to the aircraft's ``uncertainty/*-scale`` properties
         (:data:`mfv_jsb.vehicle.aerogen.SCALE_PROPERTIES`) of every FDM this plant builds.
+    realism, seed
+        The run's realism effects (default: ideal, which writes nothing) and the seed of JSBSim's
+        own turbulence; written to every FDM this plant builds, before its ``run_ic``
+        (:func:`mfv_jsb.realism.plant.jsbsim_properties`).
     """
 
     name = "jsbsim"
 
     def __init__(self, dt: float = 0.01, root: Path | None = None,
                  latitude_deg: float = 0.0, heading_deg: float = 0.0,
-                 scales: Mapping[str, float] | None = None) -> None:
+                 scales: Mapping[str, float] | None = None, realism: Realism | None = None,
+                 seed: int = 0) -> None:
         self.dt = dt
+        self._realism = jsbsim_properties(realism, seed) if realism is not None and realism.effects else {}
         self._root = root
         self._lat, self._psi = latitude_deg, heading_deg
         self.scales = dict(scales or {})
@@ -160,10 +170,15 @@ class JSBSimPlant:
         self._agl = p("position/h-agl-ft")
         for name, value in self.scales.items():
             self.props.set(aerogen.SCALE_PROPERTIES[name], float(value))
+        for name, value in self._realism.items():
+            self.props.set(name, value)
         # Bound methods, looked up once: the closed loop calls these every step.
         self._set = tuple(n.set_double_value for n in self._in)
         self._get = tuple(n.get_double_value for n in self._out)
         self._get_agl = self._agl.get_double_value
+        pos = (p(aerogen.POSITION[aerogen.ELEVATOR]), p(aerogen.POSITION[aerogen.THROTTLE]))
+        self._get_pos = tuple(n.get_double_value for n in pos)
+        self._gust = tuple(p(n).set_double_value for n in GUST_PROPERTIES)
         self._run = self.fdm.run
         self._fresh = True                        # never initialised nor stepped
 
@@ -246,6 +261,17 @@ class JSBSimPlant:
         (the closed loop's per-step read; the same values as :meth:`state` and :meth:`height_agl`)."""
         _, vt, a, th, q, h = self._get
         return vt() * units.FT_TO_M, a(), th(), q(), h(), self._get_agl() * units.FT_TO_M
+
+    def set_gust(self, north: float, east: float, down: float) -> None:
+        """The wind [m/s] held over the next steps (``atmosphere/gust-{north,east,down}-fps``)."""
+        for node, v in zip(self._gust, (north, east, down)):
+            node(v / units.FT_TO_M)
+
+    def applied(self) -> tuple[float, float]:
+        """The applied elevator [rad] and throttle [-]: the FCS actuator and engine-lag outputs
+        (equal to the commands when those effects are switched off)."""
+        e, t = self._get_pos
+        return e(), t()
 
 
 def trim(V: float, h: float, xi: float, gamma: float = 0.0, root: Path | None = None,

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mfv_jsb.realism.config import PROFILES
 from mfv_jsb.vehicle import units
 from mfv_jsb.vehicle.model import SCALE_NAMES
 
@@ -194,6 +195,50 @@ def derivatives(xi: float, inp: AeroInputs = INPUTS) -> Derivatives:
     )
 
 
+#: Lateral-directional terms: XML name -> (AeroInputs field, span rule). Rules (coefficients
+#: referenced to S_w and the current span b, [choice] strip theory for the wing terms):
+#: ``"roll_damping"`` C_lp ~ a_w J2 / b^2, ``"dihedral"`` C_lbeta ~ a_w J1 / b, ``"wing_rate"``
+#: (C_lr, C_np) ~ J2 / b^2, ``"moment"`` (tail, fuselage, inboard aileron: dimensional moment
+#: unchanged) ~ 1 / b, ``"rate"`` (C_nr: dimensional damping unchanged) ~ 1 / b^2, ``"force"``
+#: (side force, referenced to S_w only) unchanged.
+LATERAL_TERMS = {
+    "CY_beta": ("CY_beta", "force"), "CY_dr": ("CY_dr", "force"),
+    "Cl_beta": ("Cl_beta", "dihedral"), "Cl_p": ("Cl_p", "roll_damping"), "Cl_r": ("Cl_r", "wing_rate"),
+    "Cl_da": ("Cl_da", "moment"), "Cl_dr": ("Cl_dr", "moment"),
+    "Cn_beta": ("Cn_beta", "moment"), "Cn_p": ("Cn_p", "wing_rate"), "Cn_r": ("Cn_r", "rate"),
+    "Cn_da": ("Cn_da", "moment"), "Cn_dr": ("Cn_dr", "moment"),
+}
+
+
+def chord_moment(n: int, xi: float, inp: AeroInputs = INPUTS) -> float:
+    """J_n = integral of c(y) y^n dy over the half span (m^(n+2)): the tapered inner wing
+    (root chord from S_w = b0 (c_r + c_tip) / 2) plus the telescoping panel of chord c_tip."""
+    b0, ct = inp.b0.value, inp.c_tip.value
+    cr = 2.0 * inp.S_w.value / b0 - ct
+    y0, y1 = 0.5 * b0, 0.5 * geometry(xi, inp).span_m
+    inner = cr * y0 ** (n + 1) / (n + 1) + (ct - cr) / y0 * y0 ** (n + 2) / (n + 2)
+    return inner + ct * (y1 ** (n + 1) - y0 ** (n + 1)) / (n + 1)
+
+
+def lateral_derivatives(xi: float, inp: AeroInputs = INPUTS) -> dict[str, float]:
+    """The Navion lateral-directional derivatives rescaled to span b(xi) by :data:`LATERAL_TERMS`."""
+    g0, g = geometry(0.0, inp), geometry(xi, inp)
+    r = g0.span_m / g.span_m
+    lift = lift_slope(g.aspect_ratio, inp) / lift_slope(g0.aspect_ratio, inp)
+    j1 = chord_moment(1, xi, inp) / chord_moment(1, 0.0, inp)
+    j2 = chord_moment(2, xi, inp) / chord_moment(2, 0.0, inp)
+    factor = {"force": 1.0, "moment": r, "rate": r * r, "dihedral": lift * j1 * r,
+              "roll_damping": lift * j2 * r * r, "wing_rate": j2 * r * r}
+    return {name: getattr(inp, f).value * factor[rule] for name, (f, rule) in LATERAL_TERMS.items()}
+
+
+def panel_centroid(xi: float, inp: AeroInputs = INPUTS) -> float:
+    """Spanwise position (m) of a telescoping panel's centroid: a panel of length span_gain b0 / 2,
+    stowed inside the wing tip at xi = 0 (assumption), moving out by span_gain b0 xi / 2."""
+    length = 0.5 * inp.span_gain.value * inp.b0.value
+    return 0.5 * inp.b0.value - 0.5 * length + length * xi
+
+
 def alpha_knee(d: Derivatives, inp: AeroInputs = INPUTS) -> float:
     """Angle of attack (rad) where the linear lift range ends (C_L = CL_knee)."""
     return (inp.CL_knee.value - d.CL0) / d.CL_alpha
@@ -253,6 +298,8 @@ def build_tables(inp: AeroInputs = INPUTS) -> TableSet:
     Cm = np.array([[moment_coefficient(a, d) for d in ders] for a in alpha])
     per_xi = {name: np.array([getattr(d, f) for d in ders]) for name, f in LINEAR_TERMS.items()}
     per_xi["alpha_knee"] = np.array([alpha_knee(d, inp) for d in ders])
+    lateral = [lateral_derivatives(float(x), inp) for x in xis]
+    per_xi.update({name: np.array([lat[name] for lat in lateral]) for name in LATERAL_TERMS})
     return TableSet(alpha, xis, CL, CD, Cm, per_xi)
 
 
@@ -295,18 +342,42 @@ def _term(name: str, desc: str, factors: list[str], coeff: str) -> str:
             f"{pad}  <product>\n{props}\n{coeff}\n{pad}  </product>\n{pad}</function>")
 
 
-def _value(v: float) -> str:
-    return f"          <value>{_fmt(v)}</value>"
-
-
 QS = ["aero/qbar-psf", "metrics/Sw-sqft"]
 QSC = QS + ["metrics/cbarw-ft"]
-QSB = QS + ["metrics/bw-ft"]
+#: The current span (ft); the lateral-directional moments' reference length (a switch: b0 or
+#: b(xi)) and b / b0 (a switch: 1 or b(xi) / b0; times aero/bi2vel it is b(xi) / 2V).
+SPAN_FT = "morph/wingspan-ft"
+SPAN_REF = "aero/mfv/span-ref-ft"
+SPAN_RATIO = "aero/mfv/span-ratio"
 #: Properties the generated XML declares as inputs (the plant writes them).
 ELEVATOR = "fcs/mfv/elevator-rad"
 AILERON = "fcs/mfv/aileron-rad"
 RUDDER = "fcs/mfv/rudder-rad"
 THROTTLE = "fcs/mfv/throttle"
+#: What the aerodynamics and the thrust read: the input itself when the actuator (engine)
+#: switch is 0, JSBSim's <actuator> output when it is 1 (a <switch>, bitwise the input when off).
+POSITION = {ELEVATOR: "fcs/mfv/elevator-pos-rad", AILERON: "fcs/mfv/aileron-pos-rad",
+            RUDDER: "fcs/mfv/rudder-pos-rad", THROTTLE: "fcs/mfv/throttle-pos"}
+#: Run-time realism switches (0 = ideal, 1 = on) and parameters, set by the JSBSim plant.
+ACTUATORS_ON = "realism/actuators-on"
+ENGINE_ON = "realism/engine-on"
+MASS_ON = "realism/mass-on"
+#: 1: the lateral-directional terms use the current span and the span rules; 0 (ideal): the
+#: Navion constants on the fixed metrics/bw-ft. Gated because the span rules move the paper
+#: numbers by up to 2.1e-6 relative (scenarios 1 and 2; via the 6-DOF plant's tiny lateral
+#: motion), beyond the baseline's 1e-9.
+SPAN_ON = "realism/span-on"
+PANEL_WEIGHT = "realism/mass/panel-weight-lbs"
+ENGINE_LAG = "realism/engine/lag-per-sec"
+
+
+def servo_properties(surface: str) -> dict[str, str]:
+    """The actuator parameters of ``surface`` (elevator, aileron, rudder): JSBSim lag coefficient
+    1 / tau [1/s], rate limit [rad/s], position limits [rad]."""
+    return {k: f"realism/{surface}/{k}" for k in ("lag-per-sec", "rate-limit-rad_sec", "min-rad", "max-rad")}
+
+
+SURFACES = {"elevator": ELEVATOR, "aileron": AILERON, "rudder": RUDDER}
 XI = "morph/xi"
 D1 = "disturbance/d1-rad_sec2"
 D2 = "disturbance/d2-mps2"
@@ -318,6 +389,137 @@ SCALE_PROPERTIES = {name: f"uncertainty/{name}-scale" for name in SCALE_NAMES}
 _SCALED_TERMS = {"CL": "basic lift C_L(alpha, xi)", "CD": "basic drag C_D(alpha, xi)",
                  "Cm": "basic pitching moment C_m(alpha, xi)", "CL_de": "lift due to elevator",
                  "CD_de": "drag due to elevator", "Cm_de": "pitching moment due to elevator"}
+
+
+def _actuator(name: str, surface: str, cmd: str) -> str:
+    """JSBSim <actuator> (lag, rate limit, clip) on ``cmd``; a <switch> selects it (a copy of
+    the command when off: bitwise identical)."""
+    pr = servo_properties(surface)
+    return f"""      <actuator name="{name}">
+        <input>{cmd}</input>
+        <lag>{pr["lag-per-sec"]}</lag>
+        <rate_limit>{pr["rate-limit-rad_sec"]}</rate_limit>
+        <clipto> <min>{pr["min-rad"]}</min> <max>{pr["max-rad"]}</max> </clipto>
+      </actuator>"""
+
+
+def lateral_coefficient(name: str) -> str:
+    """The property the aerodynamics read for a lateral derivative (a switch, see below)."""
+    return f"aero/mfv/{name}"
+
+
+def _switch(name: str, default: str, on_value: str, on: str) -> str:
+    return (f'      <switch name="{name}">\n        <default value="{default}"/>\n'
+            f'        <test value="{on_value}">{on} == 1</test>\n      </switch>')
+
+
+def _span_channels(t: TableSet, inp: AeroInputs) -> tuple[str, str]:
+    """The span rules (evaluated only when realism/span-on = 1) and the switches selecting them.
+
+    Off, every switch copies the Navion value (the same decimal text as a <value>) or metrics/bw-ft
+    and the ratio 1.0, so the lateral terms multiply exactly the numbers of the fixed-span terms.
+    """
+    pad = "        "
+    rules = [f"""      <fcs_function name="{lateral_coefficient(c)}-span">
+        <function>
+{_table_1d(f"aero/coefficient/{c}", t.per_xi[c], t.xi, pad)}
+        </function>
+      </fcs_function>""" for c in LATERAL_TERMS]
+    rules.append(f"""      <fcs_function name="{SPAN_RATIO}-span">
+        <function> <quotient> <property>morph/wingspan-m</property> <value>{inp.b0.value}</value> </quotient> </function>
+      </fcs_function>""")
+    select = [_switch(lateral_coefficient(c), _fmt(getattr(inp, c).value), f"{lateral_coefficient(c)}-span", SPAN_ON)
+              for c in LATERAL_TERMS]
+    select += [_switch(SPAN_REF, "metrics/bw-ft", SPAN_FT, SPAN_ON),
+               _switch(SPAN_RATIO, "1.0", f"{SPAN_RATIO}-span", SPAN_ON)]
+    return "\n".join(rules), "\n".join(select)
+
+
+def _realism_system(inp: AeroInputs, t: TableSet) -> str:
+    """The realism switches and parameters (defaults: the ``realistic`` profile, switched off),
+    the actuators, the engine lag and the moving panel masses."""
+    real = PROFILES["realistic"]
+    props = [f'    <property value="0">{p}</property>' for p in (ACTUATORS_ON, ENGINE_ON, MASS_ON, SPAN_ON)]
+    for surface in SURFACES:
+        servo = getattr(real.actuators, surface)
+        values = (1.0 / servo.time_constant_s, servo.rate_limit_rad_s, servo.min_rad, servo.max_rad)
+        props += [f'    <property value="{v:.9f}">{p}</property>'
+                  for p, v in zip(servo_properties(surface).values(), values)]
+    props.append(f'    <property value="{1.0 / real.engine.time_constant_s:.9f}">{ENGINE_LAG}</property>')
+    w_lbs = real.mass.panel_mass_kg * units.KG_TO_SLUG * units.SLUG_TO_LB
+    props.append(f'    <property value="{w_lbs:.9f}">{PANEL_WEIGHT}</property>')
+    servos = [_actuator(f"fcs/mfv/{surface}-actuator-rad", surface, cmd) for surface, cmd in SURFACES.items()]
+    select = [_switch(POSITION[cmd], cmd, f"fcs/mfv/{surface}-actuator-rad", ACTUATORS_ON)
+              for surface, cmd in SURFACES.items()]
+    select.append(_switch(POSITION[THROTTLE], THROTTLE, "fcs/mfv/throttle-lag", ENGINE_ON))
+    span_rules, span_select = _span_channels(t, inp)
+    y0_in = panel_centroid(0.0, inp) / units.FT_TO_M * 12.0
+    travel_in = (panel_centroid(1.0, inp) - panel_centroid(0.0, inp)) / units.FT_TO_M * 12.0
+    nl = "\n"
+    return f"""  <system name="mfv-realism">
+    <!-- Realism effects (docs/realism.md), each switched on per run by the JSBSim plant.
+         Off (0, the default) every output below equals its input exactly. -->
+{nl.join(props)}
+    <!-- Effect channels run only when their switch is on (set before run_ic, not toggled in a run);
+         the "select" channel always runs and picks each effect's output or the ideal input. -->
+    <channel name="actuators" execute="{ACTUATORS_ON}">
+{nl.join(servos)}
+    </channel>
+    <channel name="engine" execute="{ENGINE_ON}">
+      <actuator name="fcs/mfv/throttle-lag">
+        <description>Engine: first-order thrust response, lag coefficient 1 / tau</description>
+        <input>{THROTTLE}</input>
+        <lag>{ENGINE_LAG}</lag>
+      </actuator>
+    </channel>
+    <channel name="span-rules" execute="{SPAN_ON}">
+{span_rules}
+    </channel>
+    <channel name="select">
+{nl.join(select)}
+{span_select}
+    </channel>
+    <channel name="panel-mass" execute="{MASS_ON}">
+      <!-- Point masses 0, 1: the panels at their current centroid y(xi); 2, 3: the same mass
+           removed at the stowed centroid y(0) (already in the base inertia). Net mass and CG
+           unchanged; Ixx and Izz grow by 2 m (y(xi)^2 - y(0)^2). Weight 0 when off. -->
+      <fcs_function name="fcs/mfv/panel-weight-lbs">
+        <function> <product> <property>{MASS_ON}</property> <property>{PANEL_WEIGHT}</property> </product> </function>
+        <output>inertia/pointmass-weight-lbs[0]</output>
+        <output>inertia/pointmass-weight-lbs[1]</output>
+      </fcs_function>
+      <fcs_function name="fcs/mfv/panel-weight-removed-lbs">
+        <function> <product> <value>-1.0</value> <property>fcs/mfv/panel-weight-lbs</property> </product> </function>
+        <output>inertia/pointmass-weight-lbs[2]</output>
+        <output>inertia/pointmass-weight-lbs[3]</output>
+      </fcs_function>
+      <fcs_function name="fcs/mfv/panel-y-in">
+        <description>Panel centroid y(xi) = y(0) + travel xi (inches)</description>
+        <function>
+          <sum> <value>{y0_in:.9f}</value> <product> <value>{travel_in:.9f}</value> <property>{XI}</property> </product> </sum>
+        </function>
+        <output>inertia/pointmass-location-Y-inches[0]</output>
+      </fcs_function>
+      <fcs_function name="fcs/mfv/panel-y-left-in">
+        <function> <product> <value>-1.0</value> <property>fcs/mfv/panel-y-in</property> </product> </function>
+        <output>inertia/pointmass-location-Y-inches[1]</output>
+      </fcs_function>
+    </channel>
+  </system>"""
+
+
+def _pointmasses(inp: AeroInputs) -> str:
+    # [choice] In inches, the unit of the run-time location properties: JSBSim's M->IN constant
+    # (39.3701) is rounded, so a location in M would not cancel the moving masses at xi = 0.
+    y0 = panel_centroid(0.0, inp) / units.FT_TO_M * 12.0
+    rows = []
+    for i, (name, y) in enumerate((("panel-right", y0), ("panel-left", -y0),
+                                   ("panel-right-stowed", y0), ("panel-left-stowed", -y0))):
+        rows.append(f"""    <pointmass name="{name}">
+      <weight unit="LBS"> 0.0 </weight>
+      <location unit="IN"> <x>0.0</x> <y>{y:.9f}</y> <z>0.0</z> </location>
+    </pointmass>""")
+    return "\n".join(rows)
 
 
 def render_xml(t: TableSet, inp: AeroInputs = INPUTS, inputs: tuple[float, float] = (0.0, 0.0)) -> str:
@@ -337,12 +539,12 @@ def render_xml(t: TableSet, inp: AeroInputs = INPUTS, inputs: tuple[float, float
 
     lbf_per_N = units.LBF_PER_N
     rate_q, rate_ad = ["aero/ci2vel", "velocities/q-aero-rad_sec"], ["aero/ci2vel", "aero/alphadot-rad_sec"]
-    rate_p, rate_r = ["aero/bi2vel", "velocities/p-aero-rad_sec"], ["aero/bi2vel", "velocities/r-aero-rad_sec"]
+    rates = {"p": "velocities/p-aero-rad_sec", "r": "velocities/r-aero-rad_sec"}
 
     def longitudinal(kind: str, sym: str, coef: str, ref: list[str], what: str, data: np.ndarray,
                      terms: tuple[str, ...]) -> list[str]:
         """Basic table over (alpha, xi) plus the xi-scheduled linear terms named in ``terms``."""
-        extra = {"de": ([ELEVATOR], "elevator"), "q": (rate_q, "pitch rate"),
+        extra = {"de": ([POSITION[ELEVATOR]], "elevator"), "q": (rate_q, "pitch rate"),
                  "alphadot": (rate_ad, "alpha rate")}
         scaled = {"basic": coef, "de": f"{coef}_de"}   # the terms with an uncertainty factor
 
@@ -358,28 +560,35 @@ def render_xml(t: TableSet, inp: AeroInputs = INPUTS, inputs: tuple[float, float
                              factors_of(term), xi_tab(f"{coef}_{term}")))
         return out
 
-    def constant(kind: str, ref: list[str], rows: tuple[tuple[str, str, list[str], float], ...]) -> list[str]:
-        """Navion lateral-directional terms, constant over xi."""
-        return [_term(f"aero/{kind}/{name}", desc, ref + factors, _value(v)) for name, desc, factors, v in rows]
+    def lateral(kind: str, rows: tuple[tuple[str, str, str, str], ...]) -> list[str]:
+        """Lateral-directional terms on switched reference length and coefficient
+        (:func:`_span_channels`): with realism/span-on = 0 they multiply the same numbers in the
+        same order as the Navion terms on b0 (the rate terms by an extra exact 1.0)."""
+        ref = [*QS, SPAN_REF] if kind == "moment" else QS
+        return [_term(f"aero/{kind}/{name}", f"{desc}, {coef}", ref + (
+                    ["aero/bi2vel", SPAN_RATIO, rates[var]] if var in rates else [var]),
+                      f"          <property>{lateral_coefficient(coef)}</property>")
+                for name, desc, var, coef in rows]
 
     lift = longitudinal("force", "L", "CL", QS, "Lift", t.CL, ("de", "q", "alphadot"))
     drag = longitudinal("force", "D", "CD", QS, "Drag", t.CD, ("de",))
     pitch = longitudinal("moment", "m", "Cm", QSC, "Pitch", t.Cm, ("de", "q", "alphadot"))
-    side = constant("force", QS, (
-        ("Y_beta", "Side force due to sideslip", ["aero/beta-rad"], inp.CY_beta.value),
-        ("Y_dr", "Side force due to rudder", [RUDDER], inp.CY_dr.value)))
-    roll = constant("moment", QSB, (
-        ("l_beta", "Roll due to sideslip", ["aero/beta-rad"], inp.Cl_beta.value),
-        ("l_p", "Roll damping", rate_p, inp.Cl_p.value),
-        ("l_r", "Roll due to yaw rate", rate_r, inp.Cl_r.value),
-        ("l_da", "Roll due to aileron", [AILERON], inp.Cl_da.value),
-        ("l_dr", "Roll due to rudder", [RUDDER], inp.Cl_dr.value)))
-    yaw = constant("moment", QSB, (
-        ("n_beta", "Yaw due to sideslip", ["aero/beta-rad"], inp.Cn_beta.value),
-        ("n_p", "Yaw due to roll rate", rate_p, inp.Cn_p.value),
-        ("n_r", "Yaw damping", rate_r, inp.Cn_r.value),
-        ("n_da", "Yaw due to aileron", [AILERON], inp.Cn_da.value),
-        ("n_dr", "Yaw due to rudder", [RUDDER], inp.Cn_dr.value)))
+    dr, da = POSITION[RUDDER], POSITION[AILERON]
+    side = lateral("force", (
+        ("Y_beta", "Side force due to sideslip", "aero/beta-rad", "CY_beta"),
+        ("Y_dr", "Side force due to rudder", dr, "CY_dr")))
+    roll = lateral("moment", (
+        ("l_beta", "Roll due to sideslip", "aero/beta-rad", "Cl_beta"),
+        ("l_p", "Roll damping", "p", "Cl_p"),
+        ("l_r", "Roll due to yaw rate", "r", "Cl_r"),
+        ("l_da", "Roll due to aileron", da, "Cl_da"),
+        ("l_dr", "Roll due to rudder", dr, "Cl_dr")))
+    yaw = lateral("moment", (
+        ("n_beta", "Yaw due to sideslip", "aero/beta-rad", "Cn_beta"),
+        ("n_p", "Yaw due to roll rate", "p", "Cn_p"),
+        ("n_r", "Yaw damping", "r", "Cn_r"),
+        ("n_da", "Yaw due to aileron", da, "Cn_da"),
+        ("n_dr", "Yaw due to rudder", dr, "Cn_dr")))
 
     def axis(name: str, terms: list[str]) -> str:
         return f'    <axis name="{name}">\n' + "\n".join(terms) + "\n    </axis>"
@@ -420,6 +629,7 @@ def render_xml(t: TableSet, inp: AeroInputs = INPUTS, inputs: tuple[float, float
     <ixz unit="SLUG*FT2"> 0.0 </ixz>
     <emptywt unit="LBS"> {w_lbs:.9f} </emptywt>
     <location name="CG" unit="M"> <x>0.0</x> <y>0.0</y> <z>0.0</z> </location>
+{_pointmasses(inp)}
   </mass_balance>
 
   <!-- No ground reactions: the simulation watches position/h-agl-ft itself. -->
@@ -450,6 +660,12 @@ def render_xml(t: TableSet, inp: AeroInputs = INPUTS, inputs: tuple[float, float
           </product>
         </function>
       </fcs_function>
+      <fcs_function name="{SPAN_FT}">
+        <description>Current span in ft: the lateral-directional moments' reference length</description>
+        <function>
+          <product><value>{1.0 / units.FT_TO_M:.9f}</value><property>morph/wingspan-m</property></product>
+        </function>
+      </fcs_function>
       <fcs_function name="aero/alpha-linear-max-rad">
         <description>End of the linear lift range at the current xi</description>
         <function>
@@ -459,11 +675,13 @@ def render_xml(t: TableSet, inp: AeroInputs = INPUTS, inputs: tuple[float, float
     </channel>
   </system>
 
+{_realism_system(inp, t)}
+
   <external_reactions>
     <!-- Thrust T = T_dt throttle along the body x axis through the CG ({inp.thrust_max.value} N). -->
     <force name="thrust" frame="BODY">
       <function>
-        <product><value>{thrust_lbf:.9f}</value><property>{THROTTLE}</property></product>
+        <product><value>{thrust_lbf:.9f}</value><property>{POSITION[THROTTLE]}</property></product>
       </function>
       <location unit="M"> <x>0.0</x> <y>0.0</y> <z>0.0</z> </location>
       <direction> <x>1.0</x> <y>0.0</y> <z>0.0</z> </direction>
@@ -567,8 +785,39 @@ def render_datasheet(t: TableSet, inp: AeroInputs = INPUTS) -> str:
         "  C_Dp(0) makes C_D = C_D_ref at C_L_ref; C_Dp grows by cf_skin x 2 (S - S0) / S_w.",
         "- Beyond the knee (C_L = CL_knee) lift follows a quadratic cap reaching CL_max with zero slope,",
         "  then falls to the plateau CL_floor; C_m stays linear in alpha (assumption).",
-        "- Lateral-directional derivatives: the Navion values at every xi, referenced to b0 and S_w",
-        "  (assumption; roll damping would grow with span, so keeping it is conservative).",
+        "- Lateral-directional derivatives, two paths chosen at run time by `realism/span-on`:",
+        "  0 (ideal, the paper studies): the Navion values at every xi on the fixed b0 (`metrics/bw-ft`,",
+        "  `aero/bi2vel`); 1: normalised by the current span (`morph/wingspan-ft`; rates by",
+        "  `aero/bi2vel` x b(xi) / b0 = b(xi) / 2V) with the span rules below. Switches select each",
+        "  coefficient (`aero/mfv/<name>`), the reference length and the span ratio. Gated because the 6-DOF plant's tiny lateral motion",
+        "  (Earth rate, ~1e-6 rad) makes the rules move the paper numbers by up to 2.1e-6 relative.",
+        "",
+        "## Lateral-directional span rules (`realism/span-on` = 1)",
+        "",
+        "Strip theory over the chord c(y): the tapered inner wing (root chord from S_w = b0 (c_r + c_tip) / 2)",
+        "plus the telescoping panel of chord c_tip out to b(xi) / 2; J_n = integral of c y^n dy over the half span,",
+        "a_w the Helmbold lift slope above. Coefficients stay referenced to S_w and now to b(xi):",
+        "",
+        "| rule | derivatives | C(xi) / C(0) | reason |",
+        "|---|---|---|---|",
+        "| roll_damping | C_l_p | (a_w / a_w0) (J2 / J2_0) (b0 / b)^2 | strip theory: L_p ~ a c y^2 summed over the span |",
+        "| dihedral | C_l_beta | (a_w / a_w0) (J1 / J1_0) (b0 / b) | dihedral lift ~ a Gamma c y (assumption: the wing term dominates) |",
+        "| wing_rate | C_l_r, C_n_p | (J2 / J2_0) (b0 / b)^2 | wing lift / drag differences ~ C_L c y^2 at the trim C_L (assumption) |",
+        "| moment | C_n_beta, C_l_da, C_n_da, C_l_dr, C_n_dr | b0 / b | tail, fuselage, inboard aileron: moment unchanged |",
+        "| rate | C_n_r | (b0 / b)^2 | tail yaw damping unchanged (assumption: tail-dominated) |",
+        "| force | C_Y_beta, C_Y_dr | 1 | side force referenced to S_w only |",
+        "",
+        "| xi | b m | " + " | ".join(LATERAL_TERMS) + " |",
+        "|---|---|" + "---|" * len(LATERAL_TERMS),
+        *[f"| {x:.1f} | {geometry(float(x), inp).span_m:.3f} | "
+          + " | ".join(f"{v:.4f}" for v in lateral_derivatives(float(x), inp).values()) + " |" for x in t.xi],
+        "",
+        "## Realism switches",
+        "",
+        "Run-time properties (0 = the paper's ideal plant, every output bitwise its input): `realism/actuators-on`",
+        "(elevator, aileron, rudder through JSBSim `<actuator>`s: lag, rate limit, clip), `realism/engine-on`",
+        "(thrust through a first-order lag), `realism/mass-on` (telescoping panel point masses: Ixx, Izz grow",
+        "with xi), `realism/span-on` (the rules above). Values and sources: docs/realism.md.",
         "",
         "## Uncertainty factors",
         "",
