@@ -384,3 +384,14 @@ def test_study_work_is_capped_over_all_runs(tmp_path):
                    f" dt_control_s: 0.01}}}}\n" for i in range(11))
     with pytest.raises(ScenarioError, match=r"110,000,000 plant steps in all: more than the cap 100,000,000"):
         load_study(write(tmp_path, "study: {name: t}\nruns:\n" + runs))
+
+
+@pytest.mark.parametrize("key", ["\n", "a\tb", "\x1b[31m"])
+def test_control_characters_in_a_key_stay_on_one_line(tmp_path, key):
+    # Found by the fuzz test: an unknown key "\n" broke the one-line message into two.
+    f = tmp_path / "s.yaml"
+    f.write_text(yaml.safe_dump({"study": {"name": "x", key: 1}, "runs": [{"name": "a"}]}))
+    with pytest.raises(ScenarioError) as exc:
+        load_study(f)
+    msg = str(exc.value)
+    assert msg.isprintable() and "unknown key" in msg and "line" in msg

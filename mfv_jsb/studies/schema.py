@@ -45,15 +45,20 @@ class ScenarioError(Exception):
     """
 
     def __init__(self, file: str, path: str, problem: str, line: int | None = None) -> None:
-        self.file, self.path, self.line = str(file), _clip(path, 200), line
-        self.problem = _clip(" ".join(str(problem).split()), 400)
+        self.file, self.path, self.line = _printable(str(file)), _clip(_printable(path), 200), line
+        self.problem = _clip(_printable(" ".join(str(problem).split())), 400)
         where = f" (line {line})" if line else ""
-        super().__init__(f"{self.file}: {path}: {self.problem}{where}")
+        super().__init__(f"{self.file}: {self.path}: {self.problem}{where}")
 
 
 def _clip(text: str, n: int) -> str:
     """``text`` cut to ``n`` characters (a message stays one readable line)."""
     return text if len(text) <= n else text[:n - 3] + "..."
+
+
+def _printable(text: str) -> str:
+    """``text`` with control characters escaped (a key ``"\\n"`` must not break the one line)."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(text))
 
 
 class Loc(NamedTuple):
