@@ -100,25 +100,9 @@ def terms_kernel(A: np.ndarray, p: np.ndarray, o: int, V: float, alpha: float, t
 
     Returns (QS, Vdot0, dVdot_dde, alphadot0, dalphadot_dde, qdot0, dqdot_dde).
     """
-    CL, CD, Cm, CL_de, CL_q, CL_ad, CD_de, Cm_de, Cm_q, Cm_ad = scaled_coefficients(A, p, o, alpha, xi)
-    m, g = p[o + M_MASS], p[o + M_G]
-    QS = 0.5 * density_kernel(h) * V * V * p[o + M_S]
-    ci2v = p[o + M_HALF_C] / V
-    T = p[o + M_THRUST] * throttle
-    sa, ca = math.sin(alpha), math.cos(alpha)
-    gamma = theta - alpha
-    # Eq. 1, V' (no disturbance); delta_e acts through C_D_de.
-    Vdot0 = (T * ca - QS * CD) / m - g * math.sin(gamma)
-    dVdot = -QS * CD_de / m
-    # Eq. 1, alpha'; C_L's alpha-rate term makes it implicit, solved exactly.
-    den = 1.0 + QS * CL_ad * ci2v / (m * V)
-    adot0 = (q - (T * sa + QS * (CL + CL_q * ci2v * q)) / (m * V) + g * math.cos(gamma) / V) / den
-    dadot = -QS * CL_de / (m * V) / den
-    # Eq. 1, q' = M_y / I_y.
-    k = QS * p[o + M_C_I]
-    qdot0 = k * (Cm + ci2v * (Cm_q * q + Cm_ad * adot0))
-    dqdot = k * (Cm_de + ci2v * Cm_ad * dadot)
-    return QS, Vdot0, dVdot, adot0, dadot, qdot0, dqdot
+    # Still air: the air-relative speed and angle of attack are the inertial ones (rotation 0),
+    # where air_terms_kernel's Eq. 1 reduces exactly (cos 0 = 1, sin 0 = 0) to the plain form.
+    return air_terms_kernel(A, p, o, V, alpha, theta, q, h, xi, throttle, V, alpha)
 
 
 @kernel
