@@ -317,3 +317,22 @@ def test_blank_image_check_can_fail(tmp_path):
     Figure(figsize=(8, 5)).savefig(blank, dpi=100)
     with pytest.raises(AssertionError):
         _assert_real_png(blank)
+
+
+@pytest.mark.parametrize("rows", [0, 1, 257])
+def test_timeseries_csv_writes_the_bytes_of_savetxt(rows):
+    # The CSV is formatted in one %-format over the table (report._timeseries_csv); it must be
+    # byte for byte what np.savetxt(fmt="%.9g") wrote before, extremes and non-finite values too.
+    import io
+
+    from mfv_jsb.results.report import COLUMNS, _timeseries_csv
+
+    rng = np.random.default_rng(rows)
+    extra = ("obs_q",)
+    table = rng.normal(scale=1e3, size=(rows, len(COLUMNS) + 1)) * 10.0 ** rng.integers(-12, 12, (rows, 1))
+    if rows:
+        table[0, :4] = [np.nan, np.inf, -np.inf, -0.0]
+    series = {c: table[:, i] for i, c in enumerate(COLUMNS + extra)}
+    buf = io.StringIO()
+    np.savetxt(buf, table, fmt="%.9g", delimiter=",", header=",".join(COLUMNS + extra), comments="")
+    assert _timeseries_csv(series) == buf.getvalue()

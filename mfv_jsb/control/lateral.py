@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
+from functools import lru_cache
 
 import numpy as np
 
@@ -31,7 +32,7 @@ from mfv_jsb.jit import block, kernel
 from mfv_jsb.vehicle import aerogen
 from mfv_jsb.vehicle.atmosphere import density
 
-__all__ = ["LateralParams", "DEFAULT", "design", "FIELDS", "STATE", "pack", "lateral_kernel"]
+__all__ = ["LateralParams", "DEFAULT", "default", "design", "FIELDS", "STATE", "pack", "lateral_kernel"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -82,8 +83,21 @@ def design(V: float = 50.0, h: float = 3000.0, inp: aerogen.AeroInputs = aerogen
     return LateralParams(0.0, k_phi, k_p, k_i, k_r, k_beta, k_beta * w_dr / 5.0, da_max, dr_max)
 
 
-#: The default law: :func:`design` at the paper's cruise (50 m/s, 3000 m).
-DEFAULT = design()
+@lru_cache(maxsize=1)
+def default() -> LateralParams:
+    """The default law: :func:`design` at the paper's cruise (50 m/s, 3000 m).
+
+    [choice] Designed on first use, not at import: the design evaluates the compiled density
+    kernel, and loading the first compiled kernel starts numba (about 0.4 s), which
+    ``mfv-jsb validate`` and ``--help`` never need.
+    """
+    return design()
+
+
+def __getattr__(name: str):
+    if name == "DEFAULT":        # the law :func:`default` designs, under its earlier name
+        return default()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 FIELDS = tuple(f.name for f in fields(LateralParams))
 PHI_CMD, K_PHI, K_P, K_I, K_R, K_BETA, K_IB, DA_MAX, DR_MAX = range(len(FIELDS))

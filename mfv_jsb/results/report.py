@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import dataclasses
 import enum
-import io
 import json
 import math
 import os
@@ -91,9 +90,11 @@ def _timeseries_csv(series: Mapping[str, np.ndarray]) -> str:
     columns = COLUMNS + tuple(c for c in series if c not in COLUMNS)   # block outputs append
     table = np.column_stack([np.asarray(series[c], dtype=float) for c in columns]) \
         if len(series[COLUMNS[0]]) else np.empty((0, len(columns)))
-    buf = io.StringIO()
-    np.savetxt(buf, table, fmt="%.9g", delimiter=",", header=",".join(columns), comments="")
-    return buf.getvalue()
+    # [choice] One %-format over the whole table: the bytes np.savetxt(fmt="%.9g") writes, in
+    # half its time (0.17 -> 0.09 s for a 140 s run; tests/test_report.py holds them equal).
+    rows, cols = table.shape
+    line = ",".join(["%.9g"] * cols) + "\n"
+    return ",".join(columns) + "\n" + (line * rows) % tuple(table.ravel().tolist())
 
 
 def write_run(

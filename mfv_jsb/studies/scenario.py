@@ -229,14 +229,14 @@ AUTO = "auto"
 
 class LateralConv(Conv):
     """``none`` (ailerons and rudder at 0), ``auto`` (the default: the lateral law when the run
-    is asymmetric, else none) or a mapping of the law's gains over :data:`lateral_law.DEFAULT`."""
+    is asymmetric, else none) or a mapping of the law's gains over :func:`lateral_law.default`."""
 
     def read(self, value: Any, loc: Loc, default: Any) -> Any:
         if value in ("none", AUTO):
             return None if value == "none" else AUTO
         if isinstance(value, str):
             raise Invalid(loc, f"expected none, auto or a mapping of gains, got {value!r}")
-        return read_section(_LATERAL, value, loc, base=lateral_law.DEFAULT)
+        return read_section(_LATERAL, value, loc, base=lateral_law.default())
 
     def dump(self, value: Any) -> Any:
         return "none" if value is None else dump_section(_LATERAL, value)
@@ -535,7 +535,7 @@ def _run(node: YamlMap, loc: Loc, folder: str | None = None) -> RunSpec:
         log_every=s["log_every"], V_min=vlim.V_min, V_max=vlim.V_max,
         plant_scales=s["uncertainty"], V0_offset=s["initial"].dV, h0_offset=s["initial"].dh,
         search_path=search_path, realism=s["realism"], morphing_fault=s["morphing_fault"],
-        lateral=(lateral_law.DEFAULT if s["morphing_fault"] else None) if s["lateral"] == AUTO else s["lateral"])
+        lateral=(lateral_law.default() if s["morphing_fault"] else None) if s["lateral"] == AUTO else s["lateral"])
 
 
 def _at(node: YamlMap, dotted: str, loc: Loc) -> Loc:
