@@ -34,7 +34,9 @@ Not a test: it measures and prints, absolute figures and ratios. Repetitions are
   JSBSim run and first batch, with an empty kernel cache and then with the cache it left.
 - ``run_scenario2_cold_s`` / ``run_scenario2_warm_s``: the whole command
   ``mfv-jsb run scenarios/scenario2.yaml --plant reduced`` (figures included), empty cache, then warm;
-  ``run_scenario2_warm_no_figures_s``: warm again with ``--no-figures`` (what the figures cost).
+  ``run_scenario2_warm_no_figures_s``: warm again with ``--no-figures`` (what the figures cost);
+  ``numba_floor_s``: a fresh process importing numba and calling one cached one-line kernel (no
+  mfv-jsb code), the least a warm command with a numba-compiled loop can take on this machine.
 - ``campaign_efficiency``: (steps flown x closed-loop JSBSim step) / (2 x wall time of the whole
   ``mfv-jsb campaign scenarios/campaign-scenario2.yaml --plant jsbsim --max-samples 60 --workers 2``);
   ``campaign_phases_s``: where that wall went (start-up, flying, summary and figures, exit;
@@ -232,6 +234,22 @@ def run_command_times() -> tuple[float, float, float]:
                 _command_wall([*argv, "--no-figures"], env, tmp))
 
 
+_FLOOR_KERNEL = "import numba\n\n@numba.njit(cache=True)\ndef f(x):\n    return x + 1.0\n"
+
+
+def numba_floor() -> float:
+    """Wall seconds of a fresh interpreter that imports numba and calls one cached one-line
+    kernel: what any warm command whose loop is compiled by numba costs before its own work."""
+    with tempfile.TemporaryDirectory() as tmp:
+        Path(tmp, "floor_kernel.py").write_text(_FLOOR_KERNEL)
+        argv = [sys.executable, "-c", "import numpy, floor_kernel; floor_kernel.f(1.0)"]
+        env = {**os.environ, "NUMBA_CACHE_DIR": os.path.join(tmp, "cache"), "PYTHONPATH": tmp}
+        subprocess.run(argv, check=True, env=env, cwd=tmp)        # compiles and caches
+        t0 = time.perf_counter()
+        subprocess.run(argv, check=True, env=env, cwd=tmp)
+        return time.perf_counter() - t0
+
+
 CAMPAIGN_WORKERS = 2
 
 
@@ -350,6 +368,7 @@ def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bo
         out["compile_cold_s"], out["compile_warm_s"] = compile_times()
         (out["run_scenario2_cold_s"], out["run_scenario2_warm_s"],
          out["run_scenario2_warm_no_figures_s"]) = run_command_times()
+        out["numba_floor_s"] = numba_floor()
     if campaign:
         c = campaign_efficiency(med["jsbsim"], statistics.median(closed_loop_step_cpu() for _ in range(reps)))
         out["campaign_efficiency"], out["campaign_wall_s"], out["campaign_steps"] = (
@@ -400,6 +419,8 @@ def format_report(r: dict) -> str:
         lines.append(f"  run scenario2 --plant reduced, cold / warm {r['run_scenario2_cold_s']:.2f} s / "
                      f"{r['run_scenario2_warm_s']:.2f} s (whole command); warm --no-figures "
                      f"{r['run_scenario2_warm_no_figures_s']:.2f} s")
+        lines.append(f"  numba floor                {r['numba_floor_s']:8.2f} s    (fresh process: import "
+                     "numba, one cached one-line kernel)")
     if "campaign_efficiency" in r:
         ph = r["campaign_phases_s"]
         lines.append(f"  JSBSim campaign (60 x 3, 2 workers) {r['campaign_wall_s']:.1f} s, "
