@@ -62,6 +62,9 @@
     <property value="0.610383225">fcs/mfv/throttle</property>
     <property value="0.0">disturbance/d1-rad_sec2</property>
     <property value="0.0">disturbance/d2-mps2</property>
+    <!-- 1: the lateral-directional data in Nelson's frames (stability axes); 0: the earlier body-axis
+         application, which the paper studies were recorded with (aerogen.STABILITY_AXES_ON). -->
+    <property value="0">aero/mfv/stability-axes-on</property>
     <!-- Uncertainty factors on the aerodynamic terms (1 = nominal), set by a Monte Carlo run. -->
     <property value="1.0">uncertainty/CL-scale</property>
     <property value="1.0">uncertainty/CD-scale</property>
@@ -1052,6 +1055,128 @@
           <value>0.0</value>
         </ifthen>
       </function>
+    <!-- The Navion's lateral moment terms (stability-axis moments with aero/mfv/stability-axes-on = 1;
+         evaluated before the axes, which add them up in body axes). -->
+      <function name="aero/mfv/bi2vel">
+        <description>b0 / 2V (s), JSBSim's aero/bi2vel of this step</description>
+        <quotient> <property>metrics/bw-ft</property> <product> <value>2.0</value> <property>velocities/vt-fps</property> </product> </quotient>
+      </function>
+      <function name="aero/mfv/p-rad_sec">
+        <description>Roll rate of the derivatives: p cos(alpha) + r sin(alpha) (stability axes), or p</description>
+        <ifthen> <property>aero/mfv/stability-axes-on</property> <sum> <product> <property>velocities/p-aero-rad_sec</property> <cos> <property>aero/alpha-rad</property> </cos> </product> <product> <property>velocities/r-aero-rad_sec</property> <sin> <property>aero/alpha-rad</property> </sin> </product> </sum> <property>velocities/p-aero-rad_sec</property> </ifthen>
+      </function>
+      <function name="aero/mfv/r-rad_sec">
+        <description>Yaw rate of the derivatives: r cos(alpha) - p sin(alpha) (stability axes), or r</description>
+        <ifthen> <property>aero/mfv/stability-axes-on</property> <difference> <product> <property>velocities/r-aero-rad_sec</property> <cos> <property>aero/alpha-rad</property> </cos> </product> <product> <property>velocities/p-aero-rad_sec</property> <sin> <property>aero/alpha-rad</property> </sin> </product> </difference> <property>velocities/r-aero-rad_sec</property> </ifthen>
+      </function>
+      <function name="aero/moment/l_beta">
+        <description>Roll due to sideslip, Cl_beta</description>
+        <product>
+          <property>aero/qbar-psf</property>
+          <property>metrics/Sw-sqft</property>
+          <property>aero/mfv/span-ref-ft</property>
+          <property>aero/beta-rad</property>
+          <property>aero/mfv/Cl_beta</property>
+        </product>
+      </function>
+      <function name="aero/moment/l_p">
+        <description>Roll damping, Cl_p</description>
+        <product>
+          <property>aero/qbar-psf</property>
+          <property>metrics/Sw-sqft</property>
+          <property>aero/mfv/span-ref-ft</property>
+          <property>aero/mfv/bi2vel</property>
+          <property>aero/mfv/span-ratio</property>
+          <property>aero/mfv/p-rad_sec</property>
+          <property>aero/mfv/Cl_p</property>
+        </product>
+      </function>
+      <function name="aero/moment/l_r">
+        <description>Roll due to yaw rate, Cl_r</description>
+        <product>
+          <property>aero/qbar-psf</property>
+          <property>metrics/Sw-sqft</property>
+          <property>aero/mfv/span-ref-ft</property>
+          <property>aero/mfv/bi2vel</property>
+          <property>aero/mfv/span-ratio</property>
+          <property>aero/mfv/r-rad_sec</property>
+          <property>aero/mfv/Cl_r</property>
+        </product>
+      </function>
+      <function name="aero/moment/l_da">
+        <description>Roll due to aileron, Cl_da</description>
+        <product>
+          <property>aero/qbar-psf</property>
+          <property>metrics/Sw-sqft</property>
+          <property>aero/mfv/span-ref-ft</property>
+          <property>fcs/mfv/aileron-pos-rad</property>
+          <property>aero/mfv/Cl_da</property>
+        </product>
+      </function>
+      <function name="aero/moment/l_dr">
+        <description>Roll due to rudder, Cl_dr</description>
+        <product>
+          <property>aero/qbar-psf</property>
+          <property>metrics/Sw-sqft</property>
+          <property>aero/mfv/span-ref-ft</property>
+          <property>fcs/mfv/rudder-pos-rad</property>
+          <property>aero/mfv/Cl_dr</property>
+        </product>
+      </function>
+      <function name="aero/moment/n_beta">
+        <description>Yaw due to sideslip, Cn_beta</description>
+        <product>
+          <property>aero/qbar-psf</property>
+          <property>metrics/Sw-sqft</property>
+          <property>aero/mfv/span-ref-ft</property>
+          <property>aero/beta-rad</property>
+          <property>aero/mfv/Cn_beta</property>
+        </product>
+      </function>
+      <function name="aero/moment/n_p">
+        <description>Yaw due to roll rate, Cn_p</description>
+        <product>
+          <property>aero/qbar-psf</property>
+          <property>metrics/Sw-sqft</property>
+          <property>aero/mfv/span-ref-ft</property>
+          <property>aero/mfv/bi2vel</property>
+          <property>aero/mfv/span-ratio</property>
+          <property>aero/mfv/p-rad_sec</property>
+          <property>aero/mfv/Cn_p</property>
+        </product>
+      </function>
+      <function name="aero/moment/n_r">
+        <description>Yaw damping, Cn_r</description>
+        <product>
+          <property>aero/qbar-psf</property>
+          <property>metrics/Sw-sqft</property>
+          <property>aero/mfv/span-ref-ft</property>
+          <property>aero/mfv/bi2vel</property>
+          <property>aero/mfv/span-ratio</property>
+          <property>aero/mfv/r-rad_sec</property>
+          <property>aero/mfv/Cn_r</property>
+        </product>
+      </function>
+      <function name="aero/moment/n_da">
+        <description>Yaw due to aileron, Cn_da</description>
+        <product>
+          <property>aero/qbar-psf</property>
+          <property>metrics/Sw-sqft</property>
+          <property>aero/mfv/span-ref-ft</property>
+          <property>fcs/mfv/aileron-pos-rad</property>
+          <property>aero/mfv/Cn_da</property>
+        </product>
+      </function>
+      <function name="aero/moment/n_dr">
+        <description>Yaw due to rudder, Cn_dr</description>
+        <product>
+          <property>aero/qbar-psf</property>
+          <property>metrics/Sw-sqft</property>
+          <property>aero/mfv/span-ref-ft</property>
+          <property>fcs/mfv/rudder-pos-rad</property>
+          <property>aero/mfv/Cn_dr</property>
+        </product>
+      </function>
     <axis name="DRAG">
       <function name="aero/force/D_basic">
         <description>Drag, CD(alpha, xi)</description>
@@ -1181,6 +1306,10 @@
           <property>fcs/mfv/rudder-pos-rad</property>
           <property>aero/mfv/CY_dr</property>
         </product>
+      </function>
+      <function name="aero/force/Y_wind_axis">
+        <description>Makes the body side force Nelson's: Y (1 / cos beta - 1) + D tan beta, or 0</description>
+        <ifthen> <property>aero/mfv/stability-axes-on</property> <sum> <product> <sum> <property>aero/force/Y_beta</property> <property>aero/force/Y_dr</property> </sum> <difference> <quotient> <value>1.0</value> <cos> <property>aero/beta-rad</property> </cos> </quotient> <value>1.0</value> </difference> </product> <product> <sum> <property>aero/force/D_basic</property> <property>aero/force/D_de</property> <property>aero/force/D_asym</property> </sum> <tan> <property>aero/beta-rad</property> </tan> </product> </sum> <value>0.0</value> </ifthen>
       </function>
     </axis>
     <axis name="LIFT">
@@ -1345,59 +1474,9 @@
       </function>
     </axis>
     <axis name="ROLL">
-      <function name="aero/moment/l_beta">
-        <description>Roll due to sideslip, Cl_beta</description>
-        <product>
-          <property>aero/qbar-psf</property>
-          <property>metrics/Sw-sqft</property>
-          <property>aero/mfv/span-ref-ft</property>
-          <property>aero/beta-rad</property>
-          <property>aero/mfv/Cl_beta</property>
-        </product>
-      </function>
-      <function name="aero/moment/l_p">
-        <description>Roll damping, Cl_p</description>
-        <product>
-          <property>aero/qbar-psf</property>
-          <property>metrics/Sw-sqft</property>
-          <property>aero/mfv/span-ref-ft</property>
-          <property>aero/bi2vel</property>
-          <property>aero/mfv/span-ratio</property>
-          <property>velocities/p-aero-rad_sec</property>
-          <property>aero/mfv/Cl_p</property>
-        </product>
-      </function>
-      <function name="aero/moment/l_r">
-        <description>Roll due to yaw rate, Cl_r</description>
-        <product>
-          <property>aero/qbar-psf</property>
-          <property>metrics/Sw-sqft</property>
-          <property>aero/mfv/span-ref-ft</property>
-          <property>aero/bi2vel</property>
-          <property>aero/mfv/span-ratio</property>
-          <property>velocities/r-aero-rad_sec</property>
-          <property>aero/mfv/Cl_r</property>
-        </product>
-      </function>
-      <function name="aero/moment/l_da">
-        <description>Roll due to aileron, Cl_da</description>
-        <product>
-          <property>aero/qbar-psf</property>
-          <property>metrics/Sw-sqft</property>
-          <property>aero/mfv/span-ref-ft</property>
-          <property>fcs/mfv/aileron-pos-rad</property>
-          <property>aero/mfv/Cl_da</property>
-        </product>
-      </function>
-      <function name="aero/moment/l_dr">
-        <description>Roll due to rudder, Cl_dr</description>
-        <product>
-          <property>aero/qbar-psf</property>
-          <property>metrics/Sw-sqft</property>
-          <property>aero/mfv/span-ref-ft</property>
-          <property>fcs/mfv/rudder-pos-rad</property>
-          <property>aero/mfv/Cl_dr</property>
-        </product>
+      <function name="aero/moment/l_navion">
+        <description>Body roll of the Navion terms: L_s cos(alpha) - N_s sin(alpha), or their sum</description>
+        <ifthen> <property>aero/mfv/stability-axes-on</property> <difference> <product> <sum> <property>aero/moment/l_beta</property> <property>aero/moment/l_p</property> <property>aero/moment/l_r</property> <property>aero/moment/l_da</property> <property>aero/moment/l_dr</property> </sum> <cos> <property>aero/alpha-rad</property> </cos> </product> <product> <sum> <property>aero/moment/n_beta</property> <property>aero/moment/n_p</property> <property>aero/moment/n_r</property> <property>aero/moment/n_da</property> <property>aero/moment/n_dr</property> </sum> <sin> <property>aero/alpha-rad</property> </sin> </product> </difference> <sum> <property>aero/moment/l_beta</property> <property>aero/moment/l_p</property> <property>aero/moment/l_r</property> <property>aero/moment/l_da</property> <property>aero/moment/l_dr</property> </sum> </ifthen>
       </function>
       <function name="aero/moment/l_asym">
         <description>Roll from the halves' lift and drag asymmetry (strip theory)</description>
@@ -1574,59 +1653,9 @@
       </function>
     </axis>
     <axis name="YAW">
-      <function name="aero/moment/n_beta">
-        <description>Yaw due to sideslip, Cn_beta</description>
-        <product>
-          <property>aero/qbar-psf</property>
-          <property>metrics/Sw-sqft</property>
-          <property>aero/mfv/span-ref-ft</property>
-          <property>aero/beta-rad</property>
-          <property>aero/mfv/Cn_beta</property>
-        </product>
-      </function>
-      <function name="aero/moment/n_p">
-        <description>Yaw due to roll rate, Cn_p</description>
-        <product>
-          <property>aero/qbar-psf</property>
-          <property>metrics/Sw-sqft</property>
-          <property>aero/mfv/span-ref-ft</property>
-          <property>aero/bi2vel</property>
-          <property>aero/mfv/span-ratio</property>
-          <property>velocities/p-aero-rad_sec</property>
-          <property>aero/mfv/Cn_p</property>
-        </product>
-      </function>
-      <function name="aero/moment/n_r">
-        <description>Yaw damping, Cn_r</description>
-        <product>
-          <property>aero/qbar-psf</property>
-          <property>metrics/Sw-sqft</property>
-          <property>aero/mfv/span-ref-ft</property>
-          <property>aero/bi2vel</property>
-          <property>aero/mfv/span-ratio</property>
-          <property>velocities/r-aero-rad_sec</property>
-          <property>aero/mfv/Cn_r</property>
-        </product>
-      </function>
-      <function name="aero/moment/n_da">
-        <description>Yaw due to aileron, Cn_da</description>
-        <product>
-          <property>aero/qbar-psf</property>
-          <property>metrics/Sw-sqft</property>
-          <property>aero/mfv/span-ref-ft</property>
-          <property>fcs/mfv/aileron-pos-rad</property>
-          <property>aero/mfv/Cn_da</property>
-        </product>
-      </function>
-      <function name="aero/moment/n_dr">
-        <description>Yaw due to rudder, Cn_dr</description>
-        <product>
-          <property>aero/qbar-psf</property>
-          <property>metrics/Sw-sqft</property>
-          <property>aero/mfv/span-ref-ft</property>
-          <property>fcs/mfv/rudder-pos-rad</property>
-          <property>aero/mfv/Cn_dr</property>
-        </product>
+      <function name="aero/moment/n_navion">
+        <description>Body yaw of the Navion terms: L_s sin(alpha) + N_s cos(alpha), or their sum</description>
+        <ifthen> <property>aero/mfv/stability-axes-on</property> <sum> <product> <sum> <property>aero/moment/l_beta</property> <property>aero/moment/l_p</property> <property>aero/moment/l_r</property> <property>aero/moment/l_da</property> <property>aero/moment/l_dr</property> </sum> <sin> <property>aero/alpha-rad</property> </sin> </product> <product> <sum> <property>aero/moment/n_beta</property> <property>aero/moment/n_p</property> <property>aero/moment/n_r</property> <property>aero/moment/n_da</property> <property>aero/moment/n_dr</property> </sum> <cos> <property>aero/alpha-rad</property> </cos> </product> </sum> <sum> <property>aero/moment/n_beta</property> <property>aero/moment/n_p</property> <property>aero/moment/n_r</property> <property>aero/moment/n_da</property> <property>aero/moment/n_dr</property> </sum> </ifthen>
       </function>
       <function name="aero/moment/n_asym">
         <description>Yaw from the halves' drag and lift asymmetry (strip theory)</description>

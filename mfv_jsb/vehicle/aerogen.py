@@ -426,6 +426,23 @@ ASYMMETRIC_ON = "morph/asymmetric-on"
 SIDES = {"left": XI_LEFT, "right": XI_RIGHT}
 D1 = "disturbance/d1-rad_sec2"
 D2 = "disturbance/d2-mps2"
+#: 1: the Navion's lateral-directional data in the frames Nelson publishes them in (stability-axis
+#: C_l_*, C_n_* on stability-axis rates, rotated into body moments through alpha; a side force
+#: whose body component is exactly Nelson's C_Y, drag and lift staying on the wind axes);
+#: 0 (default, [choice]): the earlier application (the same numbers as body-axis derivatives on
+#: body rates, C_Y on the wind-axis side force), bitwise. Gated because the paper studies' 6-DOF
+#: plant has an Earth-rate lateral motion (~1e-8 rad) whose heading drift reaches the longitudinal
+#: channel through the Coriolis force: with 1, their recorded JSBSim numbers move by up to 4e-7
+#: relative, beyond the paper baseline's 1e-9 (docs/modes.md).
+STABILITY_AXES_ON = "aero/mfv/stability-axes-on"
+#: The roll and yaw rates (rad/s) the Navion's C_l_p, C_l_r, C_n_p, C_n_r multiply: with
+#: STABILITY_AXES_ON the stability-axis rates p_s = p cos(alpha) + r sin(alpha),
+#: r_s = r cos(alpha) - p sin(alpha) of the body rates relative to the air, else those body rates.
+LATERAL_RATES = {"p": "aero/mfv/p-rad_sec", "r": "aero/mfv/r-rad_sec"}
+#: b0 / 2V (s) as an aerodynamics-level function: JSBSim updates its own aero/bi2vel after those
+#: run, so the lateral moment terms (evaluated there, before the axes) compute it themselves,
+#: with JSBSim's arithmetic (metrics/bw-ft / (2 vt)).
+BI2VEL = "aero/mfv/bi2vel"
 #: Multiplicative uncertainty factors (default 1.0, set per run by the JSBSim plant): name of
 #: :data:`mfv_jsb.vehicle.model.SCALE_NAMES` -> property. Each multiplies the term the reduced model's
 #: factor of the same name multiplies (``CL``: the basic lift table, ``CL_de``: lift due to the
@@ -434,6 +451,77 @@ SCALE_PROPERTIES = {name: f"uncertainty/{name}-scale" for name in SCALE_NAMES}
 _SCALED_TERMS = {"CL": "basic lift C_L(alpha, xi)", "CD": "basic drag C_D(alpha, xi)",
                  "Cm": "basic pitching moment C_m(alpha, xi)", "CL_de": "lift due to elevator",
                  "CD_de": "drag due to elevator", "Cm_de": "pitching moment due to elevator"}
+
+
+def _plain(name: str, desc: str, body: str, pad: str = "      ") -> str:
+    """A named function of one expression."""
+    return (f'{pad}<function name="{name}">\n{pad}  <description>{desc}</description>\n'
+            f"{pad}  {body}\n{pad}</function>")
+
+
+def _frame_switch(on: str, off: str) -> str:
+    """``on`` with STABILITY_AXES_ON = 1, else ``off`` (an ``<ifthen>``: only the taken branch runs)."""
+    return f"<ifthen> {_prop(STABILITY_AXES_ON)} {on} {off} </ifthen>"
+
+
+_COS = "<cos> <property>aero/alpha-rad</property> </cos>"
+_SIN = "<sin> <property>aero/alpha-rad</property> </sin>"
+
+
+def _lateral_inputs() -> str:
+    """The aerodynamics-level functions of :data:`LATERAL_RATES` and :data:`BI2VEL`."""
+    p, r = _prop("velocities/p-aero-rad_sec"), _prop("velocities/r-aero-rad_sec")
+    two_v = _prod("<value>2.0</value>", _prop("velocities/vt-fps"))
+    return "\n".join([
+        _plain(BI2VEL, "b0 / 2V (s), JSBSim's aero/bi2vel of this step",
+               f"<quotient> {_prop('metrics/bw-ft')} {two_v} </quotient>"),
+        _plain(LATERAL_RATES["p"], "Roll rate of the derivatives: p cos(alpha) + r sin(alpha) (stability axes), or p",
+               _frame_switch(f"<sum> {_prod(p, _COS)} {_prod(r, _SIN)} </sum>", p)),
+        _plain(LATERAL_RATES["r"], "Yaw rate of the derivatives: r cos(alpha) - p sin(alpha) (stability axes), or r",
+               _frame_switch(f"<difference> {_prod(r, _COS)} {_prod(p, _SIN)} </difference>", r))])
+
+
+def _lateral_moment(axis: str, roll: tuple[str, ...], yaw: tuple[str, ...]) -> str:
+    """The body roll (``axis`` "l") or yaw ("n") moment of the Navion terms.
+
+    With STABILITY_AXES_ON the terms are stability-axis moments L_s, N_s, turned into body axes
+    through alpha as JSBSim's own stability frame does (FGAerodynamics' Ts2b):
+    l = L_s cos(alpha) - N_s sin(alpha), n = L_s sin(alpha) + N_s cos(alpha). Else their plain
+    sum, in the axis' order (bitwise the earlier axis sum).
+    """
+    Ls = "<sum> " + " ".join(_prop(n) for n in roll) + " </sum>"
+    Ns = "<sum> " + " ".join(_prop(n) for n in yaw) + " </sum>"
+    if axis == "l":
+        return _plain("aero/moment/l_navion", "Body roll of the Navion terms: L_s cos(alpha) - N_s sin(alpha), or their sum",
+                      _frame_switch(f"<difference> {_prod(Ls, _COS)} {_prod(Ns, _SIN)} </difference>", Ls))
+    return _plain("aero/moment/n_navion", "Body yaw of the Navion terms: L_s sin(alpha) + N_s cos(alpha), or their sum",
+                  _frame_switch(f"<sum> {_prod(Ls, _SIN)} {_prod(Ns, _COS)} </sum>", Ns))
+
+
+def _names(functions: list[str]) -> tuple[str, ...]:
+    """The names of rendered ``<function name=...>`` elements, in order."""
+    return tuple(f.split('name="', 1)[1].split('"', 1)[0] for f in functions)
+
+
+def _side_compensation(side: tuple[str, ...], drag: tuple[str, ...]) -> str:
+    """The wind-axis side-force term that makes the body side force exactly Nelson's.
+
+    [choice] Lift and drag stay on JSBSim's wind axes, so the paper's C_L and C_D keep their
+    meaning (force normal to and along the relative wind) at any sideslip; the side force is on
+    the wind axis too. There the drag vector, turned by beta, adds -D sin(beta) to the body y
+    force, which Nelson's C_Y_beta already holds. A wind-axis side force
+    C = (Y + D sin beta) / cos beta gives the body y force C cos beta - D sin beta = Y, Nelson's
+    Y = qbar S (C_Y_beta beta + C_Y_dr dr): with STABILITY_AXES_ON this term is
+    C - Y = Y (1 / cos beta - 1) + D tan beta (D: the drag axis' terms, evaluated before the side
+    axis), else exactly 0.
+    """
+    beta = _prop("aero/beta-rad")
+    y = "<sum> " + " ".join(_prop(n) for n in side) + " </sum>"
+    d = "<sum> " + " ".join(_prop(n) for n in drag) + " </sum>"
+    sec_minus_1 = f"<difference> <quotient> <value>1.0</value> <cos> {beta} </cos> </quotient> <value>1.0</value> </difference>"
+    return _plain("aero/force/Y_wind_axis", "Makes the body side force Nelson's: Y (1 / cos beta - 1) + D tan beta, or 0",
+                  _frame_switch(f"<sum> {_prod(y, sec_minus_1)} {_prod(d, f'<tan> {beta} </tan>')} </sum>",
+                                "<value>0.0</value>"))
 
 
 def _actuator(name: str, surface: str, cmd: str) -> str:
@@ -669,7 +757,7 @@ def render_xml(t: TableSet, inp: AeroInputs = INPUTS, inputs: tuple[float, float
 
     lbf_per_N = units.LBF_PER_N
     rate_q, rate_ad = ["aero/ci2vel", "velocities/q-aero-rad_sec"], ["aero/ci2vel", "aero/alphadot-rad_sec"]
-    rates = {"p": "velocities/p-aero-rad_sec", "r": "velocities/r-aero-rad_sec"}
+    rates = LATERAL_RATES
 
     def longitudinal(kind: str, sym: str, coef: str, ref: list[str], what: str, data: np.ndarray,
                      terms: tuple[str, ...]) -> list[str]:
@@ -693,10 +781,11 @@ def render_xml(t: TableSet, inp: AeroInputs = INPUTS, inputs: tuple[float, float
     def lateral(kind: str, rows: tuple[tuple[str, str, str, str], ...]) -> list[str]:
         """Lateral-directional terms on switched reference length and coefficient
         (:func:`_span_channels`): with realism/span-on = 0 they multiply the same numbers in the
-        same order as the Navion terms on b0 (the rate terms by an extra exact 1.0)."""
+        same order as the Navion terms on b0 (the rate terms by an extra exact 1.0). The moment
+        terms are stability-axis moments with STABILITY_AXES_ON (:data:`LATERAL_RATES`)."""
         ref = [*QS, SPAN_REF] if kind == "moment" else QS
         return [_term(f"aero/{kind}/{name}", f"{desc}, {coef}", ref + (
-                    ["aero/bi2vel", SPAN_RATIO, rates[var]] if var in rates else [var]),
+                    [BI2VEL, SPAN_RATIO, rates[var]] if var in rates else [var]),
                       f"          <property>{lateral_coefficient(coef)}</property>")
                 for name, desc, var, coef in rows]
 
@@ -724,6 +813,8 @@ def render_xml(t: TableSet, inp: AeroInputs = INPUTS, inputs: tuple[float, float
 
     def axis(name: str, terms: list[str]) -> str:
         return f'    <axis name="{name}">\n' + "\n".join(terms) + "\n    </axis>"
+
+    nl = "\n"
 
     # Mass properties in JSBSim's own units, converted with JSBSim's constants, so that the
     # reduced model (which converts back the same way) and JSBSim hold identical numbers.
@@ -781,6 +872,9 @@ def render_xml(t: TableSet, inp: AeroInputs = INPUTS, inputs: tuple[float, float
     <property value="{inputs[1]:.9f}">{THROTTLE}</property>
     <property value="0.0">{D1}</property>
     <property value="0.0">{D2}</property>
+    <!-- 1: the lateral-directional data in Nelson's frames (stability axes); 0: the earlier body-axis
+         application, which the paper studies were recorded with (aerogen.STABILITY_AXES_ON). -->
+    <property value="0">{STABILITY_AXES_ON}</property>
     <!-- Uncertainty factors on the aerodynamic terms (1 = nominal), set by a Monte Carlo run. -->
 {scale_props}
     <channel name="morphing">
@@ -850,12 +944,16 @@ def render_xml(t: TableSet, inp: AeroInputs = INPUTS, inputs: tuple[float, float
     <!-- Asymmetric morphing (morph/asymmetric-on = 1): each half's basic coefficients at its own
          span and its centre of pressure; the *_asym terms of the axes are exactly 0 when it is 0. -->
 {asym_pre}
+    <!-- The Navion's lateral moment terms (stability-axis moments with {STABILITY_AXES_ON} = 1;
+         evaluated before the axes, which add them up in body axes). -->
+{_lateral_inputs()}
+{nl.join(roll + yaw)}
 {axis("DRAG", drag + [asym["DRAG"]])}
-{axis("SIDE", side)}
+{axis("SIDE", side + [_side_compensation(_names(side), _names(drag) + ("aero/force/D_asym",))])}
 {axis("LIFT", lift + [asym["LIFT"]])}
-{axis("ROLL", roll + [asym["ROLL"]])}
+{axis("ROLL", [_lateral_moment("l", _names(roll), _names(yaw)), asym["ROLL"]])}
 {axis("PITCH", pitch + [asym["PITCH"]])}
-{axis("YAW", yaw + [asym["YAW"]])}
+{axis("YAW", [_lateral_moment("n", _names(roll), _names(yaw)), asym["YAW"]])}
   </aerodynamics>
 </fdm_config>
 """
