@@ -78,10 +78,14 @@ def _hand_centroid(xi: float) -> float:
     return (a1 * c1 + a2 * c2) / (a1 + a2)
 
 
+@pytest.mark.parametrize("stability_axes", [0.0, 1.0], ids=["legacy-frames", "nelson-frames"])
 @pytest.mark.parametrize("xi_left, xi_right", [(0.4, 1.0), (0.8, 0.2)])
-def test_a_stuck_half_rolls_and_yaws_as_the_hand_calculation(xi_left, xi_right):
+def test_a_stuck_half_rolls_and_yaws_as_the_hand_calculation(xi_left, xi_right, stability_axes):
+    """The asymmetric terms are body moments in either frame of the Navion terms (aerogen
+    .STABILITY_AXES_ON): strip theory resolves each half's lift and drag through alpha itself."""
     alpha = math.radians(2.0)                 # on the table grid: tables = formulas to 1e-7
     plant = JSBSimPlant(asymmetric=True)
+    plant.props.set(aerogen.STABILITY_AXES_ON, stability_axes)
     V, h = 50.0, 3000.0
     plant.set_condition(Trim(V, h, 0.5, 0.0, alpha, alpha, 0.0, 0.5), 0.5 * (xi_left + xi_right))
     plant.set_lateral(0.0, 0.0, xi_left, xi_right)

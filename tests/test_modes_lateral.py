@@ -16,7 +16,8 @@ from mfv_jsb.vehicle import atmosphere, units
 #: Hand-assembled Navion matrix vs FGLinearization, largest entry difference. Measured 7.8e-6 at
 #: V = 50 m/s, h = 3000 m, xi = 0 and 1 (the g cos(theta) / V entry: the hand matrix uses
 #: g_eff, JSBSim its gravity and the centripetal terms of its rotating Earth), against entries of
-#: 0.05 to 10; leaving out the wind-axis drag term alone moves A[0, 0] by 2.1e-2.
+#: 0.05 to 10; the legacy frames (aero/mfv/stability-axes-on = 0) move A[1, 0] (L_beta) by 0.49
+#: at xi = 0 (alpha 2.93 deg) and 0.074 at xi = 1 (alpha 0.43 deg).
 HAND_ATOL = 1e-4
 
 
@@ -91,12 +92,31 @@ def test_jsbsim_linearisation_matches_the_hand_matrix(points):
             for q in qs:
                 a, b = lat["modes"]["jsbsim"][mode][q], lat["modes"]["navion_hand"][mode][q]
                 assert a == pytest.approx(b, rel=1e-3), (p["xi"], mode, q)
-    # The check has something to see: the book's model (stability axes, no drag term) is off.
+    # The check has something to see: the legacy frames' JSBSim matrix is far from the hand one.
+    for p in points:
+        A_legacy = np.array(p["lateral"]["A"]["jsbsim_legacy"])
+        assert np.abs(A_legacy - np.array(p["lateral"]["A"]["navion_hand"])).max() > 100 * HAND_ATOL, p["xi"]
+    # and the frame rotation matters at the trim alpha: the same derivatives unrotated are off.
     p = points[0]
     t = p["trim"]["jsbsim"]
-    book_model = navion_matrix(p["V"], atmosphere.density(p["h"]), p["g_eff"],
-                               math.radians(t["alpha_deg"]), math.radians(t["theta_deg"]))
-    assert abs(np.array(p["lateral"]["A"]["jsbsim"])[0, 0] - book_model[0, 0]) > 100 * HAND_ATOL
+    unrotated = navion_matrix(p["V"], atmosphere.density(p["h"]), p["g_eff"])
+    assert np.abs(np.array(p["lateral"]["A"]["jsbsim"])[1:3, :3] - unrotated[1:3, :3]).max() > 100 * HAND_ATOL
+    assert t["alpha_deg"] > 2.5
+
+
+def test_nelsons_frames_make_the_mfv_spiral_stable(points):
+    """At the MFV's cruise (50 m/s, 3000 m) the Navion's stability-axis data applied in their frame
+    give a stable spiral at every xi (measured -0.00854 at xi = 0, -0.00856 at xi = 1: alpha
+    barely matters now); applied in body axes (the legacy frames) it diverged at xi = 0
+    (+0.00029 1/s, alpha 2.93 deg) and depended on alpha. The book's model at the same condition
+    (stability axes, stability-axis inertia diagonal) gives -0.00856."""
+    at0, at1 = (p["lateral"]["modes"] for p in points)
+    assert at0["jsbsim"]["spiral"]["eigenvalue"] < -0.008 and at1["jsbsim"]["spiral"]["eigenvalue"] < -0.008
+    assert at0["jsbsim"]["spiral"]["eigenvalue"] == pytest.approx(at1["jsbsim"]["spiral"]["eigenvalue"], rel=1e-2)
+    assert at0["jsbsim_legacy"]["spiral"]["eigenvalue"] > 0.0          # the finding the frames fix
+    p = points[0]
+    book_model = lateral_modes(navion_matrix(p["V"], atmosphere.density(p["h"]), p["g_eff"]))
+    assert at0["jsbsim"]["spiral"]["eigenvalue"] == pytest.approx(book_model["spiral"]["eigenvalue"], rel=1e-2)
 
 
 def test_span_rules_and_panel_mass_change_the_modes_only_off_xi_0(points):
@@ -105,7 +125,7 @@ def test_span_rules_and_panel_mass_change_the_modes_only_off_xi_0(points):
         for q in qs:
             assert at0["jsbsim_span_mass"][mode][q] == pytest.approx(at0["jsbsim"][mode][q], rel=1e-9)
     # At xi = 1 the longer wing damps roll harder (C_l_p grows faster than Ixx; measured
-    # -8.33 vs -5.87 1/s) and slows the Dutch roll (1.81 vs 1.94 rad/s).
+    # -8.34 vs -5.87 1/s) and slows the Dutch roll (1.81 vs 1.94 rad/s).
     span, ideal = at1["jsbsim_span_mass"], at1["jsbsim"]
     assert span["roll_subsidence"]["eigenvalue"] < 1.3 * ideal["roll_subsidence"]["eigenvalue"]
     assert span["dutch_roll"]["omega_rad_s"] < 0.95 * ideal["dutch_roll"]["omega_rad_s"]
@@ -114,23 +134,30 @@ def test_span_rules_and_panel_mass_change_the_modes_only_off_xi_0(points):
 def test_jsbsim_at_the_book_condition_reproduces_nelsons_roots(book):
     """The meaningful check: the aircraft's derivatives at Nelson's flight condition.
 
-    Measured JSBSim / book - 1: Dutch roll omega +6.0e-3, zeta +1.3e-2, roll -4.7e-4, spiral
-    -5.2e-2. The residue is the book's own rounding (its dimensional N_beta and Y_beta are 1.3 %
-    and 2.2 % off its non-dimensional values at its condition: ``navion_stability_axes`` shows
-    the same omega and spiral offsets) plus the aircraft's wind-axis side force (-C_D in
-    C_Y_beta: +1.8e-2 on zeta). The spiral is a small difference of products, hence 8 %.
+    Measured JSBSim / book - 1 in Nelson's frames: Dutch roll omega +4.5e-3, zeta -6.9e-3, roll
+    -6.9e-4, spiral -7.1e-2 (legacy frames: +6.0e-3, +1.3e-2, -4.7e-4, -5.2e-2). What remains is
+    the book's own rounding: its dimensional N_beta and Y_beta are 1.3 % and 2.2 % off its
+    non-dimensional values at its condition, and its coefficients in its own model
+    (``navion_stability_axes``) give +4.6e-3, -5.3e-3, -7.8e-4, -7.2e-2; JSBSim reproduces that
+    model to 1.6e-3 (zeta; the rest 1e-4: at alpha = -0.07 deg the frames turn the small C_n_p by
+    1 %). The spiral is a small difference of products: the legacy side force's -C_D had pulled
+    it 2 % towards the book's roots. Tolerances tightened from 1e-2 (omega) and 2e-2 (zeta).
     """
     assert abs(book["condition"]["alpha_deg"]) < 0.2          # body axes ~ the book's stability axes
     rel = book["rel_diff"]["jsbsim"]
-    assert abs(rel["dutch_roll"]["omega_rad_s"]) < 1e-2, rel
-    assert abs(rel["dutch_roll"]["zeta"]) < 2e-2, rel
+    assert abs(rel["dutch_roll"]["omega_rad_s"]) < 6e-3, rel
+    assert abs(rel["dutch_roll"]["zeta"]) < 1e-2, rel
     assert abs(rel["roll_subsidence"]["eigenvalue"]) < 1e-3, rel
     assert abs(rel["spiral"]["eigenvalue"]) < 8e-2, rel
-    # JSBSim is the hand model "as flown", closely; the book's model differs by the drag term.
-    flown = book["rel_diff"]["navion_as_flown"]
+    # JSBSim is the hand model "as flown", closely, and the book's model to its frames' 1.6e-3.
+    flown, model = book["rel_diff"]["navion_as_flown"], book["rel_diff"]["navion_stability_axes"]
     for mode, qs in LATERAL_QUANTITIES.items():
         for q in qs:
             assert rel[mode][q] == pytest.approx(flown[mode][q], abs=1e-4), (mode, q)
+            assert rel[mode][q] == pytest.approx(model[mode][q], abs=2e-3), (mode, q)
+    # The legacy frames' wind-axis side force overdamped the Dutch roll by 1.3 %.
+    legacy = book["rel_diff"]["jsbsim_legacy"]
+    assert legacy["dutch_roll"]["zeta"] > 1e-2 and abs(rel["dutch_roll"]["zeta"]) < legacy["dutch_roll"]["zeta"]
     assert book["modes"]["nelson"] == name_lateral_roots(
         [-0.0088, -8.435, complex(-0.487, 2.335), complex(-0.487, -2.335)])
 
@@ -139,7 +166,7 @@ def test_modes_command_reports_the_lateral_modes(tmp_path, capsys):
     assert main(["modes", "--xi", "0", "1", "--out", str(tmp_path)]) == 0
     printed = capsys.readouterr().out
     for text in ("Longitudinal modes", "Lateral-directional modes", "DR ω [rad/s]", "span + mass",
-                 "Navion check at the book's condition", "Nelson (book roots)"):
+                 "ideal, legacy frames", "Navion check at the book's condition", "Nelson (book roots)"):
         assert text in printed, text
     assert (tmp_path / "modes.md").read_text() == printed
     doc = json.loads((tmp_path / "modes.json").read_text())

@@ -34,7 +34,6 @@ __all__ = [
     "lateral_modes",
     "name_lateral_roots",
     "navion_matrix",
-    "trim_drag_coefficient",
 ]
 
 #: State order of the lateral matrices (rad, rad/s, rad/s, rad); psi is neutral and left out.
@@ -118,29 +117,32 @@ def lateral_matrix(d: LateralDerivatives, V: float, g: float, alpha0: float = 0.
 
 
 def navion_matrix(V: float, rho: float, g: float, alpha0: float = 0.0, theta0: float = 0.0,
-                  CD: float = 0.0, inputs: aerogen.AeroInputs = aerogen.INPUTS) -> np.ndarray:
+                  inputs: aerogen.AeroInputs = aerogen.INPUTS) -> np.ndarray:
     """:func:`lateral_matrix` of the Navion's derivatives, mass and geometry (the aircraft's at xi = 0).
 
     The coefficients, S_w, b0, mass, Ixx and Izz are the table generator's sourced inputs
     (Nelson App. B), not read back from the XML: the check on JSBSim is then independent of it.
 
-    ``CD``: the drag coefficient at the condition, subtracted from C_Y_beta. The aircraft
-    applies C_Y_beta on JSBSim's ``SIDE`` axis, a wind axis, so the drag vector turns with the
-    sideslip and adds -C_D beta to the body side force; the book's C_Y_beta (stability axes)
-    already holds every side force. ``CD = 0`` is the book's model, the trim C_D the aircraft's.
+    Nelson's derivatives are stability-axis values; the aircraft (``aero/mfv/stability-axes-on``
+    = 1, :data:`mfv_jsb.vehicle.aerogen.STABILITY_AXES_ON`) applies them as such at its angle of
+    attack ``alpha0``, with a body-diagonal inertia (Ixx, Izz, Ixz = 0). In body axes at
+    ``alpha0``: the stability-axis rates are (p_s, r_s) = R^T (p, r) and the body moments
+    (L, N) = R (L_s, N_s), R = [[cos a, -sin a], [sin a, cos a]]; the side force is Nelson's
+    C_Y_beta (body y is stability y). ``alpha0 = theta0 = 0`` is the book's model (stability axes).
     """
     names = ("CY_beta", "Cl_beta", "Cl_p", "Cl_r", "Cn_beta", "Cn_p", "Cn_r")
     coefficients = {n: getattr(inputs, n).value for n in names}
-    coefficients["CY_beta"] -= CD
-    d = dimensional_derivatives(coefficients, rho, V, inputs.S_w.value, inputs.b0.value,
-                                inputs.mass.value, inputs.Ixx.value, inputs.Izz.value)
+    # unit inertia: L_*, N_* are the stability-axis moments themselves, per unit state
+    m = dimensional_derivatives(coefficients, rho, V, inputs.S_w.value, inputs.b0.value,
+                                inputs.mass.value, 1.0, 1.0)
+    ca, sa = math.cos(alpha0), math.sin(alpha0)
+    R = np.array([[ca, -sa], [sa, ca]])
+    to_stability = np.eye(3)
+    to_stability[1:, 1:] = R.T                       # (beta, p_s, r_s) of (beta, p, r)
+    moments = R @ np.array([[m.L_beta, m.L_p, m.L_r], [m.N_beta, m.N_p, m.N_r]]) @ to_stability
+    (Lb, Lp, Lr), (Nb, Np, Nr) = moments / np.array([[inputs.Ixx.value], [inputs.Izz.value]])
+    d = LateralDerivatives(m.Y_beta, m.Y_p, m.Y_r, Lb, Lp, Lr, Nb, Np, Nr)
     return lateral_matrix(d, V, g, alpha0, theta0)
-
-
-def trim_drag_coefficient(V: float, rho: float, alpha0: float, throttle: float,
-                          inputs: aerogen.AeroInputs = aerogen.INPUTS) -> float:
-    """C_D of a level trim from its force balance along the wind: D = T cos(alpha0), T = T_max throttle."""
-    return throttle * inputs.thrust_max.value * math.cos(alpha0) / (0.5 * rho * V * V * inputs.S_w.value)
 
 
 def _half_or_double(real_part: float) -> float:

@@ -34,8 +34,8 @@ import numpy as np
 from mfv_jsb.realism.config import Mass, Realism, Span
 from mfv_jsb.studies.lateral_modes import (LATERAL_MODES, LATERAL_STATE, NELSON_DERIVATIVES, NELSON_ROOTS,
                                            NELSON_V, lateral_matrix, lateral_modes, name_lateral_roots,
-                                           navion_matrix, trim_drag_coefficient)
-from mfv_jsb.vehicle import atmosphere, paths
+                                           navion_matrix)
+from mfv_jsb.vehicle import aerogen, atmosphere, paths
 from mfv_jsb.vehicle import units
 from mfv_jsb.vehicle.aero import AeroData, load_aircraft
 from mfv_jsb.vehicle.model import G_PAPER, ReducedModel, Trim, TrimError
@@ -132,8 +132,8 @@ def _state_block(lin: jsbsim.FGLinearization, spec: Sequence[tuple[str, str, flo
     return s[:, None] * A / s[None, :]
 
 
-def jsbsim_linearisation(trim: Trim, root: Path | None = None, realism: Realism | None = None
-                         ) -> tuple[np.ndarray, np.ndarray, float]:
+def jsbsim_linearisation(trim: Trim, root: Path | None = None, realism: Realism | None = None,
+                         stability_axes: bool = True) -> tuple[np.ndarray, np.ndarray, float]:
     """JSBSim's own linearisation (``FGLinearization``) at a condition, and its effective gravity.
 
     Parameters
@@ -144,6 +144,9 @@ def jsbsim_linearisation(trim: Trim, root: Path | None = None, realism: Realism 
         JSBSim root holding the aircraft; default: the installed project's.
     realism
         Realism effects of the plant (default: the ideal plant of the paper studies).
+    stability_axes
+        The aircraft's :data:`~mfv_jsb.vehicle.aerogen.STABILITY_AXES_ON`: the lateral data in
+        Nelson's frames (default) or the earlier body-axis application (the paper studies' plant).
 
     Returns
     -------
@@ -158,6 +161,7 @@ def jsbsim_linearisation(trim: Trim, root: Path | None = None, realism: Realism 
     xml = paths.aircraft_file(root).read_text()
     with tempfile.TemporaryDirectory(prefix="mfv-lin-") as tmp:
         plant = jsb.JSBSimPlant(root=_inert_engine_root(Path(tmp), xml), realism=realism)
+        plant.props.set(aerogen.STABILITY_AXES_ON, float(stability_axes))    # before run_ic
         plant.set_condition(trim)
         g_eff = plant.effective_gravity()
         lin = jsbsim.FGLinearization(plant.fdm)
@@ -249,25 +253,27 @@ def lateral_point(trim: Trim, A_jsbsim: np.ndarray, g_eff: float, root: Path | N
     dict
         ``modes`` and ``A`` (state order :data:`~mfv_jsb.studies.lateral_modes.LATERAL_STATE`)
         of ``jsbsim`` (the ideal plant of the paper studies: Navion derivatives on b0, constant
-        inertia), ``jsbsim_span_mass`` (the realism span rules and panel mass on, the same
-        trim: the panels move neither mass nor CG) and ``navion_hand`` (the Navion derivatives
-        assembled by hand as the aircraft applies them: body axes at the trim alpha, wind-axis
-        side force); ``hand_max_abs_diff`` = max |A_jsbsim - A_hand|.
+        inertia; the lateral data in Nelson's frames), ``jsbsim_span_mass`` (the realism span
+        rules and panel mass on, the same trim: the panels move neither mass nor CG),
+        ``jsbsim_legacy`` (the ideal plant with the earlier body-axis application, which the paper
+        studies fly: :data:`~mfv_jsb.vehicle.aerogen.STABILITY_AXES_ON` = 0) and ``navion_hand``
+        (the Navion derivatives assembled by hand as the aircraft applies them:
+        :func:`~mfv_jsb.studies.lateral_modes.navion_matrix` at the trim alpha);
+        ``hand_max_abs_diff`` = max |A_jsbsim - A_hand|.
     """
     _, A_span, _ = jsbsim_linearisation(trim, root, _SPAN_MASS)
+    _, A_legacy, _ = jsbsim_linearisation(trim, root, stability_axes=False)
     A_hand = _navion_as_flown(trim, g_eff)
-    mats = {"jsbsim": A_jsbsim, "jsbsim_span_mass": A_span, "navion_hand": A_hand}
+    mats = {"jsbsim": A_jsbsim, "jsbsim_span_mass": A_span, "jsbsim_legacy": A_legacy, "navion_hand": A_hand}
     return {"modes": {k: lateral_modes(A) for k, A in mats.items()},
             "A": {"state": list(LATERAL_STATE), **{k: A.tolist() for k, A in mats.items()}},
             "hand_max_abs_diff": float(np.abs(A_jsbsim - A_hand).max())}
 
 
 def _navion_as_flown(trim: Trim, g_eff: float) -> np.ndarray:
-    """The Navion's lateral matrix as the aircraft applies it: body axes at the trim alpha, with
-    the wind-axis side force's -C_D (:func:`~mfv_jsb.studies.lateral_modes.navion_matrix`)."""
-    rho = atmosphere.density(trim.h)
-    CD = trim_drag_coefficient(trim.V, rho, trim.alpha, trim.throttle)
-    return navion_matrix(trim.V, rho, g_eff, trim.alpha, trim.theta, CD)
+    """The Navion's lateral matrix as the aircraft applies it: stability-axis derivatives in body
+    axes at the trim alpha (:func:`~mfv_jsb.studies.lateral_modes.navion_matrix`)."""
+    return navion_matrix(trim.V, atmosphere.density(trim.h), g_eff, trim.alpha, trim.theta)
 
 
 def _lateral_relative(a: dict, b: dict) -> dict[str, dict[str, float]]:
@@ -287,13 +293,15 @@ def navion_book_check(root: Path | None = None) -> dict:
         ``condition`` (``V``, ``h``, ``xi``, ``alpha_deg``); ``modes``: ``nelson`` (the book's
         roots), ``nelson_derivatives`` (the book's dimensional derivatives assembled here, g =
         32.2 ft/s^2), ``navion_stability_axes`` (the book's non-dimensional derivatives, the
-        book's model: stability axes, no drag term; standard-atmosphere density and JSBSim's
-        effective gravity), ``navion_as_flown`` (the same derivatives as the aircraft applies
-        them: body axes at the trim alpha, wind-axis side force), ``jsbsim``; ``rel_diff``
-        (each / nelson - 1).
+        book's model: stability axes; standard-atmosphere density and JSBSim's effective
+        gravity), ``navion_as_flown`` (the same derivatives as the aircraft applies them, in body
+        axes at the trim alpha), ``jsbsim`` (the lateral data in Nelson's frames),
+        ``jsbsim_legacy`` (the earlier body-axis application, wind-axis side force: the paper
+        studies' plant); ``rel_diff`` (each / nelson - 1).
     """
     t = jsb.trim(NELSON_V, 0.0, 0.0, root=root)
     _, A_jsb, g_eff = jsbsim_linearisation(t, root)
+    _, A_legacy, _ = jsbsim_linearisation(t, root, stability_axes=False)
     roots = NELSON_ROOTS
     modes = {
         "nelson": name_lateral_roots([roots["spiral"], roots["roll_subsidence"],
@@ -303,6 +311,7 @@ def navion_book_check(root: Path | None = None) -> dict:
         "navion_stability_axes": lateral_modes(navion_matrix(t.V, atmosphere.density(t.h), g_eff)),
         "navion_as_flown": lateral_modes(_navion_as_flown(t, g_eff)),
         "jsbsim": lateral_modes(A_jsb),
+        "jsbsim_legacy": lateral_modes(A_legacy),
     }
     return {"condition": {"V": t.V, "h": t.h, "xi": t.xi, "alpha_deg": math.degrees(t.alpha)},
             "modes": modes,
@@ -366,13 +375,15 @@ def _modes_row(p: dict) -> list[str]:
 
 
 #: Lateral plants of the report: key in ``point["lateral"]["modes"]`` and label.
-_LATERAL_PLANTS = (("jsbsim", "ideal"), ("jsbsim_span_mass", "span + mass"))
+_LATERAL_PLANTS = (("jsbsim", "ideal"), ("jsbsim_span_mass", "span + mass"),
+                   ("jsbsim_legacy", "ideal, legacy frames"))
 #: Rows of the book check: key in ``navion_book_check()["modes"]`` and label.
 _BOOK_ROWS = (("nelson", "Nelson (book roots)"),
               ("nelson_derivatives", "book's dimensional derivatives, assembled here"),
               ("navion_stability_axes", "Navion coefficients, book's model (stability axes)"),
               ("navion_as_flown", "Navion coefficients as the aircraft applies them"),
-              ("jsbsim", "JSBSim FGLinearization"))
+              ("jsbsim", "JSBSim FGLinearization"),
+              ("jsbsim_legacy", "JSBSim, legacy frames (paper studies)"))
 _LATERAL_HEAD = ["DR ω [rad/s]", "DR ζ", "DR period [s]", "roll λ [1/s]", "roll τ [s]",
                  "spiral λ [1/s]", "spiral t½ / t2 [s]"]
 
@@ -394,10 +405,11 @@ def lateral_table(points: Sequence[dict], navion: dict | None = None) -> list[st
     lines = [
         "## Lateral-directional modes (eigenvalues of the (beta, p, r, phi) block)",
         "",
-        "JSBSim's FGLinearization at its own trim. ideal: the plant of the paper studies (Navion "
-        "derivatives on b0, constant inertia); span + mass: the realism span rules and telescoping "
-        "panel mass on. DR Dutch roll; t½ time to half amplitude (stable), t2 time to double "
-        "(unstable). Hand-assembled Navion matrix vs FGLinearization (ideal): "
+        "JSBSim's FGLinearization at its own trim. ideal: the Navion derivatives on b0, constant "
+        "inertia, in Nelson's frames (aero/mfv/stability-axes-on = 1); span + mass: the realism span "
+        "rules and telescoping panel mass on; ideal, legacy frames: the earlier body-axis application "
+        "the paper studies fly (= 0). DR Dutch roll; t½ time to half amplitude (stable), t2 time to "
+        "double (unstable). Hand-assembled Navion matrix vs FGLinearization (ideal): "
         f"max |ΔA| = {worst:.2e} over xi.",
         "",
         *markdown_table(["xi", "plant", *_LATERAL_HEAD], rows, numeric=True),
@@ -410,8 +422,9 @@ def lateral_table(points: Sequence[dict], navion: dict | None = None) -> list[st
             f"h = {c['h']:g} m, xi = {c['xi']:g}; JSBSim trims at alpha = {c['alpha_deg']:.3f} deg)",
             "",
             "Nelson, Flight Stability and Automatic Control, 2nd ed., Ch. 5, the Navion's lateral "
-            "roots (stick fixed, Ixz = 0). The aircraft applies C_Y_beta on JSBSim's wind-axis "
-            "SIDE force, which adds -C_D to the body-axis C_Y_beta; the book's model has no such term.",
+            "roots (stick fixed, Ixz = 0). Legacy frames: C_Y_beta on JSBSim's wind-axis SIDE force "
+            "(which adds -C_D to the body-axis C_Y_beta) and the stability-axis derivatives applied "
+            "in body axes.",
             "",
             *markdown_table(["source", *_LATERAL_HEAD],
                             [[label, *_lateral_cells(navion["modes"][key])] for key, label in _BOOK_ROWS],
