@@ -6,6 +6,8 @@ derivatives (Nelson, *Flight Stability and Automatic Control*, App. B) and class
 methods (Helmbold/DATCOM lift slope, lifting-line downwash, Raymer's Oswald trend). Every input
 is a field of :class:`AeroInputs` with its source or the word "assumption"; the same provenance
 goes into the generated data sheet ``docs/aero-data.md`` and the aircraft XML's comments.
+The lateral-directional derivatives are Nelson's stability-axis values; with
+:data:`STABILITY_AXES_ON` the aircraft applies them in that frame (data sheet, "Frames").
 
 Run ``python -m mfv_jsb.vehicle.aerogen`` to regenerate ``aircraft/mfv/mfv.xml`` and the data sheet; a
 test fails when the committed files drift from what this module writes.
@@ -432,7 +434,7 @@ D2 = "disturbance/d2-mps2"
 #: 0 (default, [choice]): the earlier application (the same numbers as body-axis derivatives on
 #: body rates, C_Y on the wind-axis side force), bitwise. Gated because the paper studies' 6-DOF
 #: plant has an Earth-rate lateral motion (~1e-8 rad) whose heading drift reaches the longitudinal
-#: channel through the Coriolis force: with 1, their recorded JSBSim numbers move by up to 4e-7
+#: channel through the Coriolis force: with 1, their recorded JSBSim numbers move by up to 1.9e-6
 #: relative, beyond the paper baseline's 1e-9 (docs/modes.md).
 STABILITY_AXES_ON = "aero/mfv/stability-axes-on"
 #: The roll and yaw rates (rad/s) the Navion's C_l_p, C_l_r, C_n_p, C_n_r multiply: with
@@ -1029,6 +1031,29 @@ def render_datasheet(t: TableSet, inp: AeroInputs = INPUTS) -> str:
         "  coefficient (`aero/mfv/<name>`), the reference length and the span ratio. Gated because the 6-DOF plant's tiny lateral motion",
         "  (Earth rate, ~1e-6 rad) makes the rules move the paper numbers by up to 2.1e-6 relative.",
         "",
+        "## Frames of the lateral-directional data (`aero/mfv/stability-axes-on`)",
+        "",
+        "Nelson's C_l_*, C_n_* are stability-axis derivatives (x_s along the relative wind's projection on the plane",
+        "of symmetry: body axes turned by alpha) and his C_Y_beta, C_Y_dr the whole side force along y. Two",
+        "applications, chosen at run time (set before `run_ic`):",
+        "",
+        "- 1 (Nelson's frames): the moment terms (`aero/moment/l_*`, `n_*`) are stability-axis moments L_s, N_s on the",
+        "  stability-axis rates p_s = p cos alpha + r sin alpha, r_s = r cos alpha - p sin alpha (`aero/mfv/p-rad_sec`,",
+        "  `r-rad_sec`); the roll and yaw axes add l = L_s cos alpha - N_s sin alpha, n = L_s sin alpha + N_s cos alpha",
+        "  (`aero/moment/l_navion`, `n_navion`: JSBSim's own stability-to-body rotation, which its",
+        "  `moments/roll-stab-aero-lbsft` confirms). Lift and drag stay on the wind axes (C_L, C_D keep their meaning",
+        "  at any sideslip), so the drag vector turned by beta would add -D sin beta to the body side force; the side",
+        "  axis adds `aero/force/Y_wind_axis` = Y (1 / cos beta - 1) + D tan beta, which makes the body side force",
+        "  exactly Nelson's Y = qbar S (C_Y_beta beta + C_Y_dr dr).",
+        "- 0 (the default): the earlier application, bit for bit: the same numbers as body-axis derivatives on the",
+        "  body rates, C_Y on the wind-axis side force (an effective body-axis C_Y_beta - C_D). The paper studies",
+        "  were recorded with it: their 6-DOF plant has an Earth-rate lateral motion (~1e-8 rad) whose heading drift",
+        "  reaches the longitudinal channel through the Coriolis force, so 1 moves their JSBSim numbers by up to",
+        "  1.9e-6 relative, beyond the paper baseline's 1e-9 (docs/modes.md).",
+        "",
+        "Symmetric flight (beta = p = r = 0, no aileron or rudder) is the same in both, bitwise; the asymmetric-morphing",
+        "moments (below) are body moments in both. Pitch is not touched.",
+        "",
         "## Lateral-directional span rules (`realism/span-on` = 1)",
         "",
         "Strip theory over the chord c(y): the tapered inner wing (root chord from S_w = b0 (c_r + c_tip) / 2)",
@@ -1064,7 +1089,8 @@ def render_datasheet(t: TableSet, inp: AeroInputs = INPUTS) -> str:
         "  integration of Nelson's roll-control estimate, ch. 2, and of the roll-damping rule above). [choice] The whole",
         "  half's lift and drag act there, the tail's share included (about 11 % of C_L_alpha at xi = 0): this slightly overstates",
         "  the moment of the lift difference, the conservative side for a roll controller.",
-        "- Rolling and yawing moments from the asymmetry, lift and drag resolved into body axes through alpha",
+        "- Rolling and yawing moments from the asymmetry (body moments with either frame of the Navion terms),",
+        "  lift and drag resolved into body axes through alpha",
         "  (lift L = (sin alpha, 0, -cos alpha) L, drag D = (-cos alpha, 0, -sin alpha) D at (0, +-y, 0)):",
         "  A_L = C_L,l y_l - C_L,r y_r, A_D = C_D,l y_l - C_D,r y_r;",
         "  l = qbar S_w / 2 (A_L cos alpha + A_D sin alpha), n = qbar S_w / 2 (A_L sin alpha - A_D cos alpha)",
