@@ -431,19 +431,22 @@ D2 = "disturbance/d2-mps2"
 #: 1: the Navion's lateral-directional data in the frames Nelson publishes them in (stability-axis
 #: C_l_*, C_n_* on stability-axis rates, rotated into body moments through alpha; a side force
 #: whose body component is exactly Nelson's C_Y, drag and lift staying on the wind axes);
-#: 0 (default, [choice]): the earlier application (the same numbers as body-axis derivatives on
-#: body rates, C_Y on the wind-axis side force), bitwise. Gated because the paper studies' 6-DOF
+#: 0: the earlier application (the same numbers as body-axis derivatives on body rates, C_Y on the
+#: wind-axis side force), bitwise. [choice] Gated, default 0 (:data:`STABILITY_AXES_DEFAULT`), because the paper studies' 6-DOF
 #: plant has an Earth-rate lateral motion (~1e-8 rad) whose heading drift reaches the longitudinal
 #: channel through the Coriolis force: with 1, their recorded JSBSim numbers move by up to 1.9e-6
 #: relative, beyond the paper baseline's 1e-9 (docs/modes.md).
 STABILITY_AXES_ON = "aero/mfv/stability-axes-on"
+#: Its value in the XML (what the loop's plant flies unless a run sets it).
+STABILITY_AXES_DEFAULT = 0
 #: The roll and yaw rates (rad/s) the Navion's C_l_p, C_l_r, C_n_p, C_n_r multiply: with
 #: STABILITY_AXES_ON the stability-axis rates p_s = p cos(alpha) + r sin(alpha),
 #: r_s = r cos(alpha) - p sin(alpha) of the body rates relative to the air, else those body rates.
 LATERAL_RATES = {"p": "aero/mfv/p-rad_sec", "r": "aero/mfv/r-rad_sec"}
-#: b0 / 2V (s) as an aerodynamics-level function: JSBSim updates its own aero/bi2vel after those
-#: run, so the lateral moment terms (evaluated there, before the axes) compute it themselves,
-#: with JSBSim's arithmetic (metrics/bw-ft / (2 vt)).
+#: b0 / 2V (s) as an aerodynamics-level function. The lateral moment terms are such functions
+#: (evaluated before the axes, so that both body axes can read all of them in the same step), and
+#: JSBSim updates its own aero/bi2vel only after them: they use this, JSBSim's arithmetic
+#: (metrics/bw-ft / (2 vt)) on this step's airspeed.
 BI2VEL = "aero/mfv/bi2vel"
 #: Multiplicative uncertainty factors (default 1.0, set per run by the JSBSim plant): name of
 #: :data:`mfv_jsb.vehicle.model.SCALE_NAMES` -> property. Each multiplies the term the reduced model's
@@ -498,11 +501,6 @@ def _lateral_moment(axis: str, roll: tuple[str, ...], yaw: tuple[str, ...]) -> s
                       _frame_switch(f"<difference> {_prod(Ls, _COS)} {_prod(Ns, _SIN)} </difference>", Ls))
     return _plain("aero/moment/n_navion", "Body yaw of the Navion terms: L_s sin(alpha) + N_s cos(alpha), or their sum",
                   _frame_switch(f"<sum> {_prod(Ls, _SIN)} {_prod(Ns, _COS)} </sum>", Ns))
-
-
-def _names(functions: list[str]) -> tuple[str, ...]:
-    """The names of rendered ``<function name=...>`` elements, in order."""
-    return tuple(f.split('name="', 1)[1].split('"', 1)[0] for f in functions)
 
 
 def _side_compensation(side: tuple[str, ...], drag: tuple[str, ...]) -> str:
@@ -795,21 +793,23 @@ def render_xml(t: TableSet, inp: AeroInputs = INPUTS, inputs: tuple[float, float
     drag = longitudinal("force", "D", "CD", QS, "Drag", t.CD, ("de",))
     pitch = longitudinal("moment", "m", "Cm", QSC, "Pitch", t.Cm, ("de", "q", "alphadot"))
     dr, da = POSITION[RUDDER], POSITION[AILERON]
-    side = lateral("force", (
-        ("Y_beta", "Side force due to sideslip", "aero/beta-rad", "CY_beta"),
-        ("Y_dr", "Side force due to rudder", dr, "CY_dr")))
-    roll = lateral("moment", (
-        ("l_beta", "Roll due to sideslip", "aero/beta-rad", "Cl_beta"),
-        ("l_p", "Roll damping", "p", "Cl_p"),
-        ("l_r", "Roll due to yaw rate", "r", "Cl_r"),
-        ("l_da", "Roll due to aileron", da, "Cl_da"),
-        ("l_dr", "Roll due to rudder", dr, "Cl_dr")))
-    yaw = lateral("moment", (
-        ("n_beta", "Yaw due to sideslip", "aero/beta-rad", "Cn_beta"),
-        ("n_p", "Yaw due to roll rate", "p", "Cn_p"),
-        ("n_r", "Yaw damping", "r", "Cn_r"),
-        ("n_da", "Yaw due to aileron", da, "Cn_da"),
-        ("n_dr", "Yaw due to rudder", dr, "Cn_dr")))
+    side_rows = (("Y_beta", "Side force due to sideslip", "aero/beta-rad", "CY_beta"),
+                 ("Y_dr", "Side force due to rudder", dr, "CY_dr"))
+    roll_rows = (("l_beta", "Roll due to sideslip", "aero/beta-rad", "Cl_beta"),
+                 ("l_p", "Roll damping", "p", "Cl_p"),
+                 ("l_r", "Roll due to yaw rate", "r", "Cl_r"),
+                 ("l_da", "Roll due to aileron", da, "Cl_da"),
+                 ("l_dr", "Roll due to rudder", dr, "Cl_dr"))
+    yaw_rows = (("n_beta", "Yaw due to sideslip", "aero/beta-rad", "Cn_beta"),
+                ("n_p", "Yaw due to roll rate", "p", "Cn_p"),
+                ("n_r", "Yaw damping", "r", "Cn_r"),
+                ("n_da", "Yaw due to aileron", da, "Cn_da"),
+                ("n_dr", "Yaw due to rudder", dr, "Cn_dr"))
+    side, roll, yaw = (lateral(k, rows) for k, rows in (("force", side_rows), ("moment", roll_rows),
+                                                         ("moment", yaw_rows)))
+    names = {k: tuple(f"aero/{kind}/{row[0]}" for row in rows)
+             for k, kind, rows in (("Y", "force", side_rows), ("l", "moment", roll_rows), ("n", "moment", yaw_rows))}
+    names["D"] = ("aero/force/D_basic", "aero/force/D_de", "aero/force/D_asym")
 
     asym_pre, asym = _asymmetry(t, inp)
 
@@ -876,7 +876,7 @@ def render_xml(t: TableSet, inp: AeroInputs = INPUTS, inputs: tuple[float, float
     <property value="0.0">{D2}</property>
     <!-- 1: the lateral-directional data in Nelson's frames (stability axes); 0: the earlier body-axis
          application, which the paper studies were recorded with (aerogen.STABILITY_AXES_ON). -->
-    <property value="0">{STABILITY_AXES_ON}</property>
+    <property value="{STABILITY_AXES_DEFAULT}">{STABILITY_AXES_ON}</property>
     <!-- Uncertainty factors on the aerodynamic terms (1 = nominal), set by a Monte Carlo run. -->
 {scale_props}
     <channel name="morphing">
@@ -951,11 +951,11 @@ def render_xml(t: TableSet, inp: AeroInputs = INPUTS, inputs: tuple[float, float
 {_lateral_inputs()}
 {nl.join(roll + yaw)}
 {axis("DRAG", drag + [asym["DRAG"]])}
-{axis("SIDE", side + [_side_compensation(_names(side), _names(drag) + ("aero/force/D_asym",))])}
+{axis("SIDE", side + [_side_compensation(names["Y"], names["D"])])}
 {axis("LIFT", lift + [asym["LIFT"]])}
-{axis("ROLL", [_lateral_moment("l", _names(roll), _names(yaw)), asym["ROLL"]])}
+{axis("ROLL", [_lateral_moment("l", names["l"], names["n"]), asym["ROLL"]])}
 {axis("PITCH", pitch + [asym["PITCH"]])}
-{axis("YAW", [_lateral_moment("n", _names(roll), _names(yaw)), asym["YAW"]])}
+{axis("YAW", [_lateral_moment("n", names["l"], names["n"]), asym["YAW"]])}
   </aerodynamics>
 </fdm_config>
 """
@@ -1045,14 +1045,14 @@ def render_datasheet(t: TableSet, inp: AeroInputs = INPUTS) -> str:
         "  at any sideslip), so the drag vector turned by beta would add -D sin beta to the body side force; the side",
         "  axis adds `aero/force/Y_wind_axis` = Y (1 / cos beta - 1) + D tan beta, which makes the body side force",
         "  exactly Nelson's Y = qbar S (C_Y_beta beta + C_Y_dr dr).",
-        "- 0 (the default): the earlier application, bit for bit: the same numbers as body-axis derivatives on the",
+        "- 0: the earlier application, bit for bit: the same numbers as body-axis derivatives on the",
         "  body rates, C_Y on the wind-axis side force (an effective body-axis C_Y_beta - C_D). The paper studies",
         "  were recorded with it: their 6-DOF plant has an Earth-rate lateral motion (~1e-8 rad) whose heading drift",
         "  reaches the longitudinal channel through the Coriolis force, so 1 moves their JSBSim numbers by up to",
         "  1.9e-6 relative, beyond the paper baseline's 1e-9 (docs/modes.md).",
         "",
-        "Symmetric flight (beta = p = r = 0, no aileron or rudder) is the same in both, bitwise; the asymmetric-morphing",
-        "moments (below) are body moments in both. Pitch is not touched.",
+        f"The XML's default is {STABILITY_AXES_DEFAULT}. Symmetric flight (beta = p = r = 0, no aileron or rudder) is the",
+        "same in both, bitwise; the asymmetric-morphing moments (below) are body moments in both. Pitch is not touched.",
         "",
         "## Lateral-directional span rules (`realism/span-on` = 1)",
         "",
