@@ -433,7 +433,7 @@ D2 = "disturbance/d2-mps2"
 #: whose body component is exactly Nelson's C_Y, drag and lift staying on the wind axes);
 #: 0: the earlier application (the same numbers as body-axis derivatives on body rates, C_Y on the
 #: wind-axis side force), bitwise. [choice] Gated, default 0 (:data:`STABILITY_AXES_DEFAULT`), because the paper studies' 6-DOF
-#: plant has an Earth-rate lateral motion (~1e-8 rad) whose heading drift reaches the longitudinal
+#: plant has an Earth-rate lateral motion (|beta| ~1e-6 rad) whose heading drift reaches the longitudinal
 #: channel through the Coriolis force: with 1, their recorded JSBSim numbers move by up to 1.9e-6
 #: relative, beyond the paper baseline's 1e-9 (docs/modes.md).
 STABILITY_AXES_ON = "aero/mfv/stability-axes-on"
@@ -1047,7 +1047,7 @@ def render_datasheet(t: TableSet, inp: AeroInputs = INPUTS) -> str:
         "  exactly Nelson's Y = qbar S (C_Y_beta beta + C_Y_dr dr).",
         "- 0: the earlier application, bit for bit: the same numbers as body-axis derivatives on the",
         "  body rates, C_Y on the wind-axis side force (an effective body-axis C_Y_beta - C_D). The paper studies",
-        "  were recorded with it: their 6-DOF plant has an Earth-rate lateral motion (~1e-8 rad) whose heading drift",
+        "  were recorded with it: their 6-DOF plant has an Earth-rate lateral motion (|beta| ~1e-6 rad) whose heading drift",
         "  reaches the longitudinal channel through the Coriolis force, so 1 moves their JSBSim numbers by up to",
         "  1.9e-6 relative, beyond the paper baseline's 1e-9 (docs/modes.md).",
         "",
