@@ -6,6 +6,8 @@ derivatives (Nelson, *Flight Stability and Automatic Control*, App. B) and class
 methods (Helmbold/DATCOM lift slope, lifting-line downwash, Raymer's Oswald trend). Every input
 is a field of :class:`AeroInputs` with its source or the word "assumption"; the same provenance
 goes into the generated data sheet ``docs/aero-data.md`` and the aircraft XML's comments.
+The lateral-directional derivatives are Nelson's stability-axis values; with
+:data:`STABILITY_AXES_ON` the aircraft applies them in that frame (data sheet, "Frames").
 
 Run ``python -m mfv_jsb.vehicle.aerogen`` to regenerate ``aircraft/mfv/mfv.xml`` and the data sheet; a
 test fails when the committed files drift from what this module writes.
@@ -426,6 +428,26 @@ ASYMMETRIC_ON = "morph/asymmetric-on"
 SIDES = {"left": XI_LEFT, "right": XI_RIGHT}
 D1 = "disturbance/d1-rad_sec2"
 D2 = "disturbance/d2-mps2"
+#: 1: the Navion's lateral-directional data in the frames Nelson publishes them in (stability-axis
+#: C_l_*, C_n_* on stability-axis rates, rotated into body moments through alpha; a side force
+#: whose body component is exactly Nelson's C_Y, drag and lift staying on the wind axes);
+#: 0: the earlier application (the same numbers as body-axis derivatives on body rates, C_Y on the
+#: wind-axis side force), bitwise. [choice] Gated, default 0 (:data:`STABILITY_AXES_DEFAULT`), because the paper studies' 6-DOF
+#: plant has an Earth-rate lateral motion (|beta| ~1e-6 rad) whose heading drift reaches the longitudinal
+#: channel through the Coriolis force: with 1, their recorded JSBSim numbers move by up to 1.9e-6
+#: relative, beyond the paper baseline's 1e-9 (docs/modes.md).
+STABILITY_AXES_ON = "aero/mfv/stability-axes-on"
+#: Its value in the XML (what the loop's plant flies unless a run sets it).
+STABILITY_AXES_DEFAULT = 0
+#: The roll and yaw rates (rad/s) the Navion's C_l_p, C_l_r, C_n_p, C_n_r multiply: with
+#: STABILITY_AXES_ON the stability-axis rates p_s = p cos(alpha) + r sin(alpha),
+#: r_s = r cos(alpha) - p sin(alpha) of the body rates relative to the air, else those body rates.
+LATERAL_RATES = {"p": "aero/mfv/p-rad_sec", "r": "aero/mfv/r-rad_sec"}
+#: b0 / 2V (s) as an aerodynamics-level function. The lateral moment terms are such functions
+#: (evaluated before the axes, so that both body axes can read all of them in the same step), and
+#: JSBSim updates its own aero/bi2vel only after them: they use this, JSBSim's arithmetic
+#: (metrics/bw-ft / (2 vt)) on this step's airspeed.
+BI2VEL = "aero/mfv/bi2vel"
 #: Multiplicative uncertainty factors (default 1.0, set per run by the JSBSim plant): name of
 #: :data:`mfv_jsb.vehicle.model.SCALE_NAMES` -> property. Each multiplies the term the reduced model's
 #: factor of the same name multiplies (``CL``: the basic lift table, ``CL_de``: lift due to the
@@ -434,6 +456,72 @@ SCALE_PROPERTIES = {name: f"uncertainty/{name}-scale" for name in SCALE_NAMES}
 _SCALED_TERMS = {"CL": "basic lift C_L(alpha, xi)", "CD": "basic drag C_D(alpha, xi)",
                  "Cm": "basic pitching moment C_m(alpha, xi)", "CL_de": "lift due to elevator",
                  "CD_de": "drag due to elevator", "Cm_de": "pitching moment due to elevator"}
+
+
+def _plain(name: str, desc: str, body: str, pad: str = "      ") -> str:
+    """A named function of one expression."""
+    return (f'{pad}<function name="{name}">\n{pad}  <description>{desc}</description>\n'
+            f"{pad}  {body}\n{pad}</function>")
+
+
+def _frame_switch(on: str, off: str) -> str:
+    """``on`` with STABILITY_AXES_ON = 1, else ``off`` (an ``<ifthen>``: only the taken branch runs)."""
+    return f"<ifthen> {_prop(STABILITY_AXES_ON)} {on} {off} </ifthen>"
+
+
+_COS = "<cos> <property>aero/alpha-rad</property> </cos>"
+_SIN = "<sin> <property>aero/alpha-rad</property> </sin>"
+
+
+def _lateral_inputs() -> str:
+    """The aerodynamics-level functions of :data:`LATERAL_RATES` and :data:`BI2VEL`."""
+    p, r = _prop("velocities/p-aero-rad_sec"), _prop("velocities/r-aero-rad_sec")
+    two_v = _prod("<value>2.0</value>", _prop("velocities/vt-fps"))
+    return "\n".join([
+        _plain(BI2VEL, "b0 / 2V (s), JSBSim's aero/bi2vel of this step",
+               f"<quotient> {_prop('metrics/bw-ft')} {two_v} </quotient>"),
+        _plain(LATERAL_RATES["p"], "Roll rate of the derivatives: p cos(alpha) + r sin(alpha) (stability axes), or p",
+               _frame_switch(f"<sum> {_prod(p, _COS)} {_prod(r, _SIN)} </sum>", p)),
+        _plain(LATERAL_RATES["r"], "Yaw rate of the derivatives: r cos(alpha) - p sin(alpha) (stability axes), or r",
+               _frame_switch(f"<difference> {_prod(r, _COS)} {_prod(p, _SIN)} </difference>", r))])
+
+
+def _lateral_moment(axis: str, roll: tuple[str, ...], yaw: tuple[str, ...]) -> str:
+    """The body roll (``axis`` "l") or yaw ("n") moment of the Navion terms.
+
+    With STABILITY_AXES_ON the terms are stability-axis moments L_s, N_s, turned into body axes
+    through alpha as JSBSim's own stability frame does (FGAerodynamics' Ts2b):
+    l = L_s cos(alpha) - N_s sin(alpha), n = L_s sin(alpha) + N_s cos(alpha). Else their plain
+    sum, in the axis' order (bitwise the earlier axis sum).
+    """
+    Ls = "<sum> " + " ".join(_prop(n) for n in roll) + " </sum>"
+    Ns = "<sum> " + " ".join(_prop(n) for n in yaw) + " </sum>"
+    if axis == "l":
+        return _plain("aero/moment/l_navion", "Body roll of the Navion terms: L_s cos(alpha) - N_s sin(alpha), or their sum",
+                      _frame_switch(f"<difference> {_prod(Ls, _COS)} {_prod(Ns, _SIN)} </difference>", Ls))
+    return _plain("aero/moment/n_navion", "Body yaw of the Navion terms: L_s sin(alpha) + N_s cos(alpha), or their sum",
+                  _frame_switch(f"<sum> {_prod(Ls, _SIN)} {_prod(Ns, _COS)} </sum>", Ns))
+
+
+def _side_compensation(side: tuple[str, ...], drag: tuple[str, ...]) -> str:
+    """The wind-axis side-force term that makes the body side force exactly Nelson's.
+
+    [choice] Lift and drag stay on JSBSim's wind axes, so the paper's C_L and C_D keep their
+    meaning (force normal to and along the relative wind) at any sideslip; the side force is on
+    the wind axis too. There the drag vector, turned by beta, adds -D sin(beta) to the body y
+    force, which Nelson's C_Y_beta already holds. A wind-axis side force
+    C = (Y + D sin beta) / cos beta gives the body y force C cos beta - D sin beta = Y, Nelson's
+    Y = qbar S (C_Y_beta beta + C_Y_dr dr): with STABILITY_AXES_ON this term is
+    C - Y = Y (1 / cos beta - 1) + D tan beta (D: the drag axis' terms, evaluated before the side
+    axis), else exactly 0.
+    """
+    beta = _prop("aero/beta-rad")
+    y = "<sum> " + " ".join(_prop(n) for n in side) + " </sum>"
+    d = "<sum> " + " ".join(_prop(n) for n in drag) + " </sum>"
+    sec_minus_1 = f"<difference> <quotient> <value>1.0</value> <cos> {beta} </cos> </quotient> <value>1.0</value> </difference>"
+    return _plain("aero/force/Y_wind_axis", "Makes the body side force Nelson's: Y (1 / cos beta - 1) + D tan beta, or 0",
+                  _frame_switch(f"<sum> {_prod(y, sec_minus_1)} {_prod(d, f'<tan> {beta} </tan>')} </sum>",
+                                "<value>0.0</value>"))
 
 
 def _actuator(name: str, surface: str, cmd: str) -> str:
@@ -669,7 +757,7 @@ def render_xml(t: TableSet, inp: AeroInputs = INPUTS, inputs: tuple[float, float
 
     lbf_per_N = units.LBF_PER_N
     rate_q, rate_ad = ["aero/ci2vel", "velocities/q-aero-rad_sec"], ["aero/ci2vel", "aero/alphadot-rad_sec"]
-    rates = {"p": "velocities/p-aero-rad_sec", "r": "velocities/r-aero-rad_sec"}
+    rates = LATERAL_RATES
 
     def longitudinal(kind: str, sym: str, coef: str, ref: list[str], what: str, data: np.ndarray,
                      terms: tuple[str, ...]) -> list[str]:
@@ -693,10 +781,11 @@ def render_xml(t: TableSet, inp: AeroInputs = INPUTS, inputs: tuple[float, float
     def lateral(kind: str, rows: tuple[tuple[str, str, str, str], ...]) -> list[str]:
         """Lateral-directional terms on switched reference length and coefficient
         (:func:`_span_channels`): with realism/span-on = 0 they multiply the same numbers in the
-        same order as the Navion terms on b0 (the rate terms by an extra exact 1.0)."""
+        same order as the Navion terms on b0 (the rate terms by an extra exact 1.0). The moment
+        terms are stability-axis moments with STABILITY_AXES_ON (:data:`LATERAL_RATES`)."""
         ref = [*QS, SPAN_REF] if kind == "moment" else QS
         return [_term(f"aero/{kind}/{name}", f"{desc}, {coef}", ref + (
-                    ["aero/bi2vel", SPAN_RATIO, rates[var]] if var in rates else [var]),
+                    [BI2VEL, SPAN_RATIO, rates[var]] if var in rates else [var]),
                       f"          <property>{lateral_coefficient(coef)}</property>")
                 for name, desc, var, coef in rows]
 
@@ -704,26 +793,30 @@ def render_xml(t: TableSet, inp: AeroInputs = INPUTS, inputs: tuple[float, float
     drag = longitudinal("force", "D", "CD", QS, "Drag", t.CD, ("de",))
     pitch = longitudinal("moment", "m", "Cm", QSC, "Pitch", t.Cm, ("de", "q", "alphadot"))
     dr, da = POSITION[RUDDER], POSITION[AILERON]
-    side = lateral("force", (
-        ("Y_beta", "Side force due to sideslip", "aero/beta-rad", "CY_beta"),
-        ("Y_dr", "Side force due to rudder", dr, "CY_dr")))
-    roll = lateral("moment", (
-        ("l_beta", "Roll due to sideslip", "aero/beta-rad", "Cl_beta"),
-        ("l_p", "Roll damping", "p", "Cl_p"),
-        ("l_r", "Roll due to yaw rate", "r", "Cl_r"),
-        ("l_da", "Roll due to aileron", da, "Cl_da"),
-        ("l_dr", "Roll due to rudder", dr, "Cl_dr")))
-    yaw = lateral("moment", (
-        ("n_beta", "Yaw due to sideslip", "aero/beta-rad", "Cn_beta"),
-        ("n_p", "Yaw due to roll rate", "p", "Cn_p"),
-        ("n_r", "Yaw damping", "r", "Cn_r"),
-        ("n_da", "Yaw due to aileron", da, "Cn_da"),
-        ("n_dr", "Yaw due to rudder", dr, "Cn_dr")))
+    side_rows = (("Y_beta", "Side force due to sideslip", "aero/beta-rad", "CY_beta"),
+                 ("Y_dr", "Side force due to rudder", dr, "CY_dr"))
+    roll_rows = (("l_beta", "Roll due to sideslip", "aero/beta-rad", "Cl_beta"),
+                 ("l_p", "Roll damping", "p", "Cl_p"),
+                 ("l_r", "Roll due to yaw rate", "r", "Cl_r"),
+                 ("l_da", "Roll due to aileron", da, "Cl_da"),
+                 ("l_dr", "Roll due to rudder", dr, "Cl_dr"))
+    yaw_rows = (("n_beta", "Yaw due to sideslip", "aero/beta-rad", "Cn_beta"),
+                ("n_p", "Yaw due to roll rate", "p", "Cn_p"),
+                ("n_r", "Yaw damping", "r", "Cn_r"),
+                ("n_da", "Yaw due to aileron", da, "Cn_da"),
+                ("n_dr", "Yaw due to rudder", dr, "Cn_dr"))
+    side, roll, yaw = (lateral(k, rows) for k, rows in (("force", side_rows), ("moment", roll_rows),
+                                                         ("moment", yaw_rows)))
+    names = {k: tuple(f"aero/{kind}/{row[0]}" for row in rows)
+             for k, kind, rows in (("Y", "force", side_rows), ("l", "moment", roll_rows), ("n", "moment", yaw_rows))}
+    names["D"] = ("aero/force/D_basic", "aero/force/D_de", "aero/force/D_asym")
 
     asym_pre, asym = _asymmetry(t, inp)
 
     def axis(name: str, terms: list[str]) -> str:
         return f'    <axis name="{name}">\n' + "\n".join(terms) + "\n    </axis>"
+
+    nl = "\n"
 
     # Mass properties in JSBSim's own units, converted with JSBSim's constants, so that the
     # reduced model (which converts back the same way) and JSBSim hold identical numbers.
@@ -781,6 +874,9 @@ def render_xml(t: TableSet, inp: AeroInputs = INPUTS, inputs: tuple[float, float
     <property value="{inputs[1]:.9f}">{THROTTLE}</property>
     <property value="0.0">{D1}</property>
     <property value="0.0">{D2}</property>
+    <!-- 1: the lateral-directional data in Nelson's frames (stability axes); 0: the earlier body-axis
+         application, which the paper studies were recorded with (aerogen.STABILITY_AXES_ON). -->
+    <property value="{STABILITY_AXES_DEFAULT}">{STABILITY_AXES_ON}</property>
     <!-- Uncertainty factors on the aerodynamic terms (1 = nominal), set by a Monte Carlo run. -->
 {scale_props}
     <channel name="morphing">
@@ -850,12 +946,16 @@ def render_xml(t: TableSet, inp: AeroInputs = INPUTS, inputs: tuple[float, float
     <!-- Asymmetric morphing (morph/asymmetric-on = 1): each half's basic coefficients at its own
          span and its centre of pressure; the *_asym terms of the axes are exactly 0 when it is 0. -->
 {asym_pre}
+    <!-- The Navion's lateral moment terms (stability-axis moments with {STABILITY_AXES_ON} = 1;
+         evaluated before the axes, which add them up in body axes). -->
+{_lateral_inputs()}
+{nl.join(roll + yaw)}
 {axis("DRAG", drag + [asym["DRAG"]])}
-{axis("SIDE", side)}
+{axis("SIDE", side + [_side_compensation(names["Y"], names["D"])])}
 {axis("LIFT", lift + [asym["LIFT"]])}
-{axis("ROLL", roll + [asym["ROLL"]])}
+{axis("ROLL", [_lateral_moment("l", names["l"], names["n"]), asym["ROLL"]])}
 {axis("PITCH", pitch + [asym["PITCH"]])}
-{axis("YAW", yaw + [asym["YAW"]])}
+{axis("YAW", [_lateral_moment("n", names["l"], names["n"]), asym["YAW"]])}
   </aerodynamics>
 </fdm_config>
 """
@@ -931,6 +1031,29 @@ def render_datasheet(t: TableSet, inp: AeroInputs = INPUTS) -> str:
         "  coefficient (`aero/mfv/<name>`), the reference length and the span ratio. Gated because the 6-DOF plant's tiny lateral motion",
         "  (Earth rate, ~1e-6 rad) makes the rules move the paper numbers by up to 2.1e-6 relative.",
         "",
+        "## Frames of the lateral-directional data (`aero/mfv/stability-axes-on`)",
+        "",
+        "Nelson's C_l_*, C_n_* are stability-axis derivatives (x_s along the relative wind's projection on the plane",
+        "of symmetry: body axes turned by alpha) and his C_Y_beta, C_Y_dr the whole side force along y. Two",
+        "applications, chosen at run time (set before `run_ic`):",
+        "",
+        "- 1 (Nelson's frames): the moment terms (`aero/moment/l_*`, `n_*`) are stability-axis moments L_s, N_s on the",
+        "  stability-axis rates p_s = p cos alpha + r sin alpha, r_s = r cos alpha - p sin alpha (`aero/mfv/p-rad_sec`,",
+        "  `r-rad_sec`); the roll and yaw axes add l = L_s cos alpha - N_s sin alpha, n = L_s sin alpha + N_s cos alpha",
+        "  (`aero/moment/l_navion`, `n_navion`: JSBSim's own stability-to-body rotation, which its",
+        "  `moments/roll-stab-aero-lbsft` confirms). Lift and drag stay on the wind axes (C_L, C_D keep their meaning",
+        "  at any sideslip), so the drag vector turned by beta would add -D sin beta to the body side force; the side",
+        "  axis adds `aero/force/Y_wind_axis` = Y (1 / cos beta - 1) + D tan beta, which makes the body side force",
+        "  exactly Nelson's Y = qbar S (C_Y_beta beta + C_Y_dr dr).",
+        "- 0: the earlier application, bit for bit: the same numbers as body-axis derivatives on the",
+        "  body rates, C_Y on the wind-axis side force (an effective body-axis C_Y_beta - C_D). The paper studies",
+        "  were recorded with it: their 6-DOF plant has an Earth-rate lateral motion (|beta| ~1e-6 rad) whose heading drift",
+        "  reaches the longitudinal channel through the Coriolis force, so 1 moves their JSBSim numbers by up to",
+        "  1.9e-6 relative, beyond the paper baseline's 1e-9 (docs/modes.md).",
+        "",
+        f"The XML's default is {STABILITY_AXES_DEFAULT}. Symmetric flight (beta = p = r = 0, no aileron or rudder) is the",
+        "same in both, bitwise; the asymmetric-morphing moments (below) are body moments in both. Pitch is not touched.",
+        "",
         "## Lateral-directional span rules (`realism/span-on` = 1)",
         "",
         "Strip theory over the chord c(y): the tapered inner wing (root chord from S_w = b0 (c_r + c_tip) / 2)",
@@ -966,7 +1089,8 @@ def render_datasheet(t: TableSet, inp: AeroInputs = INPUTS) -> str:
         "  integration of Nelson's roll-control estimate, ch. 2, and of the roll-damping rule above). [choice] The whole",
         "  half's lift and drag act there, the tail's share included (about 11 % of C_L_alpha at xi = 0): this slightly overstates",
         "  the moment of the lift difference, the conservative side for a roll controller.",
-        "- Rolling and yawing moments from the asymmetry, lift and drag resolved into body axes through alpha",
+        "- Rolling and yawing moments from the asymmetry (body moments with either frame of the Navion terms),",
+        "  lift and drag resolved into body axes through alpha",
         "  (lift L = (sin alpha, 0, -cos alpha) L, drag D = (-cos alpha, 0, -sin alpha) D at (0, +-y, 0)):",
         "  A_L = C_L,l y_l - C_L,r y_r, A_D = C_D,l y_l - C_D,r y_r;",
         "  l = qbar S_w / 2 (A_L cos alpha + A_D sin alpha), n = qbar S_w / 2 (A_L sin alpha - A_D cos alpha)",
