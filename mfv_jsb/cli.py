@@ -193,21 +193,26 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def _campaign(args: argparse.Namespace) -> int:
+    import importlib
+
     from mfv_jsb.campaign.runner import campaign_progress, fly_campaign
-    from mfv_jsb.campaign.summary import finish_campaign
     from mfv_jsb.campaign.spec import load_campaign
     from mfv_jsb.results.breaches import BREACHED, FLEW
 
     campaign = load_campaign(_scenario_path(args.file), plant_override=args.plant)
     check_writable(Path(args.out))
     try:
+        # the summary's imports (matplotlib, scipy.stats: about 1 s) while the workers fly
         outcome = fly_campaign(campaign, Path(args.out), workers=args.workers, scheduler=args.scheduler,
                                resume=args.resume, max_samples=args.max_samples, plant=args.plant,
-                               progress=campaign_progress())
+                               progress=campaign_progress(),
+                               while_flying=lambda: importlib.import_module("mfv_jsb.campaign.summary"))
     except KeyboardInterrupt:
         print(f"mfv-jsb campaign: interrupted; the rows written are kept in {Path(args.out) / campaign.name}: "
               "continue with --resume", file=sys.stderr)
         return 130
+    from mfv_jsb.campaign.summary import finish_campaign
+
     rows = finish_campaign(campaign, outcome)     # summary, then complete.json when complete
     failed = sum(r["status"] not in FLEW for r in rows)
     breached = sum(r["status"] == BREACHED for r in rows)

@@ -430,3 +430,67 @@ def test_base_that_is_not_a_scenario_is_not_echoed(tmp_path):
     line = _one_line_exit_2(mfv("campaign", str(path), "--out", str(tmp_path / "out")))
     assert line.startswith("mfv-jsb campaign: /etc/passwd: ") and "root:" not in line, line
     assert not (tmp_path / "out").exists()
+
+
+# --------------------------------------------------------------------------- workers: fork or spawn
+
+JSBSIM_SMALL = SMALL.replace("samples: 12", "samples: 4").replace("name: small", "name: jsb")
+
+
+def test_jsbsim_campaign_rows_equal_single_fresh_runs_of_the_same_samples(tmp_path):
+    """Rows flown by two (forked) workers, each flying several samples with its memoised trims
+    and once-parsed aircraft, equal bitwise a fresh run of each arm alone with the study's own
+    metrics (``study.metrics_of``, fault events included)."""
+    from mfv_jsb.studies.study import metrics_of
+
+    path = write_campaign(tmp_path, JSBSIM_SMALL,
+                          BASE.replace("plant: reduced", "plant: jsbsim").replace("60.0", "20.0"))
+    proc = mfv("campaign", str(path), "--workers", "2", "--out", str(tmp_path / "out"))
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    rows = rows_of(tmp_path / "out" / "jsb")
+    campaign = load_campaign(path)
+    assert len(rows) == 8 and {r["plant"] for r in rows} == {"jsbsim"}
+    J._trim.cache_clear()
+    for r in rows:
+        spec = next(s for s in campaign.specs(int(r["sample"])) if s.name == r["arm"])
+        m = metrics_of(run(spec))
+        for k in ("max_abs_e1_deg", "max_abs_e2", "rms_e1_deg", "rms_e2", "de_min_deg",
+                  "throttle_max", "alpha_max_deg", "max_abs_h_err", "max_abs_h_err_after_70s"):
+            assert r[k] == C._cell(float("nan") if m[k] is None else m[k]), (r["sample"], r["arm"], k)
+        assert r["frac_guaranteed_e1"] == C._cell(m["envelope"]["e1"]["guaranteed"])
+        assert r["frac_plotted_e2"] == C._cell(m["envelope"]["e2"]["plotted"])
+        assert int(r["steps"]) == m["steps"] and r["status"] == m["status"]
+
+
+_START_METHOD = """
+import sys, threading
+from mfv_jsb.campaign.runner import _start_method
+first = _start_method()
+if sys.argv[1] == "thread":
+    stop = threading.Event()
+    threading.Thread(target=stop.wait).start()
+    print(first, _start_method())
+    stop.set()
+else:
+    import numba
+    import numpy as np
+
+    @numba.njit(parallel=True)
+    def total(x):
+        s = 0.0
+        for i in numba.prange(x.size):
+            s += x[i]
+        return s
+
+    total(np.ones(1000))                      # launches numba's threading layer
+    print(first, _start_method())
+"""
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "fork"), reason="needs os.fork")
+@pytest.mark.parametrize("then", ["thread", "numba"])
+def test_workers_are_forked_only_while_forking_is_safe(then):
+    proc = subprocess.run([sys.executable, "-c", _START_METHOD, then], capture_output=True,
+                          text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["fork", "spawn"]

@@ -45,7 +45,7 @@ from mfv_jsb.results import report
 from mfv_jsb.campaign.spec import Campaign, CampaignError, arm_spec, load_campaign, sample_seed
 from mfv_jsb.progress import progress_bar
 from mfv_jsb.loop.simulate import RunSpec
-from mfv_jsb.results.breaches import BREACHED, FLEW
+from mfv_jsb.results.breaches import BREACHED, FLEW, guaranteed_bands
 from mfv_jsb.results.outdir import claim, read_complete
 
 RESULTS, MANIFEST, CAMPAIGN_COPY, BASE_COPY = "results.csv", "manifest.json", "campaign.yaml", "base.yaml"
@@ -89,10 +89,16 @@ def _row(campaign: Campaign, index: int, spec: RunSpec, draws: dict[str, float],
 
 
 def _metrics_of_run(result) -> dict[str, Any]:
-    """The METRICS of a flown :class:`~mfv_jsb.loop.simulate.RunResult` (JSBSim path, reruns)."""
-    from mfv_jsb.studies.study import metrics_of
+    """The METRICS of a flown :class:`~mfv_jsb.loop.simulate.RunResult` (JSBSim path, reruns).
 
-    m = metrics_of(result)
+    :func:`mfv_jsb.results.metrics.compute_metrics` as :func:`mfv_jsb.studies.study.metrics_of`
+    calls it, without the fault events: they only add the per-event recovery entries (trend fits,
+    three quarters of its cost), which are not columns; every column is the same value.
+    """
+    from mfv_jsb.results.metrics import compute_metrics
+
+    m = compute_metrics(result.series, status=result.status, bands=guaranteed_bands(result.spec),
+                        steps=result.steps, wall_s=result.wall_s)
     out = {k: m[k] for k in METRICS if k in m}
     for ch in ("e1", "e2"):
         for band in ("plotted", "guaranteed"):
@@ -137,9 +143,9 @@ def _fly_reduced(campaign: Campaign, jobs: list[tuple[int, RunSpec, dict]]) -> l
 def _fly_one_by_one(campaign: Campaign, jobs: list[tuple[int, RunSpec, dict]]) -> list[dict[str, Any]]:
     """Rows of runs flown one at a time through :func:`mfv_jsb.loop.simulate.run` (JSBSim)."""
     from mfv_jsb.loop.simulate import run
-    from mfv_jsb.vehicle.aero import load_aircraft
+    from mfv_jsb.plants.jsbsim import aircraft_data
 
-    aero, rows = load_aircraft(), []
+    aero, rows = aircraft_data(), []               # parsed once per worker, not once per task
     for index, spec, draws in jobs:
         try:
             r = run(spec, aero)
@@ -254,8 +260,33 @@ def exit_with_parent(parent: int, poll_s: float = 0.5) -> None:
 SCHEDULER_TIMEOUT = "10s"
 
 
+def _start_method() -> str:
+    """``fork`` when forking this process is safe, else ``spawn``.
+
+    [choice] Fork where it is safe: the workers start at once with every module this process has
+    imported (a spawned worker imports numpy, numba, JSBSim and the package again: about 1 s of
+    CPU each, before it flies). Safe means POSIX fork exists, this process runs one thread, and
+    numba's threading layer has not been launched (a forked child would inherit its locks but not
+    its threads); otherwise spawn, as before.
+    """
+    import multiprocessing
+    if "fork" not in multiprocessing.get_all_start_methods() or threading.active_count() != 1:
+        return "spawn"
+    numba = sys.modules.get("numba")
+    if numba is not None:
+        try:
+            numba.threading_layer()
+            return "spawn"                            # launched: its pool would not survive fork
+        except ValueError:                            # "not initialized": no threads yet
+            pass
+    return "fork"
+
+
 def make_executor(workers: int | None, scheduler: str | None) -> tuple[Executor, int, Callable[[], None]]:
     """(executor, worker count, close) for local processes or a Dask cluster at ``scheduler``.
+
+    Local workers are forked or spawned (:func:`_start_method`); forked ones start here, before
+    the caller opens any file.
 
     Raises
     ------
@@ -276,9 +307,14 @@ def make_executor(workers: int | None, scheduler: str | None) -> tuple[Executor,
         return client.get_executor(pure=False), slots, client.close
     import multiprocessing
     n = workers or os.cpu_count() or 1
-    # [choice] spawn: the parent has numba threads; a forked child would inherit their locks.
-    ex = ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn"),
+    method = _start_method()
+    if method == "fork":
+        sys.stdout.flush()                            # else each child would write the buffers again
+        sys.stderr.flush()
+    ex = ProcessPoolExecutor(n, mp_context=multiprocessing.get_context(method),
                              initializer=exit_with_parent, initargs=(os.getpid(),))
+    if method == "fork":
+        ex.submit(int)        # a fork pool forks all its workers at its first task: now, not later
     return ex, n, lambda: ex.shutdown(wait=True, cancel_futures=True)
 
 
@@ -376,7 +412,8 @@ def _chunk_size(campaign: Campaign, todo: int, slots: int) -> int:
 def fly_campaign(campaign: Campaign, out_dir: Path, *, workers: int | None = None,
                  scheduler: str | None = None, resume: bool = False, max_samples: int | None = None,
                  plant: str | None = None,
-                 progress: Callable[[int, int, int], None] | None = None) -> CampaignOutcome:
+                 progress: Callable[[int, int, int], None] | None = None,
+                 while_flying: Callable[[], object] | None = None) -> CampaignOutcome:
     """Fly the campaign's missing samples, appending their rows to ``OUT/<name>/results.csv``.
 
     Parameters
@@ -398,6 +435,10 @@ def fly_campaign(campaign: Campaign, out_dir: Path, *, workers: int | None = Non
         The plant override the campaign was loaded with (recorded, checked on resume).
     progress
         Called after each finished task with (samples done, total, failed rows so far).
+    while_flying
+        Called once in this process when every task is submitted, while the workers fly: the
+        caller's own preparation for what comes after (e.g. importing the summary's modules),
+        done on the time this process would otherwise spend waiting.
 
     Raises
     ------
@@ -408,7 +449,8 @@ def fly_campaign(campaign: Campaign, out_dir: Path, *, workers: int | None = Non
     executor = make_executor(workers, scheduler)    # a scheduler that does not answer: nothing written
     try:
         with claim(d, "campaign", campaign.name):     # one writer; no complete.json until finished
-            return _fly_claimed(campaign, d, executor, scheduler, resume, max_samples, plant, progress)
+            return _fly_claimed(campaign, d, executor, scheduler, resume, max_samples, plant, progress,
+                                while_flying)
     except BaseException:
         executor[2]()                                 # close (idempotent) on any refusal or failure
         raise
@@ -417,7 +459,8 @@ def fly_campaign(campaign: Campaign, out_dir: Path, *, workers: int | None = Non
 def _fly_claimed(campaign: Campaign, d: Path,
                  executor_slots_close: tuple[Executor, int, Callable[[], None]], scheduler: str | None,
                  resume: bool, max_samples: int | None, plant: str | None,
-                 progress: Callable[[int, int, int], None] | None) -> CampaignOutcome:
+                 progress: Callable[[int, int, int], None] | None,
+                 while_flying: Callable[[], object] | None = None) -> CampaignOutcome:
     """:func:`fly_campaign` in its claimed folder ``d`` with its executor."""
     header = columns(campaign)
     executor, slots, close = executor_slots_close
@@ -443,6 +486,8 @@ def _fly_claimed(campaign: Campaign, d: Path,
             for k in range(0, len(todo), size):
                 task = Task(campaign, tuple(todo[k:k + size]), threads)
                 futures[executor.submit(fly_task, task)] = task
+            if while_flying is not None:
+                while_flying()
             for fut in as_completed(futures):
                 try:
                     rows = fut.result()

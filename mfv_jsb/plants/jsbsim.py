@@ -359,6 +359,14 @@ def trim(V: float, h: float, xi: float, gamma: float = 0.0, root: Path | None = 
                  tuple(sorted((scales or {}).items())), jsbsim_trim_realism(realism))
 
 
+def aircraft_data(root: Path | None = None):
+    """The :class:`~mfv_jsb.vehicle.aero.AeroData` of the aircraft file under ``root`` (default:
+    the installed project's), parsed once per process while the file is unchanged (3 ms a parse).
+    """
+    xml = paths.aircraft_file(root)
+    return _aircraft(xml, xml.stat().st_mtime_ns)
+
+
 @lru_cache(maxsize=1024)
 def _aircraft(path: Path, mtime_ns: int):
     from mfv_jsb.vehicle.aero import load_aircraft
@@ -373,8 +381,7 @@ def _trim(V: float, h: float, xi: float, gamma: float, root: Path | None,
 
     scales = dict(scale_items)
     plant = JSBSimPlant(root=root, scales=scales, realism=realism)
-    xml = paths.aircraft_file(root)
-    data = _aircraft(xml, xml.stat().st_mtime_ns)
+    data = aircraft_data(root)
     guess = ReducedModel(data, scales=scales).trim(V, h, xi, gamma)
     plant.set_condition(guess)                    # the fresh FDM: as reset() would leave it
     guess = ReducedModel(data, g=plant.effective_gravity(), scales=scales).trim(V, h, xi, gamma)
