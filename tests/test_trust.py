@@ -270,8 +270,9 @@ def test_campaign_workers_exit_when_the_parent_is_killed(tmp_path):
     results = out / "long" / "results.csv"
 
     def workers():
-        return [k for k in _children(parent.pid) if "spawn_main" in _cmdline(k)
-                and "resource_tracker" not in _cmdline(k)]
+        # forked workers carry the parent's command line, spawned ones spawn_main's: every child
+        # but multiprocessing's resource tracker (spawn only)
+        return [k for k in _children(parent.pid) if "resource_tracker" not in _cmdline(k)]
     wait_for(lambda: (len(workers()) == 2 and results.exists()
                       and results.read_text().count("\n") >= 2) or parent.poll() is not None,
              what="two workers flying")
