@@ -37,8 +37,9 @@ Not a test: it measures and prints, absolute figures and ratios. Repetitions are
   ``run_scenario2_warm_no_figures_s``: warm again with ``--no-figures`` (what the figures cost).
 - ``campaign_efficiency``: (steps flown x closed-loop JSBSim step) / (2 x wall time of the whole
   ``mfv-jsb campaign scenarios/campaign-scenario2.yaml --plant jsbsim --max-samples 60 --workers 2``);
-  ``campaign_phases_s``: where that wall went (start-up, flying, summary and figures, exit;
-  :func:`campaign_efficiency`), ``campaign_flying_efficiency``: the flying phase's alone;
+  ``campaign_phases_s``: where that wall went (start-up, flying, figures, summary, exit;
+  :func:`campaign_efficiency`), ``campaign_flying_efficiency``: the flying phase's alone,
+  ``campaign_efficiency_without_figures``: the whole command's less the figures phase;
   ``campaign_cpu_efficiency``: steps flown x the closed-loop step in CPU seconds / the CPU
   seconds of the command and its workers (``campaign_cpu_s``), the share of the work that is
   flying, steadier than the wall on a shared machine.
@@ -244,10 +245,12 @@ def campaign_efficiency(step_s: float, step_cpu_s: float | None = None) -> dict:
     work that is flying, which a loaded machine does not distort as it does the wall.
 
     Phases, from the command's start and the files' modification times: ``startup`` until the
-    campaign folder is prepared (imports, loading the campaign), ``flying`` until the last row
-    (worker start-up, kernel-cache loads, trims, flying), ``summary`` until ``summary.md``
-    (summary and figures), ``exit`` until the process ended. ``flying_efficiency``: the
-    efficiency of the flying phase alone.
+    campaign folder is prepared (imports, loading the campaign, starting the workers), ``flying``
+    until the last row (kernel-cache loads, trims, flying), ``figures`` until the newest file in
+    ``figures/`` (reading the rows back and the figures), ``summary`` until ``summary.md`` (the
+    tables, JSON and Markdown), ``exit`` until the process ended. ``flying_efficiency``: the
+    efficiency of the flying phase alone; ``efficiency_without_figures``: the whole command's
+    with the figures phase taken out (what it would be if the figures cost nothing).
     """
     import csv
 
@@ -264,10 +267,14 @@ def campaign_efficiency(step_s: float, step_cpu_s: float | None = None) -> dict:
         with open(d / "results.csv") as f:
             steps = sum(int(row["steps"]) for row in csv.DictReader(f))
         at = [(d / name).stat().st_mtime - t0 for name in ("manifest.json", "results.csv", "summary.md")]
-    phases = {"startup": at[0], "flying": at[1] - at[0], "summary": at[2] - at[1], "exit": wall - at[2]}
+        drawn = list((d / "figures").iterdir()) if (d / "figures").is_dir() else []
+        figures = max((p.stat().st_mtime - t0 for p in drawn), default=at[1])
+    phases = {"startup": at[0], "flying": at[1] - at[0], "figures": figures - at[1],
+              "summary": at[2] - figures, "exit": wall - at[2]}
     useful = steps * step_s / CAMPAIGN_WORKERS
     out = {"efficiency": useful / wall, "wall_s": wall, "steps": steps, "phases_s": phases,
-           "flying_efficiency": useful / phases["flying"], "cpu_s": cpu}
+           "flying_efficiency": useful / phases["flying"],
+           "efficiency_without_figures": useful / (wall - phases["figures"]), "cpu_s": cpu}
     if step_cpu_s is not None:
         out["cpu_efficiency"] = steps * step_cpu_s / cpu
     return out
@@ -355,6 +362,7 @@ def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bo
         out["campaign_efficiency"], out["campaign_wall_s"], out["campaign_steps"] = (
             c["efficiency"], c["wall_s"], c["steps"])
         out["campaign_phases_s"], out["campaign_flying_efficiency"] = c["phases_s"], c["flying_efficiency"]
+        out["campaign_efficiency_without_figures"] = c["efficiency_without_figures"]
         out["campaign_cpu_s"], out["campaign_cpu_efficiency"] = c["cpu_s"], c["cpu_efficiency"]
     return out
 
@@ -404,7 +412,9 @@ def format_report(r: dict) -> str:
         ph = r["campaign_phases_s"]
         lines.append(f"  JSBSim campaign (60 x 3, 2 workers) {r['campaign_wall_s']:.1f} s, "
                      f"efficiency {r['campaign_efficiency']:.2f} (flying phase alone "
-                     f"{r['campaign_flying_efficiency']:.2f}); " + ", ".join(f"{k} {v:.1f} s" for k, v in ph.items()))
+                     f"{r['campaign_flying_efficiency']:.2f}, without the figures "
+                     f"{r['campaign_efficiency_without_figures']:.2f}); "
+                     + ", ".join(f"{k} {v:.1f} s" for k, v in ph.items()))
         lines.append(f"    CPU {r['campaign_cpu_s']:.1f} s (command and workers), of it flying "
                      f"{r['campaign_cpu_efficiency']:.2f}")
     return "\n".join(lines)
