@@ -466,7 +466,12 @@ _START_METHOD = """
 import sys, threading
 from mfv_jsb.campaign.runner import _start_method
 first = _start_method()
-if sys.argv[1] == "thread":
+if sys.argv[1] == "warm":                       # the warm-up before forking launches no threads
+    from mfv_jsb.campaign.runner import warm_jsbsim_arms
+    from mfv_jsb.campaign.spec import load_campaign
+    warm_jsbsim_arms(load_campaign(sys.argv[2], plant_override="jsbsim"))
+    print(first, _start_method())
+elif sys.argv[1] == "thread":
     stop = threading.Event()
     threading.Thread(target=stop.wait).start()
     print(first, _start_method())
@@ -488,9 +493,10 @@ else:
 
 
 @pytest.mark.skipif(not hasattr(__import__("os"), "fork"), reason="needs os.fork")
-@pytest.mark.parametrize("then", ["thread", "numba"])
-def test_workers_are_forked_only_while_forking_is_safe(then):
-    proc = subprocess.run([sys.executable, "-c", _START_METHOD, then], capture_output=True,
+@pytest.mark.parametrize("then, after", [("thread", "spawn"), ("numba", "spawn"), ("warm", "fork")])
+def test_workers_are_forked_only_while_forking_is_safe(then, after):
+    campaign = str(ROOT / "scenarios" / "campaign-scenario2.yaml")
+    proc = subprocess.run([sys.executable, "-c", _START_METHOD, then, campaign], capture_output=True,
                           text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
-    assert proc.stdout.split() == ["fork", "spawn"]
+    assert proc.stdout.split() == ["fork", after]

@@ -282,11 +282,37 @@ def _start_method() -> str:
     return "fork"
 
 
-def make_executor(workers: int | None, scheduler: str | None) -> tuple[Executor, int, Callable[[], None]]:
+def warm_jsbsim_arms(campaign: Campaign) -> None:
+    """Fly each JSBSim arm of the campaign's base study for 0 s in this process.
+
+    Before forking (:func:`make_executor`'s ``before_fork``): the workers inherit what a JSBSim
+    run loads on first use (JSBSim, scipy's root finders, each arm's compiled loop, about 0.5 s
+    of CPU a worker), and with an empty kernel cache the loops are compiled once, not once per
+    worker. A 0 s run leaves nothing behind but the trim memo (pure, keyed on its inputs) and
+    launches no numba threads (the JSBSim loop is serial). An arm that cannot start is left to
+    its samples, which report it as rows.
+    """
+    from dataclasses import replace
+
+    from mfv_jsb.loop.simulate import run
+    from mfv_jsb.plants.jsbsim import aircraft_data
+
+    for spec in campaign.study.runs:
+        if spec.plant == "jsbsim":
+            try:
+                run(replace(spec, duration_s=0.0), aircraft_data())
+            except Exception:                         # noqa: BLE001 - a warm-up, not a result
+                pass
+
+
+def make_executor(workers: int | None, scheduler: str | None,
+                  before_fork: Callable[[], object] | None = None
+                  ) -> tuple[Executor, int, Callable[[], None]]:
     """(executor, worker count, close) for local processes or a Dask cluster at ``scheduler``.
 
     Local workers are forked or spawned (:func:`_start_method`); forked ones start here, before
-    the caller opens any file.
+    the caller opens any file, right after ``before_fork`` (called only when they will be forked:
+    what this process loads there, every worker has without loading it).
 
     Raises
     ------
@@ -307,7 +333,9 @@ def make_executor(workers: int | None, scheduler: str | None) -> tuple[Executor,
         return client.get_executor(pure=False), slots, client.close
     import multiprocessing
     n = workers or os.cpu_count() or 1
-    method = _start_method()
+    if before_fork is not None and _start_method() == "fork":
+        before_fork()
+    method = _start_method()                          # again: before_fork may have made it unsafe
     if method == "fork":
         sys.stdout.flush()                            # else each child would write the buffers again
         sys.stderr.flush()
@@ -446,7 +474,8 @@ def fly_campaign(campaign: Campaign, out_dir: Path, *, workers: int | None = Non
         The folder holds another campaign, or an existing one without ``resume``; no executor.
     """
     d = Path(out_dir) / campaign.name
-    executor = make_executor(workers, scheduler)    # a scheduler that does not answer: nothing written
+    # a scheduler that does not answer: nothing written
+    executor = make_executor(workers, scheduler, before_fork=lambda: warm_jsbsim_arms(campaign))
     try:
         with claim(d, "campaign", campaign.name):     # one writer; no complete.json until finished
             return _fly_claimed(campaign, d, executor, scheduler, resume, max_samples, plant, progress,

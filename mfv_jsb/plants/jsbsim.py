@@ -201,7 +201,13 @@ class JSBSimPlant:
         """Start a run at a trim point (state and inputs), q = 0, wings level, t = 0.
 
         A fresh FDM per run: JSBSim's own reset is not bitwise identical to a first run
-        (jsbsim-notes.md), and runs must be reproducible.
+        (jsbsim-notes.md), and runs must be reproducible. Nor is a used FDM after
+        ``reset_to_initial_conditions(2)`` with every property this class writes restored
+        (measured on 35 runs of the shipped studies and campaigns: all differed, the trims too):
+        JSBSim's initial-condition object keeps its last state and its ``ic/*`` setters compose
+        with it (the speed is scaled from the last velocity vector, one Euler angle replaced in
+        the last quaternion), so the same condition lands an ulp away; its reinitialisation is
+        not reachable from Python. So each run pays the aircraft load (about 5 ms).
         """
         if not self._fresh:                       # the constructor's FDM is as good as a new one
             self._build()
