@@ -406,14 +406,33 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def _exit_now(code: int) -> None:
+    """End the process with ``code`` at once, its output and log flushed.
+
+    [choice] After a campaign, run as the program: every file it wrote is closed by then
+    (results.csv in a with-block, the summary and records written atomically), and the
+    interpreter's own teardown (numba's compiled code and LLVM, scipy, matplotlib) took 0.8 s
+    of the command's wall at load 5 and writes nothing (measured: 0.03 s without it).
+    """
+    sys.stdout.flush()
+    sys.stderr.flush()
+    logging.shutdown()
+    os._exit(code)
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the exit code (0 done, 1 a run ended early or breached, 2 bad input)."""
+    """Entry point; returns the exit code (0 done, 1 a run ended early or breached, 2 bad input).
+
+    Run as the program (no ``argv``), a finished ``campaign`` ends the process here (:func:`_exit_now`).
+    """
     args = _parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
     try:
         code = args.func(args)
         sys.stdout.flush()               # a closed pipe shows here, not at interpreter exit
+        if argv is None and args.command == "campaign":
+            _exit_now(code)
         return code
     except (ScenarioError, TrimError, CampaignError, OutputError, FolderError) as exc:
         print(f"mfv-jsb {args.command}: {exc}", file=sys.stderr)   # bad input; other errors are
