@@ -286,9 +286,9 @@ def warm_jsbsim_arms(campaign: Campaign) -> None:
     """Fly each JSBSim arm of the campaign's base study for 0 s in this process.
 
     Before forking (:func:`make_executor`'s ``before_fork``): the workers inherit what a JSBSim
-    run loads on first use (JSBSim, scipy's root finders, each arm's compiled loop, about 0.5 s
-    of CPU a worker), and with an empty kernel cache the loops are compiled once, not once per
-    worker. A 0 s run leaves nothing behind but the trim memo (pure, keyed on its inputs) and
+    run loads on first use (JSBSim, scipy's root finders, each arm's compiled loop: a worker's
+    first sample took 1.0 s of CPU with them, 0.39 s without, measured), and with an empty kernel
+    cache the loops are compiled once, not once per worker. A 0 s run leaves nothing behind but the trim memo (pure, keyed on its inputs) and
     launches no numba threads (the JSBSim loop is serial). An arm that cannot start is left to
     its samples, which report it as rows.
     """
