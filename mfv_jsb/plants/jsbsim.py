@@ -201,7 +201,13 @@ class JSBSimPlant:
         """Start a run at a trim point (state and inputs), q = 0, wings level, t = 0.
 
         A fresh FDM per run: JSBSim's own reset is not bitwise identical to a first run
-        (jsbsim-notes.md), and runs must be reproducible.
+        (jsbsim-notes.md), and runs must be reproducible. Nor is a used FDM after
+        ``reset_to_initial_conditions(2)`` with every property this class writes restored
+        (measured on 35 runs of the shipped studies and campaigns: all differed, the trims too):
+        JSBSim's initial-condition object keeps its last state and its ``ic/*`` setters compose
+        with it (the speed is scaled from the last velocity vector, one Euler angle replaced in
+        the last quaternion), so the same condition lands an ulp away; its reinitialisation is
+        not reachable from Python. So each run pays the aircraft load (about 5 ms).
         """
         if not self._fresh:                       # the constructor's FDM is as good as a new one
             self._build()
@@ -359,6 +365,14 @@ def trim(V: float, h: float, xi: float, gamma: float = 0.0, root: Path | None = 
                  tuple(sorted((scales or {}).items())), jsbsim_trim_realism(realism))
 
 
+def aircraft_data(root: Path | None = None):
+    """The :class:`~mfv_jsb.vehicle.aero.AeroData` of the aircraft file under ``root`` (default:
+    the installed project's), parsed once per process while the file is unchanged (3 ms a parse).
+    """
+    xml = paths.aircraft_file(root)
+    return _aircraft(xml, xml.stat().st_mtime_ns)
+
+
 @lru_cache(maxsize=1024)
 def _aircraft(path: Path, mtime_ns: int):
     from mfv_jsb.vehicle.aero import load_aircraft
@@ -373,8 +387,7 @@ def _trim(V: float, h: float, xi: float, gamma: float, root: Path | None,
 
     scales = dict(scale_items)
     plant = JSBSimPlant(root=root, scales=scales, realism=realism)
-    xml = paths.aircraft_file(root)
-    data = _aircraft(xml, xml.stat().st_mtime_ns)
+    data = aircraft_data(root)
     guess = ReducedModel(data, scales=scales).trim(V, h, xi, gamma)
     plant.set_condition(guess)                    # the fresh FDM: as reset() would leave it
     guess = ReducedModel(data, g=plant.effective_gravity(), scales=scales).trim(V, h, xi, gamma)
