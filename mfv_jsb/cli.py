@@ -409,10 +409,12 @@ def _parser() -> argparse.ArgumentParser:
 def _exit_now(code: int) -> None:
     """End the process with ``code`` at once, its output and log flushed.
 
-    [choice] After a campaign, run as the program: every file it wrote is closed by then
-    (results.csv in a with-block, the summary and records written atomically), and the
-    interpreter's own teardown (numba's compiled code and LLVM, scipy, matplotlib) took 0.8 s
-    of the command's wall at load 5 and writes nothing (measured: 0.03 s without it).
+    [choice] After any command run as the program: every file it wrote is closed by then
+    (written in with-blocks or atomically, forked figure workers and campaign pools joined), and
+    the interpreter's own teardown (numba's compiled code and LLVM, scipy, matplotlib) took 0.8 s
+    of a campaign's wall at load 5 and 0.3-0.8 s of ``mfv-jsb run``'s, and writes nothing
+    (measured: 0.03 s without it). atexit handlers do not run: a tool that needs them (coverage
+    of the CLI in a subprocess) calls :func:`main` with its arguments instead.
     """
     sys.stdout.flush()
     sys.stderr.flush()
@@ -423,7 +425,8 @@ def _exit_now(code: int) -> None:
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit code (0 done, 1 a run ended early or breached, 2 bad input).
 
-    Run as the program (no ``argv``), a finished ``campaign`` ends the process here (:func:`_exit_now`).
+    Run as the program (no ``argv``), a command that returns ends the process here
+    (:func:`_exit_now`); a call with ``argv`` returns the code.
     """
     args = _parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
@@ -431,15 +434,15 @@ def main(argv: list[str] | None = None) -> int:
     try:
         code = args.func(args)
         sys.stdout.flush()               # a closed pipe shows here, not at interpreter exit
-        if argv is None and args.command == "campaign":
-            _exit_now(code)
-        return code
     except (ScenarioError, TrimError, CampaignError, OutputError, FolderError) as exc:
         print(f"mfv-jsb {args.command}: {exc}", file=sys.stderr)   # bad input; other errors are
-        return 2                                                   # bugs and keep their traceback
+        code = 2                                                   # bugs and keep their traceback
     except BrokenPipeError:              # the reader left (`mfv-jsb list | head`): stop quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 0
+        code = 0
+    if argv is None:
+        _exit_now(code)
+    return code
 
 
 if __name__ == "__main__":
