@@ -26,12 +26,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal, NamedTuple
 
+import matplotlib
 import numpy as np
-from matplotlib import colormaps
+from matplotlib import colormaps, rc_context
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
+from PIL import Image
+from PIL.PngImagePlugin import PngInfo
 
 from mfv_jsb.loop.simulate import RunResult
 from mfv_jsb.results.atomic import atomic_write_bytes
@@ -39,7 +42,7 @@ from mfv_jsb.results.forked import run_forked
 from mfv_jsb.results.labels import controller_label, fault_onsets, run_name
 
 __all__ = ["DPI", "FIGURES", "NUMBERING", "VECTOR_FORMAT", "FigureFiles", "FigureSpec", "Panel",
-           "draw_envelope", "draw_faults", "draw_limits", "figure", "figure_name", "markdown_figure", "new_figure",
+           "decimate", "draw_envelope", "draw_faults", "draw_limits", "figure", "figure_name", "markdown_figure", "new_figure",
            "run_colours", "run_label", "study_figures", "write_figure", "zoom_limit"]
 
 DPI = 130
@@ -170,6 +173,42 @@ def _series(result: RunResult, column: str) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(result.series["t"], float), np.asarray(result.series[column], float)
 
 
+def decimate(t: np.ndarray, y: np.ndarray, bins: int) -> tuple[np.ndarray, np.ndarray]:
+    """A long series cut to its min/max envelope over ``bins`` equal spans of ``t``.
+
+    Every span keeps its smallest and largest value (first occurrence each, in time order)
+    and the series keeps its first and last point, so no peak, dip or funnel breach is lost:
+    each is drawn at its own value, in its own span. A series of at most ``2 * bins`` points,
+    or with a non-finite value (a gap matplotlib must break the line at), or whose ``t`` is not
+    increasing, is returned as it is.
+
+    Parameters
+    ----------
+    t, y : ndarray
+        Times (increasing) and values, of one length.
+    bins : int
+        Spans over ``[t[0], t[-1]]``.
+
+    Returns
+    -------
+    (ndarray, ndarray)
+        The kept times and values (views of the inputs when nothing is cut).
+    """
+    n = len(y)
+    if n <= 2 * bins or not (np.isfinite(y).all() and np.isfinite(t).all()) or not t[-1] > t[0] \
+            or np.any(np.diff(t) < 0.0):
+        return t, y
+    span = np.minimum(((t - t[0]) * (bins / (t[-1] - t[0]))).astype(np.intp), bins - 1)
+    starts = np.flatnonzero(np.r_[True, span[1:] != span[:-1]])
+    ids = np.repeat(np.arange(starts.size), np.diff(np.r_[starts, n]))
+    keep = np.zeros(n, bool)
+    keep[[0, -1]] = True
+    for extreme in (np.minimum, np.maximum):
+        hit = np.flatnonzero(y == extreme.reduceat(y, starts)[ids])
+        keep[hit[np.r_[True, ids[hit][1:] != ids[hit][:-1]]]] = True   # first hit per span
+    return t[keep], y[keep]
+
+
 def _finite(results: Sequence[RunResult], columns: Sequence[str]) -> np.ndarray:
     """Every finite value of ``columns`` over ``results``, as one array."""
     data = [np.asarray(r.series[c], float) for r in results for c in columns]
@@ -187,13 +226,13 @@ def _shared(results: Sequence[RunResult], column: str) -> RunResult | None:
     return longest
 
 
-def _draw_reference(ax: Axes, results, colours, column: str) -> list:
+def _draw_reference(ax: Axes, results, colours, column: str, bins: int) -> list:
     shared = _shared(results, column)
     if shared is not None:
-        ax.plot(*_series(shared, column), ls="--", lw=1.2, color=_REF, zorder=3)
+        ax.plot(*decimate(*_series(shared, column), bins), ls="--", lw=1.2, color=_REF, zorder=3)
     else:
         for r, c in zip(results, colours):
-            ax.plot(*_series(r, column), ls="--", lw=1.0, color=c, zorder=3)
+            ax.plot(*decimate(*_series(r, column), bins), ls="--", lw=1.0, color=c, zorder=3)
     return [Line2D([], [], ls="--", color=_REF, label=f"{column.removesuffix('_deg')} (reference, dashed)")]
 
 
@@ -333,17 +372,18 @@ def draw_faults(ax: Axes, results, *, labelled: bool = False) -> None:
                         bbox={"boxstyle": "square,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.75})
 
 
-def _draw_panel(ax: Axes, panel: Panel, results: Sequence[RunResult], colours, *,
+def _draw_panel(ax: Axes, panel: Panel, results: Sequence[RunResult], colours, *, bins: int,
                 legend: bool, top: bool, zoom: bool = False, ylabel: str | None = None) -> None:
     handles = [Line2D([], [], color=c, lw=1.6, label=run_label(r))
                for r, c in zip(results, colours)] if legend else []
     for r, c in zip(results, colours):
         for column, ls, _ in panel.lines:
-            ax.plot(*_series(r, column), ls=ls, lw=1.3 if ls == "-" else 1.0, color=c, zorder=4)
+            ax.plot(*decimate(*_series(r, column), bins), ls=ls, lw=1.3 if ls == "-" else 1.0,
+                    color=c, zorder=4)
     if len(panel.lines) > 1:
         handles += [Line2D([], [], ls=ls, color=_REF, label=text) for _, ls, text in panel.lines]
     if panel.reference:
-        handles += _draw_reference(ax, results, colours, panel.reference)
+        handles += _draw_reference(ax, results, colours, panel.reference, bins)
     if panel.envelope is not None:
         handles += draw_envelope(ax, results, colours, panel.envelope, zoom=zoom)
     if panel.limits:
@@ -402,7 +442,12 @@ def figure(key: str, results: Sequence[RunResult], *, number: int | None = None,
         columns = [("full", list(range(len(results)))), ("zoom", list(range(len(results))))]
     else:
         columns = [(None, list(range(len(results))))]
-    fig = new_figure(10.0 if len(columns) == 1 else 14.0, 2.0 + 3.2 * n)
+    width = 10.0 if len(columns) == 1 else 14.0
+    fig = new_figure(width, 2.0 + 3.2 * n)
+    # [choice] long series drawn as their min/max envelope (:func:`decimate`) in spans no wider
+    # than a pixel column of the PNG (the figure's width in pixels > any axes' width): every
+    # extreme is drawn, within a pixel of its time; the data files keep every sample
+    bins = int(width * DPI)
     axes = fig.subplots(n, len(columns), sharex=True, squeeze=False)
     for j, (what, idx) in enumerate(columns):
         runs, cols = [results[i] for i in idx], [colours[i] for i in idx]
@@ -421,7 +466,7 @@ def figure(key: str, results: Sequence[RunResult], *, number: int | None = None,
                 ax.set_label(f"{column}:{what}")
             else:
                 ax.set_label(column)
-            _draw_panel(ax, panel, runs, cols, legend=i == 0, top=i == 0,
+            _draw_panel(ax, panel, runs, cols, bins=bins, legend=i == 0, top=i == 0,
                         zoom=what == "zoom", ylabel=ylabel)
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
@@ -449,6 +494,22 @@ def new_figure(width: float, height: float) -> Figure:
     return fig
 
 
+def _png(fig: Figure, dpi: int) -> bytes:
+    """The PNG of ``fig`` drawn at its own dpi (``dpi`` recorded in the file), as ``savefig`` would.
+
+    [choice] An opaque figure (every alpha 255, as a white face gives) is written as RGB, not
+    RGBA: the same pixels, a tenth smaller, and half the encoder's time.
+    """
+    fig.canvas.draw()
+    rgba = np.asarray(fig.canvas.buffer_rgba())
+    pixels = np.ascontiguousarray(rgba[..., :3]) if (rgba[..., 3] == 255).all() else rgba
+    info = PngInfo()
+    info.add_text("Software", f"Matplotlib version{matplotlib.__version__}, https://matplotlib.org/")
+    buf = io.BytesIO()
+    Image.fromarray(pixels).save(buf, format="png", dpi=(dpi, dpi), pnginfo=info)
+    return buf.getvalue()
+
+
 def write_figure(fig: Figure, path: Path | str, dpi: int = DPI) -> FigureFiles:
     """Write ``fig`` as PNG to ``path`` and as :data:`VECTOR_FORMAT` beside it, both atomically.
 
@@ -467,18 +528,23 @@ def write_figure(fig: Figure, path: Path | str, dpi: int = DPI) -> FigureFiles:
     """
     path = Path(path)
     files = FigureFiles(path, path.with_suffix(f".{VECTOR_FORMAT}"))
-    engine = fig.get_layout_engine()
+    engine, dpi0 = fig.get_layout_engine(), fig.dpi
     try:
-        for target, fmt, extra in ((files.png, "png", {"dpi": dpi}),
-                                   # no creation date: the same figure gives the same bytes
-                                   (files.vector, VECTOR_FORMAT, {"metadata": {"CreationDate": None}})):
-            buf = io.BytesIO()
-            fig.savefig(buf, format=fmt, **extra)
-            atomic_write_bytes(target, buf.getvalue())
-            # [choice] the vector copy keeps the layout the PNG's draw computed: constrained
-            # layout is a third of a figure's time and gives the same positions twice
-            fig.set_layout_engine("none")
+        fig.dpi = dpi                  # the layout in the PNG's pixels, as its own draw would
+        if engine is not None:
+            # [choice] the layout is computed once and frozen for both files: savefig with an
+            # engine draws twice (a dry draw for the layout, then the real one), four draws for
+            # the pair; frozen, each file is one draw. Same positions in the PNG and the PDF.
+            engine.execute(fig)
+        with rc_context({"figure.autolayout": False, "figure.constrained_layout.use": False}):
+            fig.set_layout_engine(None)        # no engine at all: "none" would still dry-draw
+        atomic_write_bytes(files.png, _png(fig, dpi))
+        buf = io.BytesIO()
+        # no creation date: the same figure gives the same bytes
+        fig.savefig(buf, format=VECTOR_FORMAT, metadata={"CreationDate": None})
+        atomic_write_bytes(files.vector, buf.getvalue())
     finally:
+        fig.dpi = dpi0
         fig.set_layout_engine(engine)
     return files
 
