@@ -14,6 +14,7 @@ import pytest
 from mfv_jsb.campaign import runner as C
 from mfv_jsb.loop.batch import run_batch
 from mfv_jsb.campaign.spec import PARAMETERS, load_campaign, sample_seed
+from mfv_jsb.campaign import summary
 from mfv_jsb.campaign.summary import wilson
 from mfv_jsb.control import preset
 from mfv_jsb.mission.faults import paper_case
@@ -194,6 +195,22 @@ def test_same_rows_with_one_worker_two_workers_and_dask(small, tmp_path, dask_ad
         proc = mfv("campaign", str(path), *extra, "--out", str(tmp_path / name))
         assert proc.returncode == 0, proc.stdout + proc.stderr
         assert rows_of(tmp_path / name / "small") == reference, name
+
+
+def test_summary_figures_forked_are_the_files_drawn_in_order(small, tmp_path):
+    path, d, reference = small
+    campaign = load_campaign(path)
+    rows = [summary.typed(r) for r in reference]
+    forked = summary.figures(campaign, rows, tmp_path / "a", workers=2)
+    serial = summary.figures(campaign, rows, tmp_path / "b", workers=1)
+    assert [p.name for p in forked] == [p.name for p in serial]
+    names = ["max_errors_hist"] + [f"vs_{n}" for n in ("elevator.lambda", "elevator.t_loe_s",
+                                                      "throttle.bias.amplitude", "uncertainty.Cm", "initial.dh")]
+    assert [p.name for p in forked] == [f"{n}{ext}" for n in names for ext in (".png", ".pdf")]
+    assert sorted(x.name for x in (tmp_path / "a").iterdir()) == sorted(p.name for p in forked)
+    for p, q in zip(forked, serial):
+        assert p.read_bytes() == q.read_bytes(), p.name          # forked or in order, the same files
+        assert p.read_bytes() == (d / "figures" / p.name).read_bytes()   # and the command's own
 
 
 def test_existing_campaign_needs_resume_and_the_same_files(small, tmp_path):

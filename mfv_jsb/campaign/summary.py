@@ -22,7 +22,8 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -35,7 +36,8 @@ from mfv_jsb.campaign.runner import (ERROR, KEYS, RESULTS, CampaignOutcome, colu
 from mfv_jsb.campaign.spec import Campaign, Fixed
 from mfv_jsb.results.breaches import BREACHED, FLEW
 from mfv_jsb.results.labels import run_name
-from mfv_jsb.results.plots import markdown_figure, new_figure, write_figure
+from mfv_jsb.results.forked import run_forked
+from mfv_jsb.results.plots import figure_files, markdown_figure, new_figure, write_figure
 from mfv_jsb.results.outdir import claim, write_complete
 from mfv_jsb.results.report import atomic_write_text, plain_data
 
@@ -181,14 +183,8 @@ def _panels(n: int, title: str) -> tuple[Figure, Any]:
     return fig, fig.subplots(1, n, squeeze=False)[0]
 
 
-def figures(campaign: Campaign, rows: Sequence[Mapping[str, Any]], out: Path) -> list[Path]:
-    """Histograms of the maximum errors per arm; maximum errors against each dispersed parameter.
-
-    Returns every file written: each figure's PNG and its PDF (:func:`~mfv_jsb.results.plots.write_figure`).
-    """
-    palette = colormaps["tab10"].colors
-    colour = {arm: palette[i % len(palette)] for i, arm in enumerate(campaign.arms)}
-    shown = {r.name: run_name(r.name, r.controller) for r in campaign.study.runs}   # legend names
+def _histograms(campaign: Campaign, rows: Sequence[Mapping[str, Any]], colour, shown) -> Figure:
+    """Histograms of the maximum errors per arm (the runs that flew)."""
     flown = {arm: [r for r in rows if r["arm"] == arm and r["status"] in FLEW] for arm in campaign.arms}
     fig, axes = _panels(len(ERRORS), f"{campaign.name}: maximum errors per arm (runs that flew)")
     for ax, (m, label) in zip(axes, ERRORS):
@@ -205,24 +201,61 @@ def figures(campaign: Campaign, rows: Sequence[Mapping[str, Any]], out: Path) ->
         ax.set_xlabel(label)
         ax.set_ylabel("runs")
     axes[0].legend(fontsize=8)
-    paths = [*write_figure(fig, out / "max_errors_hist.png", dpi=DPI)]
-    for name, dist in campaign.dispersions:
-        if isinstance(dist, Fixed):
-            continue
-        fig, axes = _panels(len(ERRORS), f"{campaign.name}: maximum errors against {name} "
-                                         "(x: did not fly its whole duration)")
-        for ax, (m, label) in zip(axes, ERRORS):
-            for arm in campaign.arms:
-                rs = [r for r in rows if r["arm"] == arm and r["status"] != ERROR]
-                ok = [r for r in rs if r["status"] in FLEW]
-                bad = [r for r in rs if r["status"] not in FLEW]
-                ax.scatter([r[name] for r in ok], [r[m] for r in ok], s=6, color=colour[arm], label=shown[arm])
-                ax.scatter([r[name] for r in bad], [r[m] for r in bad], s=14, marker="x", color=colour[arm])
-            ax.set_xlabel(name)
-            ax.set_ylabel(label)
-        axes[0].legend(fontsize=8)
-        paths += write_figure(fig, out / f"vs_{name}.png", dpi=DPI)
-    return paths
+    return fig
+
+
+def _against(campaign: Campaign, rows: Sequence[Mapping[str, Any]], colour, shown, name: str) -> Figure:
+    """The maximum errors against the dispersed parameter ``name`` (x: did not fly to the end)."""
+    fig, axes = _panels(len(ERRORS), f"{campaign.name}: maximum errors against {name} "
+                                     "(x: did not fly its whole duration)")
+    for ax, (m, label) in zip(axes, ERRORS):
+        for arm in campaign.arms:
+            rs = [r for r in rows if r["arm"] == arm and r["status"] != ERROR]
+            ok = [r for r in rs if r["status"] in FLEW]
+            bad = [r for r in rs if r["status"] not in FLEW]
+            ax.scatter([r[name] for r in ok], [r[m] for r in ok], s=6, color=colour[arm], label=shown[arm])
+            ax.scatter([r[name] for r in bad], [r[m] for r in bad], s=14, marker="x", color=colour[arm])
+        ax.set_xlabel(name)
+        ax.set_ylabel(label)
+    axes[0].legend(fontsize=8)
+    return fig
+
+
+def figures(campaign: Campaign, rows: Sequence[Mapping[str, Any]], out: Path,
+            workers: int | None = None) -> list[Path]:
+    """Histograms of the maximum errors per arm; maximum errors against each dispersed parameter.
+
+    Parameters
+    ----------
+    campaign : Campaign
+    rows : sequence of mapping
+        The results rows, :func:`typed`.
+    out : Path
+        The figures' folder.
+    workers : int, optional
+        Processes drawing the figures (:func:`mfv_jsb.results.forked.run_forked`; default one
+        per core); the files are the same for any number.
+
+    Returns
+    -------
+    list of Path
+        Every file written: each figure's PNG and its PDF (:func:`~mfv_jsb.results.plots.write_figure`),
+        the histograms first, then one figure per dispersed parameter in the campaign's order.
+    """
+    palette = colormaps["tab10"].colors
+    colour = {arm: palette[i % len(palette)] for i, arm in enumerate(campaign.arms)}
+    shown = {r.name: run_name(r.name, r.controller) for r in campaign.study.runs}   # legend names
+    drawn: list[tuple[str, Callable[[], Figure]]] = [
+        ("max_errors_hist", partial(_histograms, campaign, rows, colour, shown))]
+    drawn += [(f"vs_{name}", partial(_against, campaign, rows, colour, shown, name))
+              for name, dist in campaign.dispersions if not isinstance(dist, Fixed)]
+    files = [figure_files(out / f"{stem}.png") for stem, _ in drawn]
+    run_forked([partial(_write, draw, f.png) for (_, draw), f in zip(drawn, files)], workers)
+    return [p for f in files for p in f]
+
+
+def _write(draw: Callable[[], Figure], png: Path) -> None:
+    write_figure(draw(), png, dpi=DPI)
 
 
 def write_summary(campaign: Campaign, campaign_dir: Path, rows: Sequence[Mapping[str, str]]) -> list[Path]:

@@ -42,8 +42,9 @@ from mfv_jsb.results.forked import run_forked
 from mfv_jsb.results.labels import controller_label, fault_onsets, run_name
 
 __all__ = ["DPI", "FIGURES", "NUMBERING", "VECTOR_FORMAT", "FigureFiles", "FigureSpec", "Panel",
-           "decimate", "draw_envelope", "draw_faults", "draw_limits", "figure", "figure_name", "markdown_figure", "new_figure",
-           "run_colours", "run_label", "study_figures", "write_figure", "zoom_limit"]
+           "decimate", "draw_envelope", "draw_faults", "draw_limits", "figure", "figure_files", "figure_name",
+           "markdown_figure", "new_figure", "run_colours", "run_label", "study_figures", "write_figure",
+           "zoom_limit"]
 
 DPI = 130
 #: [choice] PDF, not SVG: a third of the size for these line plots (zlib-compressed streams),
@@ -494,6 +495,12 @@ def new_figure(width: float, height: float) -> Figure:
     return fig
 
 
+def figure_files(path: Path | str) -> FigureFiles:
+    """The files :func:`write_figure` writes for the PNG ``path``: it and its vector copy beside it."""
+    path = Path(path)
+    return FigureFiles(path, path.with_suffix(f".{VECTOR_FORMAT}"))
+
+
 def _png(fig: Figure, dpi: int) -> bytes:
     """The PNG of ``fig`` drawn at its own dpi (``dpi`` recorded in the file), as ``savefig`` would.
 
@@ -526,8 +533,7 @@ def write_figure(fig: Figure, path: Path | str, dpi: int = DPI) -> FigureFiles:
     FigureFiles
         (png, vector) paths.
     """
-    path = Path(path)
-    files = FigureFiles(path, path.with_suffix(f".{VECTOR_FORMAT}"))
+    files = figure_files(path)
     engine, dpi0 = fig.get_layout_engine(), fig.dpi
     try:
         fig.dpi = dpi                  # the layout in the PNG's pixels, as its own draw would
