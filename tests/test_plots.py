@@ -246,3 +246,70 @@ def test_markdown_figure_lines():
     assert plots.markdown_figure("figures/fig10_errors.png") == [
         "![fig10_errors](figures/fig10_errors.png)", "",
         "Vector copy: [fig10_errors.pdf](figures/fig10_errors.pdf)", ""]
+
+
+# ---------------------------------------------------------------------------
+# decimation: the min/max envelope of a long series
+
+def _bins_of(t, bins):
+    """Each sample's span, by the rule plots.decimate states: ``bins`` equal spans of [t0, t_end]."""
+    return np.minimum(np.floor((t - t[0]) / (t[-1] - t[0]) * bins).astype(int), bins - 1)
+
+
+def _random_series(rng):
+    n = int(rng.integers(2, 6000))
+    t = np.cumsum(rng.uniform(0.001, 0.02, n)) if rng.random() < 0.5 else np.linspace(0.0, 140.0, n)
+    kind = rng.integers(4)
+    y = (rng.normal(size=n) if kind == 0                                     # noise
+         else np.cumsum(rng.normal(size=n)) if kind == 1                     # a random walk
+         else np.round(rng.normal(size=n), 1) if kind == 2                   # many ties
+         else np.sin(t) + (rng.random(n) < 0.002) * rng.normal(0.0, 50.0, n))   # rare spikes
+    return t, y, int(rng.integers(1, 800))
+
+
+def _check_decimation(t, y, bins):
+    td, yd = plots.decimate(t, y, bins)
+    if len(y) <= 2 * bins:                                   # short: untouched
+        assert td is t and yd is y
+        return
+    # a subsequence of the samples, in time order, first and last kept, at most 2 per span + ends
+    idx = np.searchsorted(t, td)
+    assert np.all(np.diff(idx) > 0) and np.array_equal(t[idx], td) and np.array_equal(y[idx], yd)
+    assert idx[0] == 0 and idx[-1] == len(t) - 1
+    assert len(td) <= 2 * bins + 2 and len(td) < len(t)
+    # every span's smallest and largest value is drawn, inside that span
+    span, kept = _bins_of(t, bins), _bins_of(td, bins)
+    for b in np.unique(span):
+        inside = yd[kept == b]
+        assert inside.min() == y[span == b].min() and inside.max() == y[span == b].max(), b
+
+
+def test_decimation_keeps_every_spans_extremes_and_the_ends():
+    for seed in range(300):                                  # fixed seeds: the same 300 series every time
+        rng = np.random.default_rng(seed)
+        try:
+            _check_decimation(*_random_series(rng))
+        except AssertionError as exc:
+            raise AssertionError(f"seed {seed}: {exc}") from exc
+
+
+def test_decimation_leaves_gaps_and_short_series_alone():
+    t = np.linspace(0.0, 10.0, 5000)
+    y = np.sin(t)
+    y[1234] = np.nan                                          # a gap the line must break at
+    assert plots.decimate(t, y, 100)[1] is y
+    assert plots.decimate(t, np.sin(t), 2500)[1].size == 5000   # 2 * bins points: untouched
+    assert plots.decimate(t[:1], y[:1], 1)[0].size == 1
+
+
+def test_long_runs_are_drawn_decimated_with_their_peaks(scenario2_60s):
+    fig = plots.figure("errors", scenario2_60s)
+    for side in ("full", "zoom"):
+        ax = _axes(fig, f"e1_deg:{side}")
+        solid = [ln for ln in ax.get_lines() if ln.get_linestyle() == "-" and len(ln.get_xdata()) > 2]
+        assert len(solid) == len(scenario2_60s)
+        for line, r in zip(solid, scenario2_60s):
+            e = np.asarray(r.series["e1_deg"], float)
+            y = np.asarray(line.get_ydata())
+            assert len(y) < len(e) and y.max() == e.max() and y.min() == e.min()
+            assert line.get_xdata()[-1] == r.series["t"][-1]

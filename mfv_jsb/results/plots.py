@@ -199,7 +199,7 @@ def decimate(t: np.ndarray, y: np.ndarray, bins: int) -> tuple[np.ndarray, np.nd
     if n <= 2 * bins or not (np.isfinite(y).all() and np.isfinite(t).all()) or not t[-1] > t[0] \
             or np.any(np.diff(t) < 0.0):
         return t, y
-    span = np.minimum(((t - t[0]) * (bins / (t[-1] - t[0]))).astype(np.intp), bins - 1)
+    span = np.minimum(np.floor((t - t[0]) / (t[-1] - t[0]) * bins).astype(np.intp), bins - 1)
     starts = np.flatnonzero(np.r_[True, span[1:] != span[:-1]])
     ids = np.repeat(np.arange(starts.size), np.diff(np.r_[starts, n]))
     keep = np.zeros(n, bool)
