@@ -27,6 +27,9 @@ from pathlib import Path
 from typing import Literal, NamedTuple
 
 import matplotlib
+# [choice] the PDF backend is loaded with this module (0.15 s), not by the first PDF savefig:
+# the forked workers drawing the figures (results/forked.py) inherit it instead of each loading it
+import matplotlib.backends.backend_pdf  # noqa: F401
 import numpy as np
 from matplotlib import colormaps, rc_context
 from matplotlib.axes import Axes
