@@ -1,8 +1,10 @@
-"""Jobs shared out to forked workers (results/forked.py): every job runs once, failures surface."""
+"""Jobs shared out to forked workers (results/forked.py): every job runs once, a free worker takes
+the next one, failures surface."""
 
 from __future__ import annotations
 
 import os
+import time
 
 import pytest
 
@@ -15,32 +17,64 @@ def _writer(path, text):
     return lambda: path.write_text(text + f" {os.getpid()}")
 
 
-def test_every_job_runs_once_in_its_worker(tmp_path):
+def _waiting_for(path, then):
+    """A job that waits (up to a minute) for ``path`` to exist, then runs ``then``."""
+    def job():
+        deadline = time.monotonic() + 60.0
+        while not path.exists() and time.monotonic() < deadline:
+            time.sleep(0.005)
+        then()
+    return job
+
+
+def test_every_job_runs_once(tmp_path):
     jobs = [_writer(tmp_path / f"{i}.txt", str(i)) for i in range(7)]
     run_forked(jobs, workers=3)
     written = {p.name: p.read_text().split() for p in tmp_path.iterdir()}
     assert sorted(written) == [f"{i}.txt" for i in range(7)]
     assert all(written[f"{i}.txt"][0] == str(i) for i in range(7))
-    pids = {int(w[1]) for w in written.values()}
-    assert os.getpid() in pids and len(pids) == 3        # jobs 0, 3, 6 here; the rest forked
+    assert len({int(w[1]) for w in written.values()}) <= 3
+
+
+def test_a_free_worker_takes_the_next_job(tmp_path):
+    # job 0 cannot end before job 3 has run: the other process must take jobs 1, 2 and 3 (striped
+    # in advance, job 2 would wait behind job 0 in its process and job 0 would end first)
+    files = [tmp_path / f"{i}.txt" for i in range(4)]
+    jobs = [_waiting_for(files[3], _writer(files[0], "0"))] + [_writer(f, str(i)) for i, f in enumerate(files) if i]
+    run_forked(jobs, workers=2)
+    pid = {i: int(f.read_text().split()[1]) for i, f in enumerate(files)}
+    assert pid[1] == pid[2] == pid[3] != pid[0]
+    assert os.getpid() in pid.values()                         # this process takes jobs too
 
 
 def test_a_failing_worker_is_reported(tmp_path, capfd):
-    def boom():
-        raise ValueError("worker job failed")
-    jobs = [_writer(tmp_path / "a.txt", "a"), boom]
+    # whichever process takes a job first: here it waits for the worker's failure, in the worker it fails
+    here, failed = os.getpid(), tmp_path / "failed"
+
+    def job():
+        if os.getpid() == here:
+            _waiting_for(failed, _writer(tmp_path / "here.txt", "here"))()
+        else:
+            failed.write_text("")
+            raise ValueError("worker job failed")
     with pytest.raises(RuntimeError, match="1 of 1 forked worker"):
-        run_forked(jobs, workers=2)
-    assert (tmp_path / "a.txt").exists()
+        run_forked([job, job], workers=2)
+    assert (tmp_path / "here.txt").exists()
     assert "worker job failed" in capfd.readouterr().err
 
 
 def test_a_failing_job_here_raises_its_own_error_after_the_workers(tmp_path):
-    def boom():
-        raise KeyError("here")
+    # the worker's first job waits until a job has failed here, so both take one
+    here, failed = os.getpid(), tmp_path / "failed"
+
+    def job():
+        if os.getpid() == here:
+            failed.write_text("")
+            raise KeyError("here")
+        _waiting_for(failed, _writer(tmp_path / "b.txt", "b"))()
     with pytest.raises(KeyError):
-        run_forked([boom, _writer(tmp_path / "b.txt", "b")], workers=2)
-    assert (tmp_path / "b.txt").exists()                   # the worker was waited for
+        run_forked([job, job, job], workers=2)
+    assert (tmp_path / "b.txt").exists()                   # the worker ran on, and was waited for
 
 
 def test_one_worker_or_one_job_runs_in_order_here(tmp_path):

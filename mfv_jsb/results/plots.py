@@ -618,5 +618,9 @@ def study_figures(
         number = NUMBERING.get(numbering or "", {}).get(key)
         return lambda: write_figure(figure(key, runs, number=number, study_name=study_name), path)
 
-    run_forked([job(key, runs, path) for (key, runs), path in zip(drawn, paths)], workers)
+    jobs = [job(key, runs, path) for (key, runs), path in zip(drawn, paths)]
+    # [choice] the figures with the most axes first (the forked workers take the next job as
+    # they come free: the longest first, so no long one is left for the end)
+    axes = [len(_BY_KEY[key].panels) * (2 if _BY_KEY[key].layout != "column" else 1) for key, _ in drawn]
+    run_forked([jobs[i] for i in sorted(range(len(jobs)), key=lambda i: -axes[i])], workers)
     return paths
