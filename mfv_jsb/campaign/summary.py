@@ -5,7 +5,8 @@
 compliance.<band>.<channel>.{k, n, rate, ci95}, percentiles.<metric>.<p>, worst.<metric>}``,
 ``failures``, ``breached``, ``figures``) and ``figures/``: ``max_errors_hist.png`` (histograms of the maximum
 errors per arm) and ``vs_<parameter>.png`` (maximum errors against each dispersed parameter),
-each with its PDF copy beside it; summary.md embeds the PNGs.
+each with its PDF copy beside it, drawn by forked workers (one per core,
+:func:`mfv_jsb.results.forked.run_forked`); summary.md embeds the PNGs.
 
 Compliance of a row [choice]: the run flew its whole duration (status ``ok``, or ``breached``
 on another channel) and its error stayed inside the band at every logged step: ``plotted`` = +-mu(t), the paper's envelope;
@@ -233,8 +234,7 @@ def figures(campaign: Campaign, rows: Sequence[Mapping[str, Any]], out: Path,
     out : Path
         The figures' folder.
     workers : int, optional
-        Processes drawing the figures (:func:`mfv_jsb.results.forked.run_forked`; default one
-        per core); the files are the same for any number.
+        Processes drawing the figures, as for :func:`mfv_jsb.results.plots.study_figures`.
 
     Returns
     -------
