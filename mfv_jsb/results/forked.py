@@ -11,6 +11,7 @@ process: the files are the same either way.
 
 from __future__ import annotations
 
+import gc
 import multiprocessing
 import os
 import sys
@@ -58,6 +59,10 @@ def run_forked(jobs: Sequence[Callable[[], object]], workers: int | None = None)
     sys.stdout.flush()
     sys.stderr.flush()
     pids = []
+    # [choice] what exists now is left out of the collector's scans (gc.freeze): a worker's
+    # collection would otherwise walk every object of this process (numba, JSBSim, the runs),
+    # costing time and copying each page it touches (copy-on-write); unfrozen here after the forks
+    gc.freeze()
     try:
         for _ in range(workers - 1):
             pid = os.fork()
@@ -74,9 +79,11 @@ def run_forked(jobs: Sequence[Callable[[], object]], workers: int | None = None)
                     sys.stderr.flush()
                     os._exit(code)
             pids.append(pid)
+        gc.unfreeze()
         for job in _next(jobs, taken):
             job()
     finally:
+        gc.unfreeze()
         failed = [pid for pid in pids if os.waitpid(pid, 0)[1] != 0]
     if failed:
         raise RuntimeError(f"{len(failed)} of {workers - 1} forked worker(s) failed (see stderr)")
