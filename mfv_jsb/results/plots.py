@@ -510,8 +510,9 @@ def _png(fig: Figure, dpi: int) -> bytes:
     [choice] An opaque figure (every alpha 255, as a white face gives) is written as RGB, not
     RGBA: the same pixels, a tenth smaller, and half the encoder's time.
     """
-    fig.canvas.draw()
-    rgba = np.asarray(fig.canvas.buffer_rgba())
+    canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+    canvas.draw()
+    rgba = np.asarray(canvas.buffer_rgba())
     pixels = np.ascontiguousarray(rgba[..., :3]) if (rgba[..., 3] == 255).all() else rgba
     info = PngInfo()
     info.add_text("Software", f"Matplotlib version{matplotlib.__version__}, https://matplotlib.org/")
