@@ -63,15 +63,23 @@ if ENABLED:
     CACHE_DIR = _cache_dir()
     _prune(CACHE_DIR)
 
-    def kernel(fn=None, *, parallel: bool = False, inline: bool = False):
+    def kernel(fn=None, *, parallel: bool = False, inline: bool = False, allocates: bool = False):
         """``numba.njit(cache=True)`` into :data:`CACHE_DIR`; ``parallel=True`` enables ``prange``;
         ``inline=True`` inlines the kernel into its callers (numba's ``inline="always"``), so
-        constants they pass fold into its arithmetic."""
+        constants they pass fold into its arithmetic; ``allocates=True`` for a kernel that
+        creates arrays.
+
+        [choice] A kernel only reads and writes the arrays it is given, so it is compiled
+        without numba's reference counting (``_nrt=False``) unless it allocates or runs a
+        ``prange``: with it every call passing an array paid an atomic increment and decrement
+        per array (about 40 per control step), shared between the threads of a batch, which
+        slowed the reduced batch (benchmarks/compare_revisions.py --quantity batch_cpu)."""
         def deco(f):
             saved = _numba_config.CACHE_DIR
             _numba_config.CACHE_DIR = CACHE_DIR   # read once, when the dispatcher is created
             try:
-                return numba.njit(cache=True, parallel=parallel, inline="always" if inline else "never")(f)
+                return numba.njit(cache=True, parallel=parallel, inline="always" if inline else "never",
+                                  _nrt=parallel or allocates)(f)
             finally:
                 _numba_config.CACHE_DIR = saved
         return deco if fn is None else deco(fn)
@@ -80,9 +88,9 @@ else:
     offset = int
     CACHE_DIR = ""
 
-    def kernel(fn=None, *, parallel: bool = False, inline: bool = False):
+    def kernel(fn=None, *, parallel: bool = False, inline: bool = False, allocates: bool = False):
         """Pure-Python fallback (``MFV_JSB_NO_JIT=1``): the function itself."""
-        del parallel, inline
+        del parallel, inline, allocates
         return (lambda f: f) if fn is None else fn
 
 

@@ -96,7 +96,7 @@ def dryden_psd(f_hz: np.ndarray, sigma: float, L: float, V: float, component: st
     return phi * 2.0 * np.pi / V                          # per rad/m -> per Hz of time
 
 
-@kernel
+@kernel(allocates=True)
 def _shaping(Ad: np.ndarray, C: np.ndarray, z0: np.ndarray, e: np.ndarray) -> np.ndarray:
     """y_k = C z_k, z_{k+1} = Ad z_k + e_k: the sampled shaping filter, from state ``z0``."""
     n, m = e.shape

@@ -84,7 +84,7 @@ def model_block(aero: AeroData, g: float = G_PAPER, scales: Mapping[str, float] 
                                 0.5 * aero.c_A, *k))
 
 
-@kernel
+@kernel(inline=True)
 def scaled_coefficients(A: np.ndarray, p: np.ndarray, o: int, alpha: float, xi: float):
     """The tables' coefficients at (alpha, xi) with the model's uncertainty factors applied."""
     CL, CD, Cm, CL_de, CL_q, CL_ad, CD_de, Cm_de, Cm_q, Cm_ad = coefficients_kernel(A, alpha, xi)
@@ -102,9 +102,9 @@ def terms_kernel(A: np.ndarray, p: np.ndarray, o: int, V: float, alpha: float, t
     # Still air: the air-relative speed and angle of attack are the inertial ones (rotation 0),
     # where rotated_terms_kernel's Eq. 1 reduces exactly (cos 0 = 1, sin 0 = 0) to the plain form.
     # [choice] The rotation's sine and cosine passed as the constants they are (the same numbers
-    # as sin(alpha - alpha), cos(alpha - alpha)) into the inlined kernel, where they fold: the
-    # reduced batch flies as fast as with a separate still-air formula, which the rotated one
-    # cost 10 % (benchmarks/compare_revisions.py --quantity batch_cpu).
+    # as sin(alpha - alpha), cos(alpha - alpha)) into the inlined kernel, where they fold
+    # (:func:`_rotated` drops the rotation's terms): the reduced batch flies as fast as with a
+    # separate still-air formula (benchmarks/compare_revisions.py --quantity batch_cpu).
     return rotated_terms_kernel(A, p, o, V, alpha, theta, q, h, xi, throttle, V, alpha, 0.0, 1.0)
 
 
@@ -134,6 +134,13 @@ def air_terms_kernel(A: np.ndarray, p: np.ndarray, o: int, V: float, alpha: floa
 
 
 @kernel(inline=True)
+def _rotated(a: float, b: float, sd: float, cd: float) -> float:
+    """``a cos d + b sin d``; exactly ``a`` without a rotation (``sd`` = 0), so that a constant
+    ``sd`` = 0 folds the term ``b`` away (``0 * b`` does not fold: it is NaN for an infinite b)."""
+    return a if sd == 0.0 else cd * a + sd * b
+
+
+@kernel(inline=True)
 def rotated_terms_kernel(A: np.ndarray, p: np.ndarray, o: int, V: float, alpha: float, theta: float,
                          q: float, h: float, xi: float, throttle: float, V_a: float, alpha_a: float,
                          sd: float, cd: float):
@@ -147,13 +154,13 @@ def rotated_terms_kernel(A: np.ndarray, p: np.ndarray, o: int, V: float, alpha: 
     gamma = theta - alpha
     # alpha' (Eq. 1) with the normal force L cos d + D sin d; the lift's alpha-rate term solved exactly.
     den = 1.0 + QS * cd * CL_ad * ci2v / (m * V)
-    adot0 = (q - (T * sa + QS * (cd * (CL + CL_q * ci2v * q) + sd * CD)) / (m * V)
+    adot0 = (q - (T * sa + QS * _rotated(CL + CL_q * ci2v * q, CD, sd, cd)) / (m * V)
              + g * math.cos(gamma) / V) / den
-    dadot = -QS * (cd * CL_de + sd * CD_de) / (m * V) / den
+    dadot = -QS * _rotated(CL_de, CD_de, sd, cd) / (m * V) / den
     # V' (Eq. 1) with the path force -D cos d + L sin d.
-    Vdot0 = (T * ca + QS * (sd * (CL + CL_q * ci2v * q + CL_ad * ci2v * adot0) - cd * CD)) / m \
+    Vdot0 = (T * ca + QS * _rotated(-CD, CL + CL_q * ci2v * q + CL_ad * ci2v * adot0, sd, cd)) / m \
         - g * math.sin(gamma)
-    dVdot = QS * (sd * (CL_de + CL_ad * ci2v * dadot) - cd * CD_de) / m
+    dVdot = QS * _rotated(-CD_de, CL_de + CL_ad * ci2v * dadot, sd, cd) / m
     k = QS * p[o + M_C_I]
     qdot0 = k * (Cm + ci2v * (Cm_q * q + Cm_ad * adot0))
     dqdot = k * (Cm_de + ci2v * Cm_ad * dadot)
