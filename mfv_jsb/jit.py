@@ -72,8 +72,9 @@ if ENABLED:
         [choice] A kernel only reads and writes the arrays it is given, so it is compiled
         without numba's reference counting (``_nrt=False``) unless it allocates or runs a
         ``prange``: with it every call passing an array paid an atomic increment and decrement
-        per array (about 40 per control step), shared between the threads of a batch, which
-        slowed the reduced batch (benchmarks/compare_revisions.py --quantity batch_cpu)."""
+        per array (dozens per control step, on counters the threads of a batch share): the
+        largest part of the reduced batch's loss against 37818b4 (0.83 of its throughput per
+        CPU second with them, 1.03 without; benchmarks/compare_revisions.py --quantity batch_cpu)."""
         def deco(f):
             saved = _numba_config.CACHE_DIR
             _numba_config.CACHE_DIR = CACHE_DIR   # read once, when the dispatcher is created
