@@ -74,7 +74,7 @@ if ENABLED:
         ``prange``: with it every call passing an array paid an atomic increment and decrement
         per array (dozens per control step, on counters the threads of a batch share): the
         largest part of the reduced batch's loss against 37818b4 (0.83 of its throughput per
-        CPU second with them, 1.03 without; benchmarks/compare_revisions.py --quantity batch_cpu)."""
+        CPU second with them, 0.99-1.03 without; benchmarks/compare_revisions.py --quantity batch_cpu)."""
         def deco(f):
             saved = _numba_config.CACHE_DIR
             _numba_config.CACHE_DIR = CACHE_DIR   # read once, when the dispatcher is created
