@@ -213,6 +213,19 @@ def test_summary_figures_forked_are_the_files_drawn_in_order(small, tmp_path):
         assert p.read_bytes() == (d / "figures" / p.name).read_bytes()   # and the command's own
 
 
+def test_summary_is_the_same_bytes_whatever_order_the_rows_finished_in(small, tmp_path):
+    # Workers finish samples in any order; the summary takes them in (sample, arm) order, so its
+    # tables and figures (overlapping markers blend in drawing order) depend on the results only.
+    path, _, reference = small
+    campaign = load_campaign(path)
+    shuffled = [reference[i] for i in np.random.default_rng(3).permutation(len(reference))]
+    a = summary.write_summary(campaign, tmp_path / "a", reference)
+    b = summary.write_summary(campaign, tmp_path / "b", shuffled)
+    assert [p.name for p in a] == [p.name for p in b]
+    for p, q in zip(a, b):
+        assert p.read_bytes() == q.read_bytes(), p.name
+
+
 def test_existing_campaign_needs_resume_and_the_same_files(small, tmp_path):
     path, d, _ = small
     proc = mfv("campaign", str(path), "--out", str(d.parent))

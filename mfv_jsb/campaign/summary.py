@@ -259,8 +259,15 @@ def _write(draw: Callable[[], Figure], png: Path) -> None:
 
 
 def write_summary(campaign: Campaign, campaign_dir: Path, rows: Sequence[Mapping[str, str]]) -> list[Path]:
-    """Write summary.md, summary.json and figures/ of a campaign's rows; the paths written."""
+    """Write summary.md, summary.json and figures/ of a campaign's rows; the paths written.
+
+    The rows are taken in (sample, arm) order, not in the order the workers finished them: the
+    summary and its figures (overlapping markers blend in drawing order) are then a function of
+    the results alone, the same bytes however the samples were scheduled.
+    """
     d = Path(campaign_dir)
+    arm_index = {arm: i for i, arm in enumerate(campaign.arms)}
+    rows = sorted(rows, key=lambda r: (int(r["sample"]), arm_index.get(r["arm"], len(arm_index))))
     s = summarize(campaign, rows)
     figs = figures(campaign, [typed(r) for r in rows], d / "figures")
     s["figures"] = [p.name for p in figs if p.suffix == ".png"]
