@@ -416,8 +416,9 @@ def _exit_now(code: int) -> None:
     (measured: 0.03 s without it). atexit handlers do not run: a tool that needs them (coverage
     of the CLI in a subprocess) calls :func:`main` with its arguments instead.
     """
-    sys.stdout.flush()
-    sys.stderr.flush()
+    for stream in (sys.stdout, sys.stderr):
+        if stream is not None:           # None when the program was started with it closed
+            stream.flush()
     logging.shutdown()
     os._exit(code)
 
@@ -433,7 +434,8 @@ def main(argv: list[str] | None = None) -> int:
                         format="%(levelname)s %(name)s: %(message)s")
     try:
         code = args.func(args)
-        sys.stdout.flush()               # a closed pipe shows here, not at interpreter exit
+        if sys.stdout is not None:       # a closed pipe shows here, not at interpreter exit
+            sys.stdout.flush()
     except (ScenarioError, TrimError, CampaignError, OutputError, FolderError) as exc:
         print(f"mfv-jsb {args.command}: {exc}", file=sys.stderr)   # bad input; other errors are
         code = 2                                                   # bugs and keep their traceback
