@@ -2,6 +2,7 @@
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -313,6 +314,13 @@ def test_list_into_a_closed_pipe_is_quiet():
     proc.stdout.close()                                        # the reader is gone before it writes
     err = proc.stderr.read().decode()
     assert proc.wait(timeout=120) == 0 and err == "", err
+
+
+def test_program_started_with_stdout_closed_ends_cleanly():
+    # `mfv-jsb list >&-`: Python sets sys.stdout to None; the exit's flush must not trip on it.
+    proc = subprocess.run([sys.executable, "-m", "mfv_jsb", "list"], stderr=subprocess.PIPE,
+                          text=True, preexec_fn=lambda: os.close(1), timeout=120)
+    assert proc.returncode == 0 and proc.stderr == "", proc.stderr
 
 
 def test_bare_name_finds_a_shipped_scenario(capsys, tmp_path, monkeypatch):
