@@ -30,6 +30,13 @@ def require_non_negative(obj: object, *names: str) -> None:
     _require(obj, names, lambda v: v >= 0.0, "a finite number >= 0")
 
 
+def require_choice(obj: object, name: str, choices: tuple[str, ...]) -> None:
+    """Raise ``ValueError`` naming ``name`` if its attribute is not one of ``choices``."""
+    value = getattr(obj, name)
+    if value not in choices:
+        raise ValueError(f"{type(obj).__name__}.{name} must be one of {choices}, got {value!r}")
+
+
 def positive_int(text: str, most: int | None = None) -> int:
     """An argparse type: a whole number >= 1 (and <= ``most``)."""
     try:

@@ -15,7 +15,7 @@ from typing import Literal
 
 import numpy as np
 
-from mfv_jsb.checks import require_finite, require_non_negative
+from mfv_jsb.checks import require_choice, require_finite, require_non_negative
 from mfv_jsb.jit import block, kernel
 
 __all__ = ["Disturbance", "disturbance", "max_abs"]
@@ -53,8 +53,7 @@ class Disturbance:
     d2_omega_rad_s: float = 0.1
 
     def __post_init__(self) -> None:
-        if self.kind not in _KINDS:
-            raise ValueError(f"Disturbance.kind must be one of {_KINDS}, got {self.kind!r}")
+        require_choice(self, "kind", _KINDS)
         require_finite(self, "d1_amplitude", "d1_omega_rad_s", "d2_amplitude", "d2_omega_rad_s")
         # A negative decay would grow without bound; Theorem 1 needs a bound.
         require_non_negative(self, "scale", "d1_decay_per_s", "d2_decay_per_s")

@@ -27,7 +27,7 @@ from typing import Literal, NamedTuple
 
 import numpy as np
 
-from mfv_jsb.checks import require_finite
+from mfv_jsb.checks import require_choice, require_finite
 from mfv_jsb.jit import block, kernel
 
 __all__ = [
@@ -84,8 +84,7 @@ class Bias:
     phase_rad: float = 0.0
 
     def __post_init__(self) -> None:
-        if self.shape not in _SHAPES:
-            raise ValueError(f"Bias.shape must be one of {_SHAPES}, got {self.shape!r}")
+        require_choice(self, "shape", _SHAPES)
         require_finite(self, "amplitude", "omega_rad_s", "phase_rad")
 
     def value(self, t: float) -> float:

@@ -22,7 +22,7 @@ from typing import Literal
 
 import numpy as np
 
-from mfv_jsb.checks import require_positive
+from mfv_jsb.checks import require_choice, require_positive
 from mfv_jsb.jit import block, kernel
 from mfv_jsb.mission.morphing import MorphingSchedule, xi_at
 
@@ -58,10 +58,8 @@ class MorphingFault:
     limit: float = 1.0
 
     def __post_init__(self) -> None:
-        if self.side not in SIDES:
-            raise ValueError(f"MorphingFault.side must be one of {SIDES}, got {self.side!r}")
-        if self.kind not in KINDS:
-            raise ValueError(f"MorphingFault.kind must be one of {KINDS}, got {self.kind!r}")
+        require_choice(self, "side", SIDES)
+        require_choice(self, "kind", KINDS)
         if not self.t_onset >= 0.0:
             raise ValueError(f"MorphingFault.t_onset must be >= 0 s (inf = never), got {self.t_onset!r}")
         if not 0.0 < self.rate_ratio < 1.0:

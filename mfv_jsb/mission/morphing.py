@@ -23,6 +23,7 @@ from typing import Literal
 
 import numpy as np
 
+from mfv_jsb.checks import require_choice
 from mfv_jsb.jit import block, kernel
 
 __all__ = ["MorphingSchedule", "linear_ramp", "xi_at", "xi_rate_at"]
@@ -69,8 +70,7 @@ class MorphingSchedule:
     xi_end: float | None = None
 
     def __post_init__(self) -> None:
-        if self.kind not in _KINDS:
-            raise ValueError(f"MorphingSchedule.kind must be one of {_KINDS}, got {self.kind!r}")
+        require_choice(self, "kind", _KINDS)
         x0, x1 = _DEFAULT_XI[self.kind]
         if self.xi_start is not None:
             x0 = self.xi_start
