@@ -45,7 +45,7 @@ from mfv_jsb.results import report
 from mfv_jsb.campaign.spec import Campaign, CampaignError, arm_spec, load_campaign, sample_seed
 from mfv_jsb.progress import progress_bar
 from mfv_jsb.loop.simulate import RunSpec
-from mfv_jsb.results.breaches import BREACHED, FLEW, guaranteed_bands
+from mfv_jsb.results.breaches import BREACHED, FLEW
 from mfv_jsb.results.outdir import claim, read_complete
 
 RESULTS, MANIFEST, CAMPAIGN_COPY, BASE_COPY = "results.csv", "manifest.json", "campaign.yaml", "base.yaml"
@@ -89,16 +89,12 @@ def _row(campaign: Campaign, index: int, spec: RunSpec, draws: dict[str, float],
 
 
 def _metrics_of_run(result) -> dict[str, Any]:
-    """The METRICS of a flown :class:`~mfv_jsb.loop.simulate.RunResult` (JSBSim path, reruns).
+    """The METRICS of a flown :class:`~mfv_jsb.loop.simulate.RunResult` (JSBSim path, reruns):
+    :func:`mfv_jsb.studies.study.metrics_of` without the per-event recovery entries, which are
+    not columns."""
+    from mfv_jsb.studies.study import metrics_of
 
-    :func:`mfv_jsb.results.metrics.compute_metrics` as :func:`mfv_jsb.studies.study.metrics_of`
-    calls it, without the fault events: they only add the per-event recovery entries (trend fits,
-    three quarters of its cost), which are not columns; every column is the same value.
-    """
-    from mfv_jsb.results.metrics import compute_metrics
-
-    m = compute_metrics(result.series, status=result.status, bands=guaranteed_bands(result.spec),
-                        steps=result.steps, wall_s=result.wall_s)
+    m = metrics_of(result, events=False)
     out = {k: m[k] for k in METRICS if k in m}
     for ch in ("e1", "e2"):
         for band in ("plotted", "guaranteed"):

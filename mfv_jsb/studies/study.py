@@ -35,9 +35,13 @@ class StudyOutcome:
         return all(r.ok for r in self.results)
 
 
-def metrics_of(result: RunResult) -> dict[str, Any]:
-    """The metrics.json content of one run (bands and fault events from its spec)."""
-    faults = [e for e in fault_events(result.spec.faults) if e.t <= result.spec.duration_s]
+def metrics_of(result: RunResult, events: bool = True) -> dict[str, Any]:
+    """The metrics.json content of one run (bands and fault events from its spec).
+
+    ``events=False`` leaves out the per-event recovery entries (their trend fits are three
+    quarters of the cost; every other entry is the same value): a campaign's rows need none.
+    """
+    faults = [e for e in fault_events(result.spec.faults) if e.t <= result.spec.duration_s] if events else ()
     return compute_metrics(
         result.series, status=result.status, bands=guaranteed_bands(result.spec),
         events=faults, steps=result.steps, wall_s=result.wall_s)
