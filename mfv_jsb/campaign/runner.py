@@ -107,9 +107,9 @@ def _metrics_of_run(result) -> dict[str, Any]:
 def _fly_reduced(campaign: Campaign, jobs: list[tuple[int, RunSpec, dict]]) -> list[dict[str, Any]]:
     """Rows of reduced-plant runs: each packed (and trimmed) alone, then one batch."""
     from mfv_jsb.loop import batch
-    from mfv_jsb.vehicle.aero import load_aircraft
+    from mfv_jsb.vehicle.aero import aircraft_data
 
-    aero = load_aircraft()
+    aero = aircraft_data()                         # parsed once per worker, not once per task
     rows: list[dict[str, Any]] = []
     packed, P, S = [], [], []
     for index, spec, draws in jobs:
@@ -139,7 +139,7 @@ def _fly_reduced(campaign: Campaign, jobs: list[tuple[int, RunSpec, dict]]) -> l
 def _fly_one_by_one(campaign: Campaign, jobs: list[tuple[int, RunSpec, dict]]) -> list[dict[str, Any]]:
     """Rows of runs flown one at a time through :func:`mfv_jsb.loop.simulate.run` (JSBSim)."""
     from mfv_jsb.loop.simulate import run
-    from mfv_jsb.plants.jsbsim import aircraft_data
+    from mfv_jsb.vehicle.aero import aircraft_data
 
     aero, rows = aircraft_data(), []               # parsed once per worker, not once per task
     for index, spec, draws in jobs:
@@ -291,7 +291,7 @@ def warm_jsbsim_arms(campaign: Campaign) -> None:
     from dataclasses import replace
 
     from mfv_jsb.loop.simulate import run
-    from mfv_jsb.plants.jsbsim import aircraft_data
+    from mfv_jsb.vehicle.aero import aircraft_data
 
     for spec in campaign.study.runs:
         if spec.plant == "jsbsim":

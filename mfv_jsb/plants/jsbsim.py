@@ -21,6 +21,7 @@ from mfv_jsb.realism.plant import GUST_PROPERTIES, jsbsim_properties, jsbsim_tri
 from mfv_jsb.vehicle import aerogen
 from mfv_jsb.vehicle import paths
 from mfv_jsb.vehicle import units
+from mfv_jsb.vehicle.aero import aircraft_data
 from mfv_jsb.vehicle.model import Trim
 
 log = logging.getLogger("mfv_jsb.jsbsim")
@@ -363,20 +364,6 @@ def trim(V: float, h: float, xi: float, gamma: float = 0.0, root: Path | None = 
     """
     return _trim(float(V), float(h), float(xi), float(gamma), root,
                  tuple(sorted((scales or {}).items())), jsbsim_trim_realism(realism))
-
-
-def aircraft_data(root: Path | None = None):
-    """The :class:`~mfv_jsb.vehicle.aero.AeroData` of the aircraft file under ``root`` (default:
-    the installed project's), parsed once per process while the file is unchanged (3 ms a parse).
-    """
-    xml = paths.aircraft_file(root)
-    return _aircraft(xml, xml.stat().st_mtime_ns)
-
-
-@lru_cache(maxsize=1024)
-def _aircraft(path: Path, mtime_ns: int):
-    from mfv_jsb.vehicle.aero import load_aircraft
-    return load_aircraft(path)
 
 
 @lru_cache(maxsize=1024)

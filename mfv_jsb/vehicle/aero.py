@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -211,6 +211,18 @@ def parse_aircraft(xml_text: str) -> AeroData:
 def load_aircraft(path: Path | None = None) -> AeroData:
     """Parse ``aircraft/mfv/mfv.xml`` (default: the installed project's)."""
     return parse_aircraft((path or paths.aircraft_file()).read_text())
+
+
+def aircraft_data(root: Path | None = None) -> AeroData:
+    """:func:`load_aircraft` of the aircraft file under ``root`` (default: the installed
+    project's), parsed once per process while the file is unchanged (3 ms a parse)."""
+    xml = paths.aircraft_file(root)
+    return _parsed(xml, xml.stat().st_mtime_ns)
+
+
+@lru_cache(maxsize=16)
+def _parsed(path: Path, mtime_ns: int) -> AeroData:
+    return load_aircraft(path)
 
 
 def derivative_at(data: AeroData, name: str, xi: float, alpha: float = 0.0,
