@@ -103,25 +103,19 @@ def bare_jsbsim_step(n: int = 14000, realism: str = "ideal") -> float:
     return (time.perf_counter() - t0) / n
 
 
-def closed_loop_step(plant: str, python: bool = False, realism: str = "ideal") -> float:
+def closed_loop_step(plant: str, python: bool = False, realism: str = "ideal", cpu: bool = False) -> float:
     """Seconds per closed-loop control step on ``plant`` (set-up and trim subtracted);
-    ``python``: through the Python loop; ``realism``: the profile flown."""
+    ``python``: through the Python loop; ``realism``: the profile flown; ``cpu``: CPU seconds of
+    this process instead of the runs' wall time (steadier on a loaded machine)."""
     from mfv_jsb.loop.simulate import run
 
-    full = run(_spec(plant, realism=realism), python=python)
-    empty = run(_spec(plant, 0.0, realism), python=python)
-    return (full.wall_s - empty.wall_s) / full.steps
+    def timed(duration_s: float) -> tuple[float, int]:
+        t0 = time.process_time()
+        r = run(_spec(plant, duration_s, realism), python=python)
+        return (time.process_time() - t0 if cpu else r.wall_s), r.steps
 
-
-def closed_loop_step_cpu(plant: str = "jsbsim") -> float:
-    """:func:`closed_loop_step` in CPU seconds of this process (steadier on a loaded machine)."""
-    from mfv_jsb.loop.simulate import run
-
-    t0 = time.process_time()
-    full = run(_spec(plant))
-    t1 = time.process_time()
-    run(_spec(plant, 0.0))
-    return ((t1 - t0) - (time.process_time() - t1)) / full.steps
+    (full, steps), (empty, _) = timed(DURATION_S), timed(0.0)
+    return (full - empty) / steps
 
 
 def pid_step() -> float:
@@ -377,7 +371,7 @@ def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bo
          out["run_scenario2_warm_no_figures_s"]) = run_command_times()
         out["numba_floor_s"] = numba_floor()
     if campaign:
-        c = campaign_efficiency(med["jsbsim"], statistics.median(closed_loop_step_cpu() for _ in range(reps)))
+        c = campaign_efficiency(med["jsbsim"], statistics.median(closed_loop_step("jsbsim", cpu=True) for _ in range(reps)))
         out["campaign_efficiency"], out["campaign_wall_s"], out["campaign_steps"] = (
             c["efficiency"], c["wall_s"], c["steps"])
         out["campaign_phases_s"], out["campaign_flying_efficiency"] = c["phases_s"], c["flying_efficiency"]
