@@ -93,7 +93,7 @@ def _run(args: argparse.Namespace) -> int:
     code, outcomes = 0, []
     for out, study in zip(outs, studies):
         outcome = fly_study(study, out, progress=terminal_progress(), force=args.force,
-                            figures=not args.no_figures)
+                            figures=not args.no_figures, workers=args.workers)
         outcomes.append(outcome)
         for r in outcome.results:
             m = outcome.metrics[r.spec.name]
@@ -325,6 +325,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="replace the files of an OUT/<study> folder that is not marked as a study's")
     r.add_argument("--no-figures", action="store_true",
                    help="write the data and summaries without drawing figures (most of a short run's time)")
+    r.add_argument("--workers", type=positive_int, default=None,
+                   help="processes flying the runs (default: the cores, at most one per run; 1: one after another)")
     r.set_defaults(func=_run)
 
     v = sub.add_parser("validate", help="check a scenario or campaign file without flying it")

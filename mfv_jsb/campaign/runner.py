@@ -31,8 +31,6 @@ import json
 import math
 import os
 import sys
-import threading
-import time
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -46,6 +44,7 @@ from mfv_jsb.campaign.spec import Campaign, CampaignError, arm_spec, load_campai
 from mfv_jsb.progress import progress_bar
 from mfv_jsb.loop.simulate import RunSpec
 from mfv_jsb.results.breaches import BREACHED, FLEW
+from mfv_jsb.results.forked import exit_with_parent, fork_safe
 from mfv_jsb.results.outdir import claim, read_complete
 
 RESULTS, MANIFEST, CAMPAIGN_COPY, BASE_COPY = "results.csv", "manifest.json", "campaign.yaml", "base.yaml"
@@ -229,53 +228,18 @@ def _append(fh: TextIO, header: Sequence[str], rows: Iterable[dict[str, Any]]) -
 
 # --------------------------------------------------------------------------- executors
 
-def exit_with_parent(parent: int, poll_s: float = 0.5) -> None:
-    """Worker initializer: the worker exits when ``parent`` (the campaign process) dies.
-
-    On Linux the kernel kills it at once (``prctl(PR_SET_PDEATHSIG, SIGKILL)``); everywhere a
-    daemon thread polls ``os.getppid()`` every ``poll_s`` and exits when the worker has been
-    re-parented (the fallback, and the guard for a parent that died before ``prctl`` ran).
-    """
-    if sys.platform.startswith("linux"):
-        import ctypes
-        import signal
-        try:
-            ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL))   # 1: PR_SET_PDEATHSIG
-        except (OSError, AttributeError):
-            pass
-
-    def watch() -> None:
-        while os.getppid() == parent:
-            time.sleep(poll_s)
-        os._exit(1)
-
-    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
-
-
 #: How long ``--scheduler`` waits for a Dask scheduler to answer, before anything is written.
 SCHEDULER_TIMEOUT = "10s"
 
 
 def _start_method() -> str:
-    """``fork`` when forking this process is safe, else ``spawn``.
+    """``fork`` when forking this process is safe (:func:`mfv_jsb.results.forked.fork_safe`), else ``spawn``.
 
     [choice] Fork where it is safe: the workers start at once with every module this process has
     imported (a spawned worker imports numpy, numba, JSBSim and the package again: about 1 s of
-    CPU each, before it flies). Safe means POSIX fork exists, this process runs one thread, and
-    numba's threading layer has not been launched (a forked child would inherit its locks but not
-    its threads); otherwise spawn, as before.
+    CPU each, before it flies); otherwise spawn, as before.
     """
-    import multiprocessing
-    if "fork" not in multiprocessing.get_all_start_methods() or threading.active_count() != 1:
-        return "spawn"
-    numba = sys.modules.get("numba")
-    if numba is not None:
-        try:
-            numba.threading_layer()
-            return "spawn"                            # launched: its pool would not survive fork
-        except ValueError:                            # "not initialized": no threads yet
-            pass
-    return "fork"
+    return "fork" if fork_safe() else "spawn"
 
 
 def warm_jsbsim_arms(campaign: Campaign) -> None:

@@ -6,10 +6,12 @@ import shutil
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any, TextIO
 
 from mfv_jsb.results import report
+from mfv_jsb.results.forked import map_forked
 from mfv_jsb.results.breaches import FLEW, band_notes, guaranteed_bands
 from mfv_jsb.results.outdir import COMPLETE, LOCK, MARKER, claim, utc_now, write_complete
 from mfv_jsb.mission.disturbances import max_abs
@@ -18,7 +20,9 @@ from mfv_jsb.results.metrics import compute_metrics
 from mfv_jsb.progress import progress_bar
 from mfv_jsb.studies.scenario import Study, resolved
 from mfv_jsb.studies.schema import ScenarioError
-from mfv_jsb.loop.simulate import RunResult, controller_of, run, start_point, start_problem
+from mfv_jsb.loop.compose import loop_module
+from mfv_jsb.loop.simulate import (RunResult, RunSpec, controller_of, layout_of, run, start_point,
+                                   start_problem)
 
 
 @dataclass(frozen=True)
@@ -168,9 +172,28 @@ def clear_previous(study_dir: Path) -> None:
             shutil.rmtree(p) if p.is_dir() else p.unlink()
 
 
+def _fly_run(study_dir: Path, shared: dict[str, Any], seed: int | None,
+             run_and_resolved: tuple[RunSpec, dict[str, Any]]) -> tuple[RunResult, dict[str, Any]]:
+    """Fly one run of a study and write its files; (result, metrics)."""
+    spec, run_res = run_and_resolved
+    result = run(spec)
+    m = metrics_of(result)
+    report.write_run(study_dir / spec.name, result, m, {**shared, "run": run_res}, seed=seed)
+    return result, m
+
+
+def _loop_name(run_and_resolved: tuple[RunSpec, dict[str, Any]]) -> str:
+    """The compiled loop a run flies (:func:`mfv_jsb.loop.compose.loop_module`): runs that share
+    it are best flown by one worker (it is compiled or loaded once there)."""
+    try:
+        return loop_module(layout_of(run_and_resolved[0])).__name__
+    except Exception:                                 # noqa: BLE001 - the run reports it when flown
+        return run_and_resolved[0].name
+
+
 def fly_study(study: Study, out_dir: Path,
               progress: Callable[[int, int, RunResult], None] | None = None,
-              force: bool = False, figures: bool = True) -> StudyOutcome:
+              force: bool = False, figures: bool = True, workers: int | None = None) -> StudyOutcome:
     """Fly every run of ``study``, write its files under ``out_dir/<study>`` and return them.
 
     The folder is claimed first (:func:`mfv_jsb.results.outdir.claim`: refused if it belongs to
@@ -185,11 +208,16 @@ def fly_study(study: Study, out_dir: Path,
     out_dir
         Output root (``runs/`` by default on the command line).
     progress
-        Called after each run with (index, count, result).
+        Called after each run with (index, count, result), in run order.
     force
         Replace an unmarked folder's files (``--force``).
     figures
         Draw the study's figures (``--no-figures``: False; summary.md then has no Figures section).
+    workers
+        Processes flying the runs (default one per core, at most one per run; 1: one after
+        another here). Each run's files are written by the worker that flew it, the summary and
+        figures here once all are in; the files are the same either way
+        (:func:`mfv_jsb.results.forked.map_forked`: forked only where that is safe).
 
     Raises
     ------
@@ -199,20 +227,15 @@ def fly_study(study: Study, out_dir: Path,
     study_dir = Path(out_dir) / study.name
     res = resolved(study)
     shared = {k: v for k, v in res.items() if k != "runs"}
-    results, metrics = [], {}
+    n = len(study.runs)
     with claim(study_dir, "study", study.name, force=force):
         started = utc_now()
         clear_previous(study_dir)
-        for i, (spec, run_res) in enumerate(zip(study.runs, res["runs"])):
-            result = run(spec)
-            m = metrics_of(result)
-            report.write_run(study_dir / spec.name, result, m, {**shared, "run": run_res},
-                             seed=study.seed)
-            results.append(result)
-            metrics[spec.name] = m
-            if progress:
-                progress(i + 1, len(study.runs), result)
-        results_t = tuple(results)
+        flown = map_forked(partial(_fly_run, study_dir, shared, study.seed),
+                           list(zip(study.runs, res["runs"])), workers, key=_loop_name,
+                           on_result=progress and (lambda i, rm: progress(i + 1, n, rm[0])))
+        results_t = tuple(r for r, _ in flown)
+        metrics = {r.spec.name: m for r, m in flown}
         report.write_study(study_dir, study.name, results_t, metrics,
                            notes=comparison_notes(results_t, metrics), figures=None if figures else ())
         write_complete(study_dir, "study", study.name, {
