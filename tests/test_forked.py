@@ -82,3 +82,55 @@ def test_one_worker_or_one_job_runs_in_order_here(tmp_path):
     run_forked([lambda: order.append(1), lambda: order.append(2)], workers=1)
     assert order == [1, 2]
     assert default_workers(1) == 1 and default_workers(100) >= 1
+
+
+# --------------------------------------------------------------------------- map_forked
+
+
+def test_map_forked_returns_values_in_order_from_workers():
+    import subprocess
+    import sys
+    # in a fresh process: this one (pytest) may have launched numba's threads (then: no fork)
+    code = ("import os; from mfv_jsb.results.forked import map_forked\n"
+            "seen = []\n"
+            "out = map_forked(lambda x: (x * x, os.getpid()), list(range(7)), workers=3,\n"
+            "                 on_result=lambda i, v: seen.append(i))\n"
+            "assert [v for v, _ in out] == [x * x for x in range(7)], out\n"
+            "assert seen == list(range(7)), seen\n"
+            "pids = {p for _, p in out}\n"
+            "assert os.getpid() not in pids and 1 <= len(pids) <= 3, pids\n"
+            "print('ok')\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.stdout.strip() == "ok", proc.stderr
+
+
+def test_map_forked_runs_here_in_order_when_forking_is_unsafe():
+    import threading
+
+    from mfv_jsb.results.forked import map_forked
+    stop = threading.Event()
+    t = threading.Thread(target=stop.wait)
+    t.start()                                       # a second thread: forking is not safe
+    try:
+        calls = []
+        out = map_forked(lambda x: calls.append(("fn", x)) or os.getpid(), [1, 2, 3], workers=3,
+                         on_result=lambda i, v: calls.append(("on", i)))
+    finally:
+        stop.set()
+        t.join()
+    assert out == [os.getpid()] * 3
+    assert calls == [("fn", 1), ("on", 0), ("fn", 2), ("on", 1), ("fn", 3), ("on", 2)]
+
+
+def test_a_worker_takes_its_own_key_then_an_unstarted_one():
+    import multiprocessing
+
+    from mfv_jsb.results.forked import _take
+    keys = [0, 0, 1, 0, 2]
+    taken, started = multiprocessing.Array("b", 5), multiprocessing.Array("b", 3, lock=False)
+    assert _take(taken, started, keys, set()) == 0           # worker A: the first
+    assert _take(taken, started, keys, set()) == 2           # worker B: key 0 started, 1 not
+    assert _take(taken, started, keys, {0}) == 1             # A again: its own key first
+    assert _take(taken, started, keys, {1}) == 4             # B: its key done, 2 not started
+    assert _take(taken, started, keys, {1, 2}) == 3          # B: only key 0 is left
+    assert _take(taken, started, keys, {0}) is None
