@@ -25,7 +25,9 @@ Not a test: it measures and prints, absolute figures and ratios. Repetitions are
 - ``batch_run_s_per_s``: simulated run-seconds per wall second of :func:`mfv_jsb.loop.batch.run_batch`
   for N runs of 140 s (packing and trim included).
 - ``study_wall_s``: scenario1 + scenario2 on JSBSim, files and figures included, through
-  :func:`mfv_jsb.studies.study.fly_study` (left out, with the reason, if that API is missing).
+  :func:`mfv_jsb.studies.study.fly_study` in a fresh process (imports excluded), its runs on the
+  cores; ``study_wall_serial_s``: the same one run after another (``workers=1``), measured
+  just before (left out, with the reason, if that API is missing).
 - ``tune_generation_s``: one generation of ``mfv-jsb tune`` on the shipped
   ``tune-smc-ppc-strict.yaml`` widened to 10 candidates x 20 samples x 5 fault cases = 1000
   reduced runs of 140 s (draws, packing, trims, flying and scoring), in this process.
@@ -143,11 +145,29 @@ def batch_throughput(n_runs: int) -> float:
     return n_runs * DURATION_S / (time.perf_counter() - t0)
 
 
-def study_wall() -> float | str:
-    """Wall seconds of scenario1 + scenario2 (figures included), or why it cannot be measured."""
+_CHILD_STUDY = """
+import sys, time
+from pathlib import Path
+from mfv_jsb.studies.scenario import load_study
+from mfv_jsb.studies.study import fly_study
+import mfv_jsb.results.plots
+t0 = time.perf_counter()
+for f in sys.argv[3:]:
+    fly_study(load_study(f), Path(sys.argv[1]), workers=int(sys.argv[2]) or None)
+print(time.perf_counter() - t0)
+"""
+
+
+def study_wall(workers: int | None = None) -> float | str:
+    """Wall seconds of scenario1 + scenario2 (figures included) on ``workers`` (default: the
+    cores), or why it cannot be measured.
+
+    [choice] In a fresh process, its modules imported before the clock starts: this one has
+    launched numba's threads (the batches), after which a study is not forked
+    (:func:`mfv_jsb.results.forked.fork_safe`) and its runs would fly one after another.
+    """
     try:
-        from mfv_jsb.studies.scenario import load_study
-        from mfv_jsb.studies.study import fly_study
+        from mfv_jsb.studies.study import fly_study  # noqa: F401 - is the API there?
     except ImportError as exc:
         return f"not measured: {exc}"
     from mfv_jsb.vehicle import paths
@@ -157,10 +177,7 @@ def study_wall() -> float | str:
     if missing:
         return f"not measured: missing {', '.join(missing)}"
     with tempfile.TemporaryDirectory() as out:
-        t0 = time.perf_counter()
-        for f in files:
-            fly_study(load_study(f), Path(out))
-        return time.perf_counter() - t0
+        return _child(_CHILD_STUDY, {"MPLBACKEND": "Agg"}, (out, str(workers or 0), *map(str, files)))
 
 
 TUNE_CANDIDATES, TUNE_SAMPLES = 10, 20
@@ -202,8 +219,8 @@ print(time.perf_counter() - t0)
 """
 
 
-def _child(code: str, env: dict[str, str] | None = None) -> float:
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+def _child(code: str, env: dict[str, str] | None = None, args: tuple[str, ...] = ()) -> float:
+    out = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, check=True,
                          env={**os.environ, **(env or {})})
     return float(out.stdout.strip().splitlines()[-1])
 
@@ -362,7 +379,10 @@ def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bo
         "batch_1000_wall_s": 1000 * DURATION_S / statistics.median(batch[1000]),
         "ratio_batch_1000_to_1": statistics.median(batch[1000]) / statistics.median(batch[1]),
     }
-    out["study_wall_s"] = study_wall() if study else "not measured: --no-study"
+    if study:                                   # side by side: one after another, then parallel
+        out["study_wall_serial_s"], out["study_wall_s"] = study_wall(1), study_wall()
+    else:
+        out["study_wall_s"] = "not measured: --no-study"
     out["tune_generation_s"], out["tune_generation_runs"] = tune_generation()
     out["batch_1000_peak_rss_mb"] = _child(_CHILD_BATCH)
     if compile_:
@@ -410,7 +430,9 @@ def format_report(r: dict) -> str:
     lines.append(f"  batch 1000 x 140 s         {r['batch_1000_wall_s']:8.2f} s    "
                  f"(x{r['ratio_batch_1000_to_1']:.2f} the throughput of N = 1)")
     study = r["study_wall_s"]
-    lines.append(f"  paper study (s1 + s2)      {study:8.2f} s" if isinstance(study, float)
+    serial = r.get("study_wall_serial_s")
+    lines.append(f"  paper study (s1 + s2)      {study:8.2f} s    (runs on the cores; one after another "
+                 f"{serial:.2f} s)" if isinstance(study, float) and isinstance(serial, float)
                  else f"  paper study                {study}")
     lines.append(f"  tune generation            {r['tune_generation_s']:8.2f} s    "
                  f"({r['tune_generation_runs']} reduced runs of 140 s)")

@@ -243,26 +243,17 @@ def _start_method() -> str:
 
 
 def warm_jsbsim_arms(campaign: Campaign) -> None:
-    """Fly each JSBSim arm of the campaign's base study for 0 s in this process.
+    """Fly each JSBSim arm of the campaign's base study for 0 s in this process
+    (:func:`mfv_jsb.studies.study.warm_up`).
 
-    Before forking (:func:`make_executor`'s ``before_fork``): the workers inherit what a JSBSim
-    run loads on first use (JSBSim, scipy's root finders, each arm's compiled loop: a worker's
-    first sample took 1.0 s of CPU with them, 0.39 s without, measured), and with an empty kernel
-    cache the loops are compiled once, not once per worker. A 0 s run leaves nothing behind but the trim memo (pure, keyed on its inputs) and
-    launches no numba threads (the JSBSim loop is serial). An arm that cannot start is left to
-    its samples, which report it as rows.
+    Before forking (:func:`make_executor`'s ``before_fork``): a worker's first sample took 1.0 s
+    of CPU without it, 0.39 s with it, measured; with an empty kernel cache each arm's loop is
+    compiled once, not once per worker. An arm that cannot start is left to its samples, which
+    report it as rows.
     """
-    from dataclasses import replace
+    from mfv_jsb.studies.study import warm_up
 
-    from mfv_jsb.loop.simulate import run
-    from mfv_jsb.vehicle.aero import aircraft_data
-
-    for spec in campaign.study.runs:
-        if spec.plant == "jsbsim":
-            try:
-                run(replace(spec, duration_s=0.0), aircraft_data())
-            except Exception:                         # noqa: BLE001 - a warm-up, not a result
-                pass
+    warm_up(spec for spec in campaign.study.runs if spec.plant == "jsbsim")
 
 
 def make_executor(workers: int | None, scheduler: str | None,

@@ -178,7 +178,8 @@ class WorkerTraceback(Exception):
 
 def map_forked(fn: Callable[[T], R], items: Sequence[T], workers: int | None = None, *,
                key: Callable[[T], Hashable] | None = None,
-               on_result: Callable[[int, R], None] | None = None) -> list[R]:
+               on_result: Callable[[int, R], None] | None = None,
+               before_fork: Callable[[], object] | None = None) -> list[R]:
     """``[fn(x) for x in items]``, computed in forked workers; ``on_result`` called in order.
 
     Each worker takes the next item not yet taken, preferring (with ``key``) one whose key it
@@ -201,6 +202,9 @@ def map_forked(fn: Callable[[T], R], items: Sequence[T], workers: int | None = N
         key it has done before first, and a key nobody has started before one somebody has.
     on_result : callable, optional
         Called here with (index, value), in index order.
+    before_fork : callable, optional
+        Called here first, only when the workers will be forked: what it loads, every worker
+        has without loading it (forking is checked again after it).
 
     Returns
     -------
@@ -219,6 +223,8 @@ def map_forked(fn: Callable[[T], R], items: Sequence[T], workers: int | None = N
     """
     n = len(items)
     workers = default_workers(n) if workers is None else max(1, min(workers, n))
+    if workers > 1 and before_fork is not None and fork_safe():
+        before_fork()
     if workers == 1 or not fork_safe():
         values = []
         for i, item in enumerate(items):

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import shutil
 import sys
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, replace
 from functools import partial
 from pathlib import Path
 from typing import Any, TextIO
@@ -182,6 +182,28 @@ def _fly_run(study_dir: Path, shared: dict[str, Any], seed: int | None,
     return result, m
 
 
+def warm_up(specs: Iterable[RunSpec]) -> None:
+    """Fly each of ``specs`` for 0 s in this process, before forking workers.
+
+    The workers inherit what a run loads on first use (JSBSim, scipy's root finders, the shared
+    kernels and the run's compiled loop): with an empty kernel cache they are compiled once,
+    not once per worker. A 0 s run leaves nothing behind but the trim memo (pure, keyed on its
+    inputs) and launches no numba threads. A run that cannot start is left to be flown, which
+    reports it.
+
+    [choice] A study warms its first run only: the kernels every loop shares come with it
+    (most of a cold first run: 5.5 of 7 s for scenario2 on the reduced plant), and the other
+    loops compile side by side in the workers.
+    """
+    from mfv_jsb.vehicle.aero import aircraft_data
+
+    for spec in specs:
+        try:
+            run(replace(spec, duration_s=0.0), aircraft_data())
+        except Exception:                             # noqa: BLE001 - a warm-up, not a result
+            pass
+
+
 def _loop_name(run_and_resolved: tuple[RunSpec, dict[str, Any]]) -> str:
     """The compiled loop a run flies (:func:`mfv_jsb.loop.compose.loop_module`): runs that share
     it are best flown by one worker (it is compiled or loaded once there)."""
@@ -233,7 +255,8 @@ def fly_study(study: Study, out_dir: Path,
         clear_previous(study_dir)
         flown = map_forked(partial(_fly_run, study_dir, shared, study.seed),
                            list(zip(study.runs, res["runs"])), workers, key=_loop_name,
-                           on_result=progress and (lambda i, rm: progress(i + 1, n, rm[0])))
+                           on_result=progress and (lambda i, rm: progress(i + 1, n, rm[0])),
+                           before_fork=lambda: warm_up(study.runs[:1]))
         results_t = tuple(r for r, _ in flown)
         metrics = {r.spec.name: m for r, m in flown}
         report.write_study(study_dir, study.name, results_t, metrics,
