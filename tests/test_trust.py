@@ -84,9 +84,12 @@ def test_complete_json_is_written_last_and_names_every_run(tmp_path):
     assert (out.study_dir / COMPLETE).stat().st_mtime_ns == newest
 
 
-def test_interrupted_study_in_another_studys_folder_leaves_nothing_old(tmp_path):
+@pytest.mark.parametrize("workers", [1, 2])
+def test_interrupted_study_in_another_studys_folder_leaves_nothing_old(tmp_path, workers):
     """In process: study 'shared' (runs a, b) complete, then a different study of the same name
-    (runs c, d) interrupted after its first run: only c is there, and no completion record."""
+    (runs c, d) interrupted after its first run: only c is there, and no completion record.
+    With two workers (where this process may fork) d may have flown beside c: c is there,
+    nothing old, no completion record."""
     import yaml
     first = parse_study(yaml.safe_load(study_yaml("shared", ["a", "b"])))
     fly_study(first, tmp_path)
@@ -96,9 +99,13 @@ def test_interrupted_study_in_another_studys_folder_leaves_nothing_old(tmp_path)
 
     second = parse_study(yaml.safe_load(study_yaml("shared", ["c", "d"])))
     with pytest.raises(KeyboardInterrupt):
-        fly_study(second, tmp_path, progress=stop_after_first)
+        fly_study(second, tmp_path, progress=stop_after_first, workers=workers)
     d = tmp_path / "shared"
-    assert sorted(p.name for p in d.iterdir()) == sorted([".lock", MARKER, "c"])
+    names = sorted(p.name for p in d.iterdir())
+    if workers == 1:
+        assert names == sorted([".lock", MARKER, "c"])
+    else:
+        assert names in (sorted([".lock", MARKER, "c"]), sorted([".lock", MARKER, "c", "d"]))
     assert read_complete(d) is None
 
 

@@ -255,7 +255,7 @@ def fly_study(study: Study, out_dir: Path,
         clear_previous(study_dir)
         flown = map_forked(partial(_fly_run, study_dir, shared, study.seed),
                            list(zip(study.runs, res["runs"])), workers, key=_loop_name,
-                           on_result=progress and (lambda i, rm: progress(i + 1, n, rm[0])),
+                           on_result=None if progress is None else (lambda i, rm: progress(i + 1, n, rm[0])),
                            before_fork=lambda: warm_up(study.runs[:1]))
         results_t = tuple(r for r, _ in flown)
         metrics = {r.spec.name: m for r, m in flown}
