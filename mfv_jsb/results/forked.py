@@ -236,7 +236,7 @@ def map_forked(fn: Callable[[T], R], items: Sequence[T], workers: int | None = N
     keys = [keys_of.setdefault(key(x) if key else i, len(keys_of)) for i, x in enumerate(items)]
     taken = multiprocessing.Array("b", n)             # taken[i]: item i has a worker (with its lock)
     started = multiprocessing.Array("b", len(keys_of), lock=False)   # under taken's lock
-    parent, readers, pids, done = os.getpid(), {}, [], False
+    parent, readers, pids, done = os.getpid(), [], [], False
     gc.freeze()                                       # see _fork
     try:
         for _ in range(workers):
@@ -248,7 +248,7 @@ def map_forked(fn: Callable[[T], R], items: Sequence[T], workers: int | None = N
                     r.close()
             pid = _fork(partial(_serve, fn, items, keys, taken, started, writer), before=start)
             writer.close()
-            readers[reader] = pid
+            readers.append(reader)
             pids.append(pid)
         gc.unfreeze()
         values = _collect(readers, n, on_result)
@@ -310,7 +310,7 @@ def _picklable(exc: Exception) -> Exception:
         return RuntimeError(f"{type(exc).__name__}: {exc}")
 
 
-def _collect(readers: dict[Connection, int], n: int,
+def _collect(readers: Sequence[Connection], n: int,
              on_result: Callable[[int, Any], None] | None) -> list[Any]:
     """Receive the ``n`` values from the workers' pipes; deliver them in order (see map_forked)."""
     got: dict[int, tuple[bool, Any]] = {}
