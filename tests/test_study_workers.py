@@ -168,3 +168,13 @@ def test_an_interrupt_leaves_no_worker_behind(tmp_path):
     assert proc.returncode != 0 and "KeyboardInterrupt" in err
     assert not _alive(worker)                                     # killed and reaped
     assert not (tmp_path / "runs" / "short" / "complete.json").exists()
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "two"])
+def test_a_bad_workers_value_is_one_line_and_writes_nothing(tmp_path, value):
+    proc = subprocess.run([sys.executable, "-m", "mfv_jsb.cli", "run", "scenario2.yaml", "--out",
+                           str(tmp_path / "runs"), "--workers", value],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    assert len(proc.stderr.strip().splitlines()) == 1 and "--workers" in proc.stderr
+    assert not (tmp_path / "runs").exists()
