@@ -5,8 +5,9 @@ caches only functions that live in a real file. So the control step, the plant-r
 reduced-plant loop and the batch loop are generated as Python source from a :class:`Layout`
 (offsets are literals, signals are local variables, as a hand-written kernel would have them),
 written once to ``<jit cache>/composed/<hash>.py`` and imported; numba then caches them like any
-other kernel. Two chains with the same kernels and the same layout share one module (SMC and
-SMC-RL do). Passing kernels as first-class function arguments instead costs an indirect call per
+other kernel. Two chains with the same kernels and the same layout share one module (the runs
+of one controller on one plant configuration do; SMC and SMC-RL do not, their parameters
+differ). Passing kernels as first-class function arguments instead costs an indirect call per
 block and cannot be cached.
 
 The same source without the compile decorator is the Python path: it calls each block's plain
