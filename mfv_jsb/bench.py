@@ -37,6 +37,11 @@ Not a test: it measures and prints, absolute figures and ratios. Repetitions are
   ``run_scenario2_warm_no_figures_s``: warm again with ``--no-figures`` (what the figures cost);
   ``numba_floor_s``: a fresh process importing numba and calling one cached one-line kernel (no
   mfv-jsb code), the least a warm command with a numba-compiled loop can take on this machine.
+  ``run_scenario2_warm_no_figures_phases_s`` / ``run_scenario2_warm_phases_s``: where the wall of
+  a warm command (without / with figures) went (:func:`run_phases`: interpreter, imports, load,
+  start_check, runs, figures, summary, exit); ``run_scenario2_warm_no_figures_flying_s``: its
+  runs' own wall (pack, trim, loop); ``run_scenario2_warm_no_figures_above_floor_s``: its wall
+  less ``numba_floor_s`` (what mfv-jsb adds to the least a numba command costs).
 - ``campaign_efficiency``: (steps flown x closed-loop JSBSim step) / (2 x wall time of the whole
   ``mfv-jsb campaign scenarios/campaign-scenario2.yaml --plant jsbsim --max-samples 60 --workers 2``);
   ``campaign_phases_s``: where that wall went (start-up, flying, figures, summary, exit;
@@ -215,9 +220,10 @@ def _command_wall(argv: list[str], env: dict[str, str], cwd: str) -> float:
     return time.perf_counter() - t0
 
 
-def run_command_times() -> tuple[float, float, float]:
+def run_command_times() -> tuple[float, float, float, dict, dict]:
     """(cold, warm, warm with ``--no-figures``) wall seconds of
-    ``mfv-jsb run scenarios/scenario2.yaml --plant reduced`` (the whole command)."""
+    ``mfv-jsb run scenarios/scenario2.yaml --plant reduced`` (the whole command), then the
+    :func:`run_phases` of a warm command with ``--no-figures`` and of one with figures."""
     from mfv_jsb.vehicle import paths
 
     root = paths.project_root()
@@ -226,7 +232,67 @@ def run_command_times() -> tuple[float, float, float]:
         argv = ["run", str(root / "scenarios" / "scenario2.yaml"), "--plant", "reduced",
                 "--out", os.path.join(tmp, "out")]
         return (_command_wall(argv, env, tmp), _command_wall(argv, env, tmp),
-                _command_wall([*argv, "--no-figures"], env, tmp))
+                _command_wall([*argv, "--no-figures"], env, tmp),
+                run_phases([*argv, "--no-figures"], env, tmp), run_phases(argv, env, tmp))
+
+
+#: The phases of one ``mfv-jsb run`` command (:func:`run_phases`), in order.
+RUN_PHASES = ("interpreter", "imports", "load", "start_check", "runs", "figures", "summary", "exit")
+
+# [choice] The command itself in a child, through cli.main with its usual exit, the public
+# functions it calls wrapped to note the time (no timing code in the command): the start check
+# and fly_study; inside fly_study only its files' times are read, so the phases stay right
+# whichever way it flies its runs (one after another or in workers).
+_CHILD_RUN_PHASES = """
+import json, sys, time
+at = {"start": time.time()}
+from mfv_jsb import cli
+from mfv_jsb.studies import study
+at["imported"] = time.time()
+check_start, fly_study = study.check_start, study.fly_study
+
+def timed_check(*args, **kwargs):
+    at.setdefault("check", time.time())
+    out = check_start(*args, **kwargs)
+    at["checked"] = time.time()
+    return out
+
+def timed_fly(*args, **kwargs):
+    out = fly_study(*args, **kwargs)
+    at["flown"] = time.time()
+    at["runs"] = max(f.stat().st_mtime for r in out.results for f in (out.study_dir / r.spec.name).iterdir())
+    drawn = list((out.study_dir / "figures").glob("*"))
+    at["figures"] = max((f.stat().st_mtime for f in drawn), default=at["runs"])
+    at["flying"] = sum(r.wall_s for r in out.results)
+    return out
+
+study.check_start, study.fly_study = timed_check, timed_fly
+code = cli.main(sys.argv[1:])
+print("phases " + json.dumps(at))
+cli._exit_now(code)
+"""
+
+
+def run_phases(argv: list[str], env: dict[str, str], cwd: str) -> dict:
+    """Where the wall of one ``mfv-jsb run`` command (``argv``) goes, in seconds.
+
+    ``phases`` (:data:`RUN_PHASES`, summing to ``wall``): ``interpreter`` until the command's
+    first statement, ``imports`` its modules, ``load`` parsing the arguments and the scenario,
+    ``start_check`` :func:`mfv_jsb.studies.study.check_start` (the first kernel-cache loads and
+    the trims), ``runs`` until the last run's files (flying, metrics, writing), ``figures`` until
+    the newest figure, ``summary`` until fly_study returned (summary and completion record),
+    ``exit`` the printing and the exit. ``flying``: the runs' own wall (:attr:`RunResult.wall_s`,
+    packing, trim and loop) summed, part of ``runs``.
+    """
+    t0 = time.time()
+    out = subprocess.run([sys.executable, "-c", _CHILD_RUN_PHASES, *argv], capture_output=True,
+                         text=True, check=True, env={**os.environ, **env}, cwd=cwd)
+    wall = time.time() - t0
+    at = json.loads(out.stdout.splitlines()[-1].removeprefix("phases "))
+    edges = [t0, at["start"], at["imported"], at["check"], at["checked"], at["runs"], at["figures"],
+             at["flown"], t0 + wall]
+    return {"phases": dict(zip(RUN_PHASES, (b - a for a, b in zip(edges, edges[1:])))),
+            "wall": wall, "flying": at["flying"]}
 
 
 _FLOOR_KERNEL = "import numba\n\n@numba.njit(cache=True)\ndef f(x):\n    return x + 1.0\n"
@@ -367,9 +433,13 @@ def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bo
     out["batch_1000_peak_rss_mb"] = _child(_CHILD_BATCH)
     if compile_:
         out["compile_cold_s"], out["compile_warm_s"] = compile_times()
-        (out["run_scenario2_cold_s"], out["run_scenario2_warm_s"],
-         out["run_scenario2_warm_no_figures_s"]) = run_command_times()
+        (out["run_scenario2_cold_s"], out["run_scenario2_warm_s"], out["run_scenario2_warm_no_figures_s"],
+         bare, drawn) = run_command_times()
         out["numba_floor_s"] = numba_floor()
+        out["run_scenario2_warm_no_figures_phases_s"] = bare["phases"]
+        out["run_scenario2_warm_phases_s"] = drawn["phases"]
+        out["run_scenario2_warm_no_figures_flying_s"] = bare["flying"]
+        out["run_scenario2_warm_no_figures_above_floor_s"] = bare["wall"] - out["numba_floor_s"]
     if campaign:
         c = campaign_efficiency(med["jsbsim"], statistics.median(closed_loop_step("jsbsim", cpu=True) for _ in range(reps)))
         out["campaign_efficiency"], out["campaign_wall_s"], out["campaign_steps"] = (
@@ -423,6 +493,12 @@ def format_report(r: dict) -> str:
                      f"{r['run_scenario2_warm_no_figures_s']:.2f} s")
         lines.append(f"  numba floor                {r['numba_floor_s']:8.2f} s    (fresh process: import "
                      "numba, one cached one-line kernel)")
+        for key, what in (("run_scenario2_warm_no_figures_phases_s", "--no-figures"),
+                          ("run_scenario2_warm_phases_s", "with figures")):
+            lines.append(f"    warm {what} phases: " + ", ".join(f"{k} {v:.2f}" for k, v in r[key].items())
+                         + " s")
+        lines.append(f"    warm --no-figures: {r['run_scenario2_warm_no_figures_above_floor_s']:.2f} s above "
+                     f"the numba floor; its runs flew {r['run_scenario2_warm_no_figures_flying_s']:.2f} s")
     if "campaign_efficiency" in r:
         ph = r["campaign_phases_s"]
         lines.append(f"  JSBSim campaign (60 x 3, 2 workers) {r['campaign_wall_s']:.1f} s, "
