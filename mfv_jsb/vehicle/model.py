@@ -18,6 +18,7 @@ from mfv_jsb.realism.turbulence import air_relative
 from mfv_jsb.vehicle.aero import AeroData, coefficients_kernel
 from mfv_jsb.vehicle.atmosphere import density, density_kernel
 from mfv_jsb.jit import block, kernel
+from mfv_jsb.memo import remembered
 
 #: Gravity of the paper's model (Table 3). JSBSim uses its own WGS84 gravity; see
 #: :meth:`mfv_jsb.plants.jsbsim.JSBSimPlant.effective_gravity` to match it.
@@ -283,11 +284,22 @@ class ReducedModel:
             If no alpha in the linear range balances lift, or the trim needs a throttle outside
             [0, 1] or an elevator beyond +-20 deg.
         """
-        a, m, g = self.aero, self._m, self.g
         if V <= 0.0:
             raise TrimError(f"trim needs a positive speed, got V = {V} m/s")
         if not 0.0 <= xi <= 1.0:
             raise TrimError(f"xi must lie in [0, 1], got {xi}")
+        # [choice] Memoised on disk (mfv_jsb.memo): a warm run then needs no scipy.optimize (0.15 s).
+        # The key holds every number the solution reads: the condition, this model's block
+        # (mass, gravity, geometry, uncertainty factors) and the aircraft's packed tables.
+        key = np.array([V, h, xi, gamma], dtype=np.float64).tobytes() + self.params.tobytes() \
+            + self.aero.packed.tobytes()
+        alpha, de, throttle = remembered("ReducedModel.trim", key, 3,
+                                         lambda: self._solve_trim(V, h, xi, gamma))
+        return Trim(V, h, xi, gamma, alpha, alpha + gamma, de, throttle)
+
+    def _solve_trim(self, V: float, h: float, xi: float, gamma: float) -> tuple[float, float, float]:
+        """(alpha, delta_e, throttle) of :meth:`trim`, computed."""
+        a, m, g = self.aero, self._m, self.g
         QS = 0.5 * density(h) * V * V * self._S
 
         def inputs(alpha: float) -> tuple[float, float]:
@@ -318,7 +330,7 @@ class ReducedModel:
             raise TrimError(f"no trim at {where}: it needs throttle {throttle:.3f}, outside [0, 1]")
         if abs(de) > ELEVATOR_LIMIT:
             raise TrimError(f"no trim at {where}: it needs elevator {math.degrees(de):.2f} deg")
-        return Trim(V, h, xi, gamma, alpha, alpha + gamma, de, throttle)
+        return alpha, de, throttle
 
     # ------------------------------------------------------------------ linearisation
 
