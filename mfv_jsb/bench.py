@@ -33,7 +33,8 @@ Not a test: it measures and prints, absolute figures and ratios. Repetitions are
 - ``compile_cold_s`` / ``compile_warm_s``: a fresh process's import + first reduced run, first
   JSBSim run and first batch, with an empty kernel cache and then with the cache it left.
 - ``run_scenario2_cold_s`` / ``run_scenario2_warm_s``: the whole command
-  ``mfv-jsb run scenarios/scenario2.yaml --plant reduced`` (figures included), empty cache, then warm;
+  ``mfv-jsb run scenarios/scenario2.yaml --plant reduced`` (figures included), empty cache, then warm
+  (Python's bytecode cached too, as for an installed package: :func:`_bytecode_env`);
   ``run_scenario2_warm_no_figures_s``: warm again with ``--no-figures`` (what the figures cost);
   ``numba_floor_s``: a fresh process importing numba and calling one cached one-line kernel (no
   mfv-jsb code), the least a warm command with a numba-compiled loop can take on this machine.
@@ -57,7 +58,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import statistics
 import subprocess
 import sys
 import tempfile
@@ -220,6 +220,17 @@ def _command_wall(argv: list[str], env: dict[str, str], cwd: str) -> float:
     return time.perf_counter() - t0
 
 
+def _bytecode_env(tmp: str) -> dict[str, str]:
+    """Environment for a child whose Python bytecode is cached in ``tmp`` (written by the first
+    command, read by the next), as it is for an installed package or a checkout.
+
+    [choice] An environment with ``PYTHONDONTWRITEBYTECODE`` set (this project's machine has it)
+    compiles every mfv-jsb module from source in every process (54 modules, 0.07 s of a warm
+    ``run``), which no installed copy does; the start-up figures are of the installed case.
+    """
+    return {"PYTHONPYCACHEPREFIX": os.path.join(tmp, "pycache"), "PYTHONDONTWRITEBYTECODE": ""}
+
+
 def run_command_times() -> tuple[float, float, float, dict, dict]:
     """(cold, warm, warm with ``--no-figures``) wall seconds of
     ``mfv-jsb run scenarios/scenario2.yaml --plant reduced`` (the whole command), then the
@@ -228,7 +239,7 @@ def run_command_times() -> tuple[float, float, float, dict, dict]:
 
     root = paths.project_root()
     with tempfile.TemporaryDirectory() as tmp:
-        env = {"MFV_JSB_CACHE_DIR": os.path.join(tmp, "cache"), "MPLBACKEND": "Agg"}
+        env = {"MFV_JSB_CACHE_DIR": os.path.join(tmp, "cache"), "MPLBACKEND": "Agg", **_bytecode_env(tmp)}
         argv = ["run", str(root / "scenarios" / "scenario2.yaml"), "--plant", "reduced",
                 "--out", os.path.join(tmp, "out")]
         return (_command_wall(argv, env, tmp), _command_wall(argv, env, tmp),
@@ -304,7 +315,8 @@ def numba_floor() -> float:
     with tempfile.TemporaryDirectory() as tmp:
         Path(tmp, "floor_kernel.py").write_text(_FLOOR_KERNEL)
         argv = [sys.executable, "-c", "import numpy, floor_kernel; floor_kernel.f(1.0)"]
-        env = {**os.environ, "NUMBA_CACHE_DIR": os.path.join(tmp, "cache"), "PYTHONPATH": tmp}
+        env = {**os.environ, "NUMBA_CACHE_DIR": os.path.join(tmp, "cache"), "PYTHONPATH": tmp,
+               **_bytecode_env(tmp)}
         subprocess.run(argv, check=True, env=env, cwd=tmp)        # compiles and caches
         t0 = time.perf_counter()
         subprocess.run(argv, check=True, env=env, cwd=tmp)
@@ -376,6 +388,8 @@ def compile_times() -> tuple[float, float]:
 def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bool = True,
             campaign: bool = True) -> dict:
     """Every figure of the module docstring, medians over interleaved repetitions."""
+    import statistics
+
     import numba
 
     from mfv_jsb import jit

@@ -12,7 +12,6 @@ import tempfile
 from pathlib import Path
 
 import mfv_jsb
-from mfv_jsb.campaign.spec import CampaignError
 from mfv_jsb.checks import positive_int
 from mfv_jsb.results.outdir import FolderError, check_folder
 from mfv_jsb.vehicle.model import TrimError
@@ -406,6 +405,16 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def _input_errors() -> tuple[type[Exception], ...]:
+    """The errors that are bad input (one stderr line, exit code 2).
+
+    [choice] ``CampaignError`` only once its module is imported (none can be raised before):
+    the commands that fly no campaign do not import the campaign code (``run`` saves its import).
+    """
+    spec = sys.modules.get("mfv_jsb.campaign.spec")
+    return (ScenarioError, TrimError, OutputError, FolderError) + ((spec.CampaignError,) if spec else ())
+
+
 def _exit_now(code: int) -> None:
     """End the process with ``code`` at once, its output and log flushed.
 
@@ -436,7 +445,7 @@ def main(argv: list[str] | None = None) -> int:
         code = args.func(args)
         if sys.stdout is not None:       # a closed pipe shows here, not at interpreter exit
             sys.stdout.flush()
-    except (ScenarioError, TrimError, CampaignError, OutputError, FolderError) as exc:
+    except _input_errors() as exc:
         print(f"mfv-jsb {args.command}: {exc}", file=sys.stderr)   # bad input; other errors are
         code = 2                                                   # bugs and keep their traceback
     except BrokenPipeError:              # the reader left (`mfv-jsb list | head`): stop quietly

@@ -24,13 +24,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from mfv_jsb.checks import require_finite, require_non_negative, require_positive
 from mfv_jsb.jit import block, kernel
-from mfv_jsb.vehicle import aerogen
 from mfv_jsb.vehicle.atmosphere import density
+
+if TYPE_CHECKING:
+    from mfv_jsb.vehicle import aerogen
 
 __all__ = ["LateralParams", "DEFAULT", "default", "design", "FIELDS", "STATE", "pack", "lateral_kernel"]
 
@@ -55,13 +58,17 @@ class LateralParams:
         require_positive(self, "da_max", "dr_max")
 
 
-def design(V: float = 50.0, h: float = 3000.0, inp: aerogen.AeroInputs = aerogen.INPUTS) -> LateralParams:
-    """The default gains at the design point (V [m/s], h [m]; the paper's cruise), xi = 0.
+def design(V: float = 50.0, h: float = 3000.0, inp: aerogen.AeroInputs | None = None) -> LateralParams:
+    """The default gains at the design point (V [m/s], h [m]; the paper's cruise), xi = 0, of
+    the vehicle ``inp`` (default: :data:`mfv_jsb.vehicle.aerogen.INPUTS`).
 
     [choice] da_max 20 deg and dr_max 25 deg (the realistic servos' travel, docs/realism.md);
     e_phi_max 15 deg and zeta 0.9 in roll (B&M's rule); Dutch roll wn 2.1 rad/s, zeta 0.7;
     integrator zeros at a fifth of each loop's frequency.
     """
+    if inp is None:
+        from mfv_jsb.vehicle import aerogen          # [choice] on first use: 17 ms of every import
+        inp = aerogen.INPUTS
     if not (inp.Cl_da.value < 0.0 and inp.Cn_dr.value < 0.0):
         raise ValueError("the law's signs assume C_l_da < 0 and C_n_dr < 0")
     qSb = 0.5 * density(h) * V * V * inp.S_w.value * inp.b0.value
