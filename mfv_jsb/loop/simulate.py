@@ -215,7 +215,7 @@ def start_problem(spec: RunSpec, aero: aero_mod.AeroData | None = None) -> str |
 
     Checked before anything is flown or written, so that such a scenario is refused as bad input.
     """
-    aero = aero or aero_mod.load_aircraft()
+    aero = aero or aero_mod.aircraft_data()   # parsed once per process
     V0, h0, _ = start_point(spec)
     if not spec.V_min <= V0 <= spec.V_max:
         return f"starts at V = {V0:g} m/s, outside its speed limits [{spec.V_min:g}, {spec.V_max:g}]"
@@ -374,7 +374,7 @@ def run(spec: RunSpec, aero: aero_mod.AeroData | None = None, python: bool = Fal
     kernel; otherwise (or with ``python``) the Python loop (:mod:`mfv_jsb.loop.compose`).
     """
     wall0 = time.perf_counter()
-    aero = aero or aero_mod.load_aircraft()
+    aero = aero or aero_mod.aircraft_data()
     layout = layout_of(spec)                       # an unknown controller fails here, as KeyError
     loop = loop_module(layout, python)
     plant = make_plant(spec, aero)
