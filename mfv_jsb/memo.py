@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import secrets
 import sys
 from collections.abc import Callable, Sequence
 from functools import lru_cache
@@ -121,10 +122,23 @@ def remembered(name: str, key: bytes, size: int, compute: Callable[[], Sequence[
     entries.pop(digest, None)
     entries[digest] = ",".join(float(v).hex() for v in values)
     kept = list(entries.items())[-BUCKET_SIZE:]
-    text = "".join(f"{k} {v} {_check(k, v)}\n" for k, v in kept)
-    try:
-        from mfv_jsb.results.atomic import atomic_write_text   # a leaf module: no import back
-        atomic_write_text(path, text)
-    except OSError:
-        pass
+    _replace(path, "".join(f"{k} {v} {_check(k, v)}\n" for k, v in kept))
     return values
+
+
+def _replace(path: Path, text: str) -> None:
+    """Put ``text`` in ``path`` through a temporary file and a rename; errors ignored.
+
+    [choice] Not fsynced (results/atomic.py is): a campaign writes an entry per dispersed start
+    point, and an entry lost or cut short by a crash is only recomputed (its check fails).
+    """
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, path)
+    except OSError:
+        try:
+            tmp.unlink()
+        except OSError:
+            pass
