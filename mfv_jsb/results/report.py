@@ -92,8 +92,7 @@ def _timeseries_csv(series: Mapping[str, np.ndarray]) -> str:
     table = np.column_stack([np.asarray(series[c], dtype=float) for c in columns]) \
         if len(series[COLUMNS[0]]) else np.empty((0, len(columns)))
     # [choice] Formatted by a kernel (mfv_jsb.results.csv_text): the bytes np.savetxt(fmt="%.9g")
-    # writes (tests/test_report.py holds them equal); a 140 s run's in 0.02 s (savetxt 0.17 s,
-    # one %-format over the table 0.065 s).
+    # writes (tests/test_report.py holds them equal) in a sixth of its time (0.17 -> 0.03 s a 140 s run).
     return ",".join(columns) + "\n" + csv_rows(table)
 
 
