@@ -1,7 +1,7 @@
 """A float table as CSV text, each value in the bytes of Python's ``"%.9g" % x``, by a compiled kernel.
 
 [choice] ``timeseries.csv`` of a 140 s run is 336 000 values; Python's formatting takes
-0.08 s of it (0.25 s of a warm three-run ``mfv-jsb run``), the kernel a third of that. The
+0.08 s of it (0.25 s of a warm three-run ``mfv-jsb run``), the kernel a tenth of that. The
 kernel writes a value only where its digits are certain: x = n 10^(X-8) with n the nine-digit
 integer, found from one correctly rounded product x 10^k (k within the powers of ten a double
 holds exactly, |k| <= 22), whose error (half an ulp, under 6e-8 here) cannot move n unless the
@@ -22,9 +22,7 @@ from mfv_jsb.jit import kernel
 POW10 = np.array([float(10 ** k) for k in range(23)])
 #: The longest value the kernel writes ("-1.23456789e-100") plus its separator.
 MAX_WIDTH = 17
-#: log10(2): the binary exponent of a double gives its decimal one to within one.
-LOG10_2 = math.log10(2.0)
-#: How close (in units of the last digit) to a tie a value is left to Python.
+#: How close (in units of the last digit) to a tie or a decade a value is left to Python.
 MARGIN = 1e-6
 
 
@@ -33,9 +31,9 @@ def _digits(x: float, P: np.ndarray) -> tuple[int, int, int]:
     """(status, n, X) of a finite non-zero ``x``: |x| ~ n 10^(X - 8), 1e8 <= n < 1e9 its nine
     digits rounded (status 0), or status 1: leave it to Python."""
     a = abs(x)
-    E = int(math.floor((math.frexp(a)[1] - 1) * LOG10_2))      # floor(log10 a), or one less
+    E = int(math.floor(math.log10(a)))
     y = 0.0
-    for _ in range(3):
+    for _ in range(3):                    # log10's floor can miss by one at a power of ten
         k = 8 - E
         if k > 22 or k < -22:
             return 1, 0, 0
@@ -129,18 +127,16 @@ def write_rows(values: np.ndarray, n_cols: int, P: np.ndarray, marks: np.ndarray
     """Write ``values`` (row-major, ``n_cols`` a row) as CSV lines into ``out`` (ASCII codes);
     the i-th marked value is the text ``extra[extra_at[i]:extra_at[i + 1]]``. Returns the length."""
     at, e = 0, 0
-    for row in range(values.size // n_cols):
-        for i in range(row * n_cols, (row + 1) * n_cols):
-            if marks[i]:
-                for j in range(extra_at[e], extra_at[e + 1]):
-                    out[at] = extra[j]
-                    at += 1
-                e += 1
-            else:
-                at = _write_value(values[i], P, out, at)
-            out[at] = 44                                                     # ,
-            at += 1
-        out[at - 1] = 10                                                     # \n ends the row
+    for i in range(values.size):
+        if marks[i]:
+            for j in range(extra_at[e], extra_at[e + 1]):
+                out[at] = extra[j]
+                at += 1
+            e += 1
+        else:
+            at = _write_value(values[i], P, out, at)
+        out[at] = 10 if (i + 1) % n_cols == 0 else 44                        # \n or ,
+        at += 1
     return at
 
 
