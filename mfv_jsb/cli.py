@@ -228,7 +228,7 @@ def _rerun(args: argparse.Namespace) -> int:
 
     read_manifest(Path(args.dir))                     # a campaign folder, before creating anything
     check_writable(Path(args.out) if args.out else Path(args.dir) / "rerun")
-    out = rerun(Path(args.dir), args.sample, Path(args.out) if args.out else None)
+    out = rerun(Path(args.dir), args.sample, Path(args.out) if args.out else None, workers=args.workers)
     for line in out.mismatches:
         print(f"mismatch: {line}")
     print(f"sample {args.sample}: {'matches' if out.matches else 'DIFFERS FROM'} the campaign rows; "
@@ -383,6 +383,8 @@ def _parser() -> argparse.ArgumentParser:
     rr.add_argument("dir", help="the campaign folder (OUT/<campaign>)")
     rr.add_argument("sample", type=int, help="sample index (0 to samples - 1)")
     rr.add_argument("--out", default=None, help="output folder (default DIR/rerun; files in OUT/sample-N/)")
+    rr.add_argument("--workers", type=positive_int, default=None,
+                    help="processes flying the sample's arms (default: the cores, at most one per arm; 1: in order)")
     rr.set_defaults(func=_rerun)
 
     tu = sub.add_parser("tune", help="tune a controller's gains on the batched reduced model over dispersed "

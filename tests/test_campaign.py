@@ -323,7 +323,7 @@ def test_shipped_campaign_finishes_with_its_summary(big):
     assert "Wilson" in md and "## Worst samples" in md
 
 
-def test_rerun_reproduces_a_sample(big):
+def test_rerun_reproduces_a_sample(big, tmp_path):
     plant, _, d = big
     sample = 3
     proc = mfv("rerun", str(d), str(sample))
@@ -343,6 +343,14 @@ def test_rerun_reproduces_a_sample(big):
     assert (out / "summary.md").exists() and any((out / "figures").iterdir())
     info = json.loads((out / "rerun.json").read_text())
     assert info["matches"] and info["seed"] == int(rows["smc"]["seed"])
+    # the arms flown one after another in this process give the same files (the default flies
+    # them in forked workers)
+    serial = tmp_path / "serial"
+    proc = mfv("rerun", str(d), str(sample), "--workers", "1", "--out", str(serial))
+    assert proc.returncode == 0 and "matches the campaign rows" in proc.stdout, proc.stdout + proc.stderr
+    for arm in rows:
+        for name in ("timeseries.csv", "events.json"):
+            assert (serial / f"sample-{sample}" / arm / name).read_bytes() == (out / arm / name).read_bytes()
 
 
 SCALES = {"CL": 0.9, "CD": 1.2, "Cm": 1.15, "CL_de": 0.8, "CD_de": 1.1, "Cm_de": 0.85}

@@ -215,6 +215,7 @@ def refused(capsys, *args: str) -> str:
     (["campaign", "c.yaml", "--workers", "0"], "--workers: must be a whole number from 1"),
     (["rerun", "nowhere", "x"], "argument sample"),
     (["rerun", "nowhere", "0"], "not a campaign folder"),
+    (["rerun", "nowhere", "0", "--workers", "0"], "--workers: must be a whole number from 1"),
     (["list", "extra"], "unrecognized arguments"),
     (["fly"], "invalid choice"),
 ])

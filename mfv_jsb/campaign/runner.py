@@ -538,7 +538,8 @@ def _differences(arm: str, stored: dict[str, str], fresh: dict[str, Any], detail
     return out
 
 
-def rerun(campaign_dir: Path, sample: int, out_dir: Path | None = None) -> RerunOutcome:
+def rerun(campaign_dir: Path, sample: int, out_dir: Path | None = None,
+          workers: int | None = None) -> RerunOutcome:
     """Fly one sample of a campaign folder again, in full detail, and compare with its rows.
 
     Writes ``OUT/sample-<N>/`` (default OUT = ``campaign_dir/rerun``) with the normal per-run
@@ -546,7 +547,7 @@ def rerun(campaign_dir: Path, sample: int, out_dir: Path | None = None) -> Rerun
     ``rerun.json``: the sample's seed, draws and the differences found. The rows are compared
     cell by cell with the campaign's (the same computation, in a fresh process), and the
     metrics of the full time series with the rows (:data:`EXACT` exactly, the rest to
-    :data:`RERUN_RTOL`).
+    :data:`RERUN_RTOL`). ``workers``: processes flying the arms, as for ``fly_study``.
 
     Raises
     ------
@@ -568,7 +569,7 @@ def rerun(campaign_dir: Path, sample: int, out_dir: Path | None = None) -> Rerun
     draws = campaign.draws(sample)
     seed = sample_seed(campaign.seed, sample)
     study = Study(f"sample-{sample}", f"{campaign.name}, sample {sample}", campaign.specs(sample, draws), seed)
-    outcome = fly_study(study, Path(out_dir) if out_dir else d / "rerun")
+    outcome = fly_study(study, Path(out_dir) if out_dir else d / "rerun", workers=workers)
     fresh = {r["arm"]: r for r in fly_task(Task(campaign, (sample,)))}
     mismatches = []
     for result in outcome.results:
