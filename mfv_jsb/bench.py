@@ -46,7 +46,9 @@ Not a test: it measures and prints, absolute figures and ratios. Repetitions are
   runs' own wall (pack, trim, loop); ``run_scenario2_warm_no_figures_above_floor_s``: its wall
   less ``numba_floor_s`` (what mfv-jsb adds to the least a numba command costs).
 - ``campaign_efficiency``: (steps flown x closed-loop JSBSim step) / (2 x wall time of the whole
-  ``mfv-jsb campaign scenarios/campaign-scenario2.yaml --plant jsbsim --max-samples 60 --workers 2``);
+  ``mfv-jsb campaign scenarios/campaign-scenario2.yaml --plant jsbsim --max-samples 60 --workers 2``),
+  the step measured just before and just after the command (``campaign_step_us``, the medians of
+  each; the ratio uses the median of both);
   ``campaign_phases_s``: where that wall went (start-up, flying, figures, summary, exit;
   :func:`campaign_efficiency`), ``campaign_flying_efficiency``: the flying phase's alone,
   ``campaign_efficiency_without_figures``: the whole command's less the figures phase;
@@ -343,21 +345,15 @@ def numba_floor() -> float:
 CAMPAIGN_WORKERS = 2
 
 
-def campaign_efficiency(step_s: float, step_cpu_s: float | None = None) -> dict:
-    """The 60-sample JSBSim campaign on 2 workers: efficiency (steps flown x ``step_s``) /
-    (2 x wall of the whole command), its wall, steps, and where the wall went.
-
-    ``cpu_efficiency`` (with ``step_cpu_s``, the step in CPU seconds): steps flown x
-    ``step_cpu_s`` / the CPU seconds of the whole command and its workers: the share of the
-    work that is flying, which a loaded machine does not distort as it does the wall.
+def campaign_command() -> dict:
+    """Fly the 60-sample JSBSim campaign on 2 workers as a command: its wall, CPU, steps and
+    where the wall went.
 
     Phases, from the command's start and the files' modification times: ``startup`` until the
     campaign folder is prepared (imports, loading the campaign, starting the workers), ``flying``
     until the last row (kernel-cache loads, trims, flying), ``figures`` until the newest file in
     ``figures/`` (reading the rows back and the figures), ``summary`` until ``summary.md`` (the
-    tables, JSON and Markdown), ``exit`` until the process ended. ``flying_efficiency``: the
-    efficiency of the flying phase alone; ``efficiency_without_figures``: the whole command's
-    with the figures phase taken out (what it would be if the figures cost nothing).
+    tables, JSON and Markdown), ``exit`` until the process ended.
     """
     import csv
 
@@ -378,12 +374,25 @@ def campaign_efficiency(step_s: float, step_cpu_s: float | None = None) -> dict:
         figures = max((p.stat().st_mtime - t0 for p in drawn), default=at[1])
     phases = {"startup": at[0], "flying": at[1] - at[0], "figures": figures - at[1],
               "summary": at[2] - figures, "exit": wall - at[2]}
-    useful = steps * step_s / CAMPAIGN_WORKERS
-    out = {"efficiency": useful / wall, "wall_s": wall, "steps": steps, "phases_s": phases,
-           "flying_efficiency": useful / phases["flying"],
-           "efficiency_without_figures": useful / (wall - phases["figures"]), "cpu_s": cpu}
+    return {"wall_s": wall, "cpu_s": cpu, "steps": steps, "phases_s": phases}
+
+
+def campaign_efficiency(command: dict, step_s: float, step_cpu_s: float | None = None) -> dict:
+    """Issue 11's efficiency of a :func:`campaign_command`: (steps flown x ``step_s``) / (2 x
+    wall of the whole command); ``flying_efficiency``: of the flying phase alone;
+    ``efficiency_without_figures``: the whole command's with the figures phase taken out (what
+    it would be if the figures cost nothing).
+
+    ``cpu_efficiency`` (with ``step_cpu_s``, the step in CPU seconds): steps flown x
+    ``step_cpu_s`` / the CPU seconds of the whole command and its workers: the share of the
+    work that is flying, which a loaded machine does not distort as it does the wall.
+    """
+    useful = command["steps"] * step_s / CAMPAIGN_WORKERS
+    phases, wall = command["phases_s"], command["wall_s"]
+    out = {"efficiency": useful / wall, "flying_efficiency": useful / phases["flying"],
+           "efficiency_without_figures": useful / (wall - phases["figures"])}
     if step_cpu_s is not None:
-        out["cpu_efficiency"] = steps * step_cpu_s / cpu
+        out["cpu_efficiency"] = command["steps"] * step_cpu_s / command["cpu_s"]
     return out
 
 
@@ -475,12 +484,22 @@ def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bo
         out["run_scenario2_warm_no_figures_flying_s"] = bare["flying"]
         out["run_scenario2_warm_no_figures_above_floor_s"] = bare["wall"] - out["numba_floor_s"]
     if campaign:
-        c = campaign_efficiency(med["jsbsim"], statistics.median(closed_loop_step("jsbsim", cpu=True) for _ in range(reps)))
+        # [choice] the step the efficiency divides by is measured just before and just after the
+        # command (median of both sets): this machine's speed drifts over minutes, so the step of
+        # the bench's start, minutes earlier, moved the ratio by up to 0.1 between runs
+        def around() -> tuple[list[float], list[float]]:
+            return ([closed_loop_step("jsbsim") for _ in range(reps)],
+                    [closed_loop_step("jsbsim", cpu=True) for _ in range(reps)])
+        (before, before_cpu), command, (after, after_cpu) = around(), campaign_command(), around()
+        step = statistics.median(before + after)
+        c = campaign_efficiency(command, step, statistics.median(before_cpu + after_cpu))
         out["campaign_efficiency"], out["campaign_wall_s"], out["campaign_steps"] = (
-            c["efficiency"], c["wall_s"], c["steps"])
-        out["campaign_phases_s"], out["campaign_flying_efficiency"] = c["phases_s"], c["flying_efficiency"]
+            c["efficiency"], command["wall_s"], command["steps"])
+        out["campaign_step_us"] = {"before": statistics.median(before) * 1e6,
+                                   "after": statistics.median(after) * 1e6}
+        out["campaign_phases_s"], out["campaign_flying_efficiency"] = command["phases_s"], c["flying_efficiency"]
         out["campaign_efficiency_without_figures"] = c["efficiency_without_figures"]
-        out["campaign_cpu_s"], out["campaign_cpu_efficiency"] = c["cpu_s"], c["cpu_efficiency"]
+        out["campaign_cpu_s"], out["campaign_cpu_efficiency"] = command["cpu_s"], c["cpu_efficiency"]
     return out
 
 
@@ -542,8 +561,10 @@ def format_report(r: dict) -> str:
                      f"{r['campaign_flying_efficiency']:.2f}, without the figures "
                      f"{r['campaign_efficiency_without_figures']:.2f}); "
                      + ", ".join(f"{k} {v:.1f} s" for k, v in ph.items()))
+        s = r["campaign_step_us"]
         lines.append(f"    CPU {r['campaign_cpu_s']:.1f} s (command and workers), of it flying "
-                     f"{r['campaign_cpu_efficiency']:.2f}")
+                     f"{r['campaign_cpu_efficiency']:.2f}; closed-loop step just before / after "
+                     f"{s['before']:.2f} / {s['after']:.2f} us")
     return "\n".join(lines)
 
 
