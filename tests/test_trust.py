@@ -109,6 +109,23 @@ def test_interrupted_study_in_another_studys_folder_leaves_nothing_old(tmp_path,
     assert read_complete(d) is None
 
 
+def test_a_run_folder_cut_short_is_cleared_and_a_users_folder_stays(tmp_path):
+    """What a run's worker killed mid-write leaves (a folder with only a temporary file, or an
+    empty one) is a previous study's and goes; a folder with anything else in it stays."""
+    from mfv_jsb.studies.study import clear_previous
+    (tmp_path / "y").mkdir()
+    (tmp_path / "y" / ".timeseries.csv.0a1b2c3d4e5f.tmp").write_text("t,V\n0,")
+    (tmp_path / "z").mkdir()
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / ".timeseries.csv.0a1b2c3d4e5f.tmp").write_text("")
+    (tmp_path / "mine" / "notes.txt").write_text("keep")
+    (tmp_path / "x").mkdir()
+    (tmp_path / "x" / "metrics.json").write_text("{}")
+    clear_previous(tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mine"]
+    assert (tmp_path / "mine" / "notes.txt").read_text() == "keep"
+
+
 def test_killed_study_after_its_first_run_is_incomplete_and_clean(tmp_path):
     """The issue's finding with real processes: SIGKILL after the first run of a different
     study in the same --out. Before: one run new, the rest, summary and figures old, nothing

@@ -161,15 +161,25 @@ def clear_previous(study_dir: Path) -> None:
     """Remove a previous study's files from ``study_dir`` (its runs, summary, figures, record).
 
     [choice] Only what a study writes goes: the names of :data:`STUDY_FILES`, interrupted
-    writes (``.*.tmp``) and folders holding a run's files (:data:`mfv_jsb.results.report.RUN_FILES`);
-    anything else a user put there stays.
+    writes (``.*.tmp``), folders holding a run's files (:data:`mfv_jsb.results.report.RUN_FILES`)
+    and folders holding nothing but interrupted writes of them, or nothing (a run's worker killed
+    while it wrote, or just after making the folder); anything else a user put there stays.
     """
     for p in Path(study_dir).iterdir():
         if p.name in (LOCK, MARKER):
             continue
-        run_dir = p.is_dir() and any((p / f).exists() for f in report.RUN_FILES)
-        if p.name in STUDY_FILES or run_dir or (p.name.startswith(".") and p.name.endswith(".tmp")):
+        if p.name in STUDY_FILES or _run_dir(p) or (p.name.startswith(".") and p.name.endswith(".tmp")):
             shutil.rmtree(p) if p.is_dir() else p.unlink()
+
+
+def _run_dir(p: Path) -> bool:
+    """True for a folder a run wrote, whole or in part (:func:`clear_previous`)."""
+    if not p.is_dir():
+        return False
+    names = [q.name for q in p.iterdir()]
+    partial = [f".{f}." for f in report.RUN_FILES]           # atomic writes' temporary names
+    return (any(n in report.RUN_FILES for n in names)
+            or all(n.endswith(".tmp") and n.startswith(tuple(partial)) for n in names))
 
 
 def _fly_run(study_dir: Path, shared: dict[str, Any], seed: int | None,
