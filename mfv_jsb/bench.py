@@ -43,8 +43,8 @@ Not a test: it measures and prints, absolute figures and ratios. Repetitions are
   ``run_scenario2_warm_no_figures_phases_s`` / ``run_scenario2_warm_phases_s``: where the wall of
   a warm command (without / with figures) went (:func:`run_phases`: interpreter, imports, load,
   start_check, runs, figures, summary, exit); ``run_scenario2_warm_no_figures_flying_s``: its
-  runs' own wall (pack, trim, loop); ``run_scenario2_warm_no_figures_above_floor_s``: its wall
-  less ``numba_floor_s`` (what mfv-jsb adds to the least a numba command costs).
+  runs' own wall (pack, trim, loop); ``run_scenario2_warm_no_figures_above_floor_s``:
+  ``run_scenario2_warm_no_figures_s`` less ``numba_floor_s`` (what mfv-jsb adds to the least a numba command costs).
 - ``campaign_efficiency``: (steps flown x closed-loop JSBSim step) / (2 x wall time of the whole
   ``mfv-jsb campaign scenarios/campaign-scenario2.yaml --plant jsbsim --max-samples 60 --workers 2``),
   the step measured just before and just after the command (``campaign_step_us``, the medians of
@@ -482,7 +482,8 @@ def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bo
         out["run_scenario2_warm_no_figures_phases_s"] = bare["phases"]
         out["run_scenario2_warm_phases_s"] = drawn["phases"]
         out["run_scenario2_warm_no_figures_flying_s"] = bare["flying"]
-        out["run_scenario2_warm_no_figures_above_floor_s"] = bare["wall"] - out["numba_floor_s"]
+        out["run_scenario2_warm_no_figures_above_floor_s"] = (out["run_scenario2_warm_no_figures_s"]
+                                                              - out["numba_floor_s"])
     if campaign:
         # [choice] the step the efficiency divides by is measured just before and just after the
         # command (median of both sets): this machine's speed drifts over minutes, so the step of

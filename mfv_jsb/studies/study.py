@@ -177,9 +177,9 @@ def _run_dir(p: Path) -> bool:
     if not p.is_dir():
         return False
     names = [q.name for q in p.iterdir()]
-    partial = [f".{f}." for f in report.RUN_FILES]           # atomic writes' temporary names
+    temporary = tuple(f".{f}." for f in report.RUN_FILES)   # atomic writes' temporary names
     return (any(n in report.RUN_FILES for n in names)
-            or all(n.endswith(".tmp") and n.startswith(tuple(partial)) for n in names))
+            or all(n.endswith(".tmp") and n.startswith(temporary) for n in names))
 
 
 def _fly_run(study_dir: Path, shared: dict[str, Any], seed: int | None,
