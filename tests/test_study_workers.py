@@ -47,13 +47,15 @@ from mfv_jsb.vehicle.model import TrimError
 pids, fail, kind, hang = Path(sys.argv[1]), sys.argv[2], sys.argv[3], sys.argv[4]
 fly = S.run
 
-def run(spec):
+def run(spec, *rest):
+    if spec.duration_s == 0.0:         # the parent's warm-up before forking (study.warm_up)
+        return fly(spec, *rest)
     (pids / spec.name).write_text(str(os.getpid()))
     if spec.name == fail:
         raise {"TrimError": TrimError, "ValueError": ValueError}[kind](f"boom in {spec.name}")
     if spec.name == hang:
         time.sleep(120)
-    return fly(spec)
+    return fly(spec, *rest)
 
 S.run = run
 sys.exit(main(sys.argv[5:]))
