@@ -69,31 +69,85 @@ def test_a_controller_declaration_is_checked():
         check(Broken)
 
 
-def test_compiled_and_python_steps_give_the_same_time_series(tmp_path):
-    """The example's plain step, compiled by numba, in the compiled loop equals the plain step
-    in the Python loop; so does SMC+PPC's kernel called from the Python loop."""
-    (tmp_path / "pid_compiled.py").write_text(textwrap.dedent(f"""
+def test_named_packed_and_compiled_forms_give_the_same_time_series(tmp_path):
+    """The example reads its gains and state by name (p.kp1, s.int_e1); the same law written in
+    the packed form (p[o], s[so]) in the Python loop, and that packed form compiled by numba in
+    the compiled loop, give bitwise the same time series; so does SMC+PPC's kernel called from
+    the Python loop."""
+    (tmp_path / "pid_packed.py").write_text(textwrap.dedent(f"""
         import sys
         sys.path.insert(0, {str(EXAMPLES)!r})
         from mfv_jsb.jit import kernel
-        from pitch_speed_pid import PitchSpeedPID, step
+        from pitch_speed_pid import PitchSpeedPID
 
-        compiled_step = kernel(step)
+        def packed(A, p, o, s, so, dt, e1, e1_dot, theta_d_ddot, e2, V_d_dot, f1, g1, f2, g2):
+            kp1, kd1, ki1, kp2, ki2 = p[o], p[o + 1], p[o + 2], p[o + 3], p[o + 4]
+            i1, i2 = s[so], s[so + 1]
+            de = (theta_d_ddot - kp1 * e1 - kd1 * e1_dot - ki1 * i1 - f1) / g1
+            throttle = (V_d_dot - kp2 * e2 - ki2 * i2 - f2) / g2
+            s[so] = i1 + e1 * dt
+            s[so + 1] = i2 + e2 * dt
+            return de, throttle, i1, i2
 
-        class CompiledPID(PitchSpeedPID):
-            kernel = compiled_step
+        class PackedPID(PitchSpeedPID):
+            step = staticmethod(packed)
+
+        class CompiledPID(PackedPID):
+            kernel = kernel(packed)
     """))
-    spec = replace(pid_spec(), controller="pid_compiled:CompiledPID", search_path=(str(tmp_path),))
-    assert resolve(spec.controller, spec.search_path).kernel is not None
-    fast, slow = run(spec), run(spec, python=True)
-    assert fast.ok and slow.ok
-    for c in fast.series:
-        np.testing.assert_array_equal(fast.series[c], slow.series[c], err_msg=c)
+    named = pid_spec()
+    cls = resolve(named.controller, named.search_path)
+    assert cls.named_step is not None and cls.kernel is None and cls.step.from_named
+    packed = replace(named, controller="pid_packed:PackedPID", search_path=(str(tmp_path),))
+    compiled = replace(packed, controller="pid_packed:CompiledPID")
+    assert not getattr(resolve(packed.controller, packed.search_path).step, "from_named", False)
+    assert resolve(compiled.controller, compiled.search_path).kernel is not None
+    a, b, c = run(named), run(packed), run(compiled)
+    assert a.ok and b.ok and c.ok
+    assert set(a.series) == set(b.series) == set(c.series)
+    for col in a.series:
+        np.testing.assert_array_equal(a.series[col], b.series[col], err_msg=col)
+        np.testing.assert_array_equal(a.series[col], c.series[col], err_msg=col)
     ppc = RunSpec(name="p", plant="reduced", controller="smc_ppc", params=PPC,
                   envelopes=(PPC.attitude, PPC.velocity), faults=paper_case(2), duration_s=30.0)
     a, b = run(ppc), run(ppc, python=True)
-    for c in COLUMNS:
-        np.testing.assert_array_equal(a.series[c], b.series[c], err_msg=c)
+    for col in COLUMNS:
+        np.testing.assert_array_equal(a.series[col], b.series[col], err_msg=col)
+
+
+def test_the_named_form_reads_and_writes_the_packed_entries():
+    """p.name reads p[o + i] (read-only), s.name reads and writes s[so + j], base[i] fields are
+    the array p.base; the derived packed step carries the named form's inputs in its signature."""
+    import inspect
+
+    class Named(Controller):
+        name = "named"
+        presets = {"x": 1}
+        fields = ("a", "K[0]", "K[1]", "K[2]", "b")
+        state = ("x", "y")
+        outputs = ("de_cmd", "throttle_cmd")
+
+        @staticmethod
+        def named_step(p, s, dt, e1):
+            s.x = s.x + dt
+            s.y = p.a * e1 + p.K.sum()
+            return p.b, float(p.K[1])
+
+    p, s = np.array([9.0, 1.0, 2.0, 3.0, 4.0, 5.0]), np.array([7.0, 0.5, 0.0, 8.0])
+    assert Named.step(None, p, 1, s, 1, 0.25, 2.0) == (5.0, 3.0)
+    assert s.tolist() == [7.0, 0.75, 1.0 * 2.0 + 9.0, 8.0]
+    assert list(inspect.signature(Named.step).parameters) == ["A", "p", "o", "s", "so", "dt", "e1"]
+
+    class Writes(Named):
+        @staticmethod
+        def named_step(p, s, dt, e1):
+            p.a = 0.0                  # parameters are read-only in the named form
+            return 0.0, 0.0
+
+    assert Writes.step is not Named.step      # derived again for the subclass's named form
+    with pytest.raises(AttributeError):
+        Writes.step(None, p, 1, s, 1, 0.0, 0.0)
+    assert p[1] == 1.0
 
 
 def test_the_example_controller_flies_beside_smc_ppc_on_both_plants():
@@ -161,7 +215,8 @@ def test_a_controller_reads_applied_inputs_and_limits_and_hedges_the_guidance(tm
     (tmp_path / "hedging.py").write_text(textwrap.dedent(f"""
         import sys
         sys.path.insert(0, {str(EXAMPLES)!r})
-        from pitch_speed_pid import PitchSpeedPID, step
+        from pitch_speed_pid import PitchSpeedPID
+        step = PitchSpeedPID.step      # the packed form the loop derives from the named one
 
         def hedged(A, p, o, s, so, dt, e1, e1_dot, theta_d_ddot, e2, V_d_dot, f1, g1, f2, g2,
                    de_prev, de_max):

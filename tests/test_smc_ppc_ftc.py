@@ -160,7 +160,8 @@ def test_the_guidance_flies_the_hedged_altitude_command_one_step_late(tmp_path):
     (tmp_path / "althedge.py").write_text(textwrap.dedent(f"""
         import sys
         sys.path.insert(0, {str(examples)!r})
-        from pitch_speed_pid import PitchSpeedPID, step
+        from pitch_speed_pid import PitchSpeedPID
+        step = PitchSpeedPID.step      # the packed form the loop derives from the named one
 
         def hedged(*args):
             return (*step(*args), 2.0)

@@ -6,7 +6,9 @@ Eqs. 10-13), so that on the nominal model
 
     e1'' = -kp1 e1 - kd1 e1' - ki1 int(e1)        e2' = -kp2 e2 - ki2 int(e2)
 
-Nothing here imports numba. Fly it beside SMC+PPC with ``scenarios/example-own-controller.yaml``
+Nothing here imports numba: the step reads its gains and state by name (``p.kp1``,
+``s.int_e1``; the named form of mfv_jsb.control.interface), and gives the same time series as
+the same law written in the packed form ``step(A, p, o, s, so, ...)`` with ``p[o]``, ``s[so]``. Fly it beside SMC+PPC with ``scenarios/example-own-controller.yaml``
 (``controller: ../docs/examples/pitch_speed_pid.py:PitchSpeedPID``) or register it from a
 package of your own under the entry-point group ``mfv_jsb.controllers``.
 """
@@ -31,19 +33,19 @@ class PIDParams:
     guidance: AltitudeGuidance
 
 
-def step(A, p, o, s, so, dt, e1, e1_dot, theta_d_ddot, e2, V_d_dot, f1, g1, f2, g2):
-    """One control step: ``p[o:o+5]`` the gains, ``s[so:so+2]`` the error integrals.
+def pid(p, s, dt, e1, e1_dot, theta_d_ddot, e2, V_d_dot, f1, g1, f2, g2):
+    """One control step in the named form: ``p.kp1`` ... the gains, ``s.int_e1``, ``s.int_e2``
+    the error integrals (read, then written for the next step).
 
     Returns (elevator [rad], throttle [-], integral of e1 [rad s], integral of e2 [m]).
     """
-    kp1, kd1, ki1, kp2, ki2 = p[o], p[o + 1], p[o + 2], p[o + 3], p[o + 4]
-    i1, i2 = s[so], s[so + 1]
+    i1, i2 = s.int_e1, s.int_e2
     # q' = f1 + g1 de (Eq. 10-11): ask for theta_d'' plus the PID's correction.
-    de = (theta_d_ddot - kp1 * e1 - kd1 * e1_dot - ki1 * i1 - f1) / g1
+    de = (theta_d_ddot - p.kp1 * e1 - p.kd1 * e1_dot - p.ki1 * i1 - f1) / g1
     # V' = f2 + g2 throttle (Eq. 12-13).
-    throttle = (V_d_dot - kp2 * e2 - ki2 * i2 - f2) / g2
-    s[so] = i1 + e1 * dt
-    s[so + 1] = i2 + e2 * dt
+    throttle = (V_d_dot - p.kp2 * e2 - p.ki2 * i2 - f2) / g2
+    s.int_e1 = i1 + e1 * dt
+    s.int_e2 = i2 + e2 * dt
     return de, throttle, i1, i2
 
 
@@ -61,4 +63,4 @@ class PitchSpeedPID(Controller):
     inputs = ("dt", "e1", "e1_dot", "theta_d_ddot", "e2", "V_d_dot", "f1", "g1", "f2", "g2")
     outputs = ("de_cmd", "throttle_cmd", "int_e1", "int_e2")
     state = ("int_e1", "int_e2")
-    step = staticmethod(step)
+    named_step = staticmethod(pid)     # read by name; the loop derives the packed step

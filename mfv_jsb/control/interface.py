@@ -12,10 +12,16 @@ instantiated; a run's gains are an instance of its ``Params``)::
         outputs = ("de_cmd", "throttle_cmd")   # the commands first, then anything to log
         state = ("i_e2",)                      # s[so + j] in the step, per run
         step = staticmethod(pid_step)          # plain Python, and/or
-        kernel = pid_kernel                    # compiled (numba)
+        kernel = pid_kernel                    # compiled (numba); or, in plain Python only,
+        named_step = staticmethod(pid_named)   # pid_named(p, s, dt, e1, ...): p.kp_theta, s.i_e2
 
 The step's signature is ``step(A, p, o, s, so, *inputs) -> outputs`` (see
-:mod:`mfv_jsb.loop.blocks`). Signals a controller may read (:data:`SIGNALS`): time and control
+:mod:`mfv_jsb.loop.blocks`): the packed form, the one a compiled ``kernel`` has. In plain Python
+a controller may instead declare the **named form**, ``named_step(p, s, *inputs) -> outputs``,
+where ``p.kp1`` reads parameter ``kp1`` and ``s.int_e1`` reads (``s.int_e1 = x`` writes) state
+``int_e1``; a field named ``K[0]``, ``K[1]``, ... is read as the array ``p.K`` (a read-only view).
+The class then gets a packed ``step`` that wraps it (:func:`packed_step`), so the loop, its
+offsets and the compiled path are unchanged and the two forms give the same numbers bit for bit. Signals a controller may read (:data:`SIGNALS`): time and control
 step, the measured state, the tracking errors and command derivatives, the reduced-model
 subsystems f1 g1 f2 g2 at the measured state (paper Eqs. 10-13), the actuator limits, and any
 signal of the previous step as ``prev.X`` (``prev.de`` / ``prev.throttle``: the inputs applied
@@ -30,23 +36,58 @@ contract columns.
 
 from __future__ import annotations
 
+import inspect
 import math
+import re
 from dataclasses import fields as dc_fields, is_dataclass
 from typing import Any, Callable, ClassVar, Mapping, NamedTuple
 
-#: Signals a controller can read (besides ``prev.X`` of any signal).
+#: Signals a controller can read (besides ``prev.X`` of any signal): what each is, ``[its unit]``
+#: last. docs/controllers.md lists them from this table (:func:`signal_table`; a test compares).
 SIGNALS = {
-    "t": "time since the start [s]", "dt": "control step [s]",
-    "V": "speed [m/s]", "alpha": "angle of attack [rad]", "theta": "pitch [rad]",
-    "q": "pitch rate [rad/s]", "h": "altitude [m]", "xi": "morphing parameter [-]",
-    "V_d": "speed command [m/s]", "V_d_dot": "its derivative [m/s^2]", "h_d": "altitude command [m]",
-    "theta_d": "pitch command [rad]", "theta_d_dot": "[rad/s]", "theta_d_ddot": "[rad/s^2]",
-    "e1": "theta - theta_d [rad] (Eq. 15)", "e1_dot": "q - theta_d' [rad/s]",
-    "e2": "V - V_d [m/s] (Eq. 32)",
-    "f1": "Eq. 10 [rad/s^2]", "g1": "Eq. 11 [rad/s^2 per rad]", "f2": "Eq. 12 [m/s^2]",
-    "g2": "Eq. 13 [m/s^2 per throttle]",
-    "de_min": "elevator limit [rad]", "de_max": "[rad]", "throttle_min": "[-]", "throttle_max": "[-]",
+    "t": "time since the start [s]", "dt": "control step dt_control_s [s]",
+    "V": "airspeed, measured [m/s]", "alpha": "angle of attack, measured [rad]",
+    "theta": "pitch angle, measured [rad]", "q": "pitch rate, measured [rad/s]",
+    "h": "altitude, measured [m]", "xi": "span deformation, the morphing schedule [-]",
+    "gamma": "flight-path angle theta - alpha (air-relative in wind) [rad]",
+    "V_dot": "dV/dt: backward difference of the measured V through a first-order low-pass, "
+             "time constant 0.2 s; 0 at the first step [m/s^2]",
+    "V_d": "speed command [m/s]", "V_d_dot": "speed command's derivative [m/s^2]",
+    "h_d": "altitude command [m]", "h_d_dot": "altitude command's derivative [m/s]",
+    "theta_d": "pitch command of the built-in altitude guidance (Eq. 16 and its command filter) [rad]",
+    "theta_d_dot": "its derivative [rad/s]", "theta_d_ddot": "its second derivative [rad/s^2]",
+    "e1": "theta - theta_d, against the built-in guidance's theta_d (Eq. 15) [rad]",
+    "e1_dot": "q - theta_d_dot [rad/s]",
+    "e2": "V - V_d (Eq. 32) [m/s]",
+    "f1": "design model's pitch term at the measured state (Eq. 10) [rad/s^2]",
+    "g1": "design model's elevator effectiveness (Eq. 11) [rad/s^2 per rad]",
+    "f2": "design model's speed term (Eq. 12) [m/s^2]",
+    "g2": "design model's throttle effectiveness (Eq. 13) [m/s^2 per unit throttle]",
+    "de_min": "elevator lower limit [rad]", "de_max": "elevator upper limit [rad]",
+    "throttle_min": "throttle lower limit [-]", "throttle_max": "throttle upper limit [-]",
 }
+#: Signals that come from the built-in guidance's theta_d: a controller reading none of them
+#: does not track it, and its e1 (and the compliance judged on e1) is measured against a
+#: command it does not follow (the summary says so).
+GUIDANCE_SIGNALS = ("theta_d", "theta_d_dot", "theta_d_ddot", "e1", "e1_dot")
+
+
+def signal_unit(name: str) -> tuple[str, str]:
+    """(what, unit) of signal ``name`` of :data:`SIGNALS` (the unit is the last ``[...]``)."""
+    text = SIGNALS[name]
+    what, _, unit = text.rpartition(" [")
+    return what, unit.rstrip("]")
+
+
+def signal_table() -> list[str]:
+    """Markdown lines: every signal of :data:`SIGNALS` with what it is and its unit."""
+    rows = ["| signal | unit | what it is |", "|---|---|---|"]
+    for name in SIGNALS:
+        what, unit = signal_unit(name)
+        rows.append(f"| `{name}` | {unit} | {what} |")
+    return rows
+
+
 #: The controller outputs the loop gives a meaning to (every other output is logged only).
 KNOWN_OUTPUTS = ("de_cmd", "throttle_cmd", "s1", "s2", "eps1", "eps2", "breached1", "breached2",
                  "h_hedge", "theta_hedge")
@@ -74,6 +115,9 @@ class Controller:
     state: ClassVar[tuple[str, ...]] = ()
     kernel: ClassVar[Callable | None] = None
     step: ClassVar[Callable | None] = None
+    #: The named form ``named_step(p, s, *inputs) -> outputs`` (module docstring); when given,
+    #: ``step`` is derived from it (:func:`packed_step`) unless the class sets its own.
+    named_step: ClassVar[Callable | None] = None
     #: Bounds of the tunable parameters by dotted name (default: gain / 10 .. gain x 10 of the
     #: first preset, log scale).
     bounds: ClassVar[Mapping[str, tuple[float, float]]] = {}
@@ -81,6 +125,11 @@ class Controller:
     #: ``packer(params) -> values of fields``, where they are not simply the attributes of the
     #: same (dotted) names.
     packer: ClassVar[Callable | None] = None
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if cls.named_step is not None and (cls.step is None or getattr(cls.step, "from_named", False)):
+            cls.step = staticmethod(packed_step(cls))
 
     @classmethod
     def pack(cls, params: Any) -> tuple[float, ...]:
@@ -119,7 +168,13 @@ class Controller:
                 "parameters": [p._asdict() for p in cls.parameters()],
                 "presets": sorted(cls.presets), "inputs": list(cls.inputs),
                 "state": list(cls.state), "outputs": list(cls.outputs),
-                "compiled": cls.kernel is not None, "python": cls.step is not None}
+                "compiled": cls.kernel is not None, "python": cls.step is not None,
+                "named": cls.named_step is not None}
+
+    @classmethod
+    def reads_guidance(cls) -> bool:
+        """Whether the controller reads the built-in guidance's theta_d (any of :data:`GUIDANCE_SIGNALS`)."""
+        return any(i.removeprefix("prev.") in GUIDANCE_SIGNALS for i in cls.inputs)
 
 
 def _get(obj: Any, dotted: str) -> Any:
@@ -135,6 +190,72 @@ def _floats(obj: Any, prefix: str = ""):
             yield from _floats(v, f"{prefix}{f.name}.")
         elif isinstance(v, float) and math.isfinite(v):
             yield f"{prefix}{f.name}", v
+
+
+#: A field or state named ``base[i]``: an element of the array ``base`` in the named form.
+_ELEMENT = re.compile(r"^([A-Za-z_]\w*)\[(\d+)\]$")
+
+
+def _view_class(names: tuple[str, ...], writable: bool, what: str) -> type:
+    """A class whose instance ``v = C(a, o)`` reads ``v.name`` as ``a[o + i]`` (``names[i]``).
+
+    Identifier names become attributes (with a setter when ``writable``); ``base[0]``,
+    ``base[1]``, ... in a row become ``v.base``, the slice of ``a`` they occupy.
+    """
+    attrs: dict[str, Any] = {"__slots__": ("_a", "_o"), "__doc__": f"Named view of a controller's {what}."}
+
+    def init(self, a, o):
+        self._a, self._o = a, o
+
+    def scalar(i: int) -> property:
+        def get(self):
+            return self._a[self._o + i]
+
+        def put(self, value):
+            self._a[self._o + i] = value
+        return property(get, put if writable else None)
+
+    def array(i: int, n: int) -> property:
+        return property(lambda self: self._a[self._o + i:self._o + i + n])
+
+    groups: dict[str, list[int]] = {}
+    for i, name in enumerate(names):
+        m = _ELEMENT.match(name)
+        if m:
+            groups.setdefault(m.group(1), []).append(i)
+        elif name.isidentifier():
+            attrs[name] = scalar(i)
+    for base, where in groups.items():
+        if where == list(range(where[0], where[0] + len(where))) and base not in attrs:
+            attrs[base] = array(where[0], len(where))
+    attrs["__init__"] = init
+    attrs["names"] = tuple(names)
+    return type(f"Named{what.capitalize()}", (), attrs)
+
+
+def packed_step(cls: type) -> Callable:
+    """The packed ``step(A, p, o, s, so, *inputs)`` of a class's named form ``named_step(p, s, *inputs)``.
+
+    ``p`` is a read-only view of the class's ``fields`` at ``p[o:]``, ``s`` a read-write view of its
+    ``state`` at ``s[so:]`` (module docstring). Nothing is copied: the named form reads and
+    writes the same array entries a packed step would, so both give the same numbers.
+    """
+    named = cls.named_step
+    params, state = _view_class(tuple(cls.fields), False, "parameters"), _view_class(tuple(cls.state), True, "state")
+
+    def step(A, p, o, s, so, *inputs):
+        return named(params(p, o), state(s, so), *inputs)
+
+    try:   # the packed signature, for tools that read it: (A, p, o, s, so, *the named form's inputs)
+        rest = list(inspect.signature(named).parameters.values())[2:]
+        head = [inspect.Parameter(n, inspect.Parameter.POSITIONAL_OR_KEYWORD) for n in ("A", "p", "o", "s", "so")]
+        step.__signature__ = inspect.Signature(head + rest)
+    except (TypeError, ValueError):
+        pass
+    step.__module__, step.__qualname__ = cls.__module__, f"{cls.__qualname__}.step"
+    step.__doc__ = f"Packed form of {cls.__qualname__}.named_step (mfv_jsb.control.interface.packed_step)."
+    step.from_named = True
+    return step
 
 
 def check(cls: type) -> type:

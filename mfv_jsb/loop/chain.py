@@ -90,10 +90,10 @@ def stall_step(A, p, o, s, so, alpha, xi):
 
 @kernel(inline=True)
 def references_step(A, p, o, s, so, t):
-    """(V_d, V_d', h_d) at t."""
+    """(V_d, V_d', h_d, h_d') at t."""
     V_d, V_d_dot = speed_kernel(p, o, t)
-    h_d, _ = altitude_kernel(p, o, t)
-    return V_d, V_d_dot, h_d
+    h_d, h_d_dot = altitude_kernel(p, o, t)
+    return V_d, V_d_dot, h_d, h_d_dot
 
 
 @kernel(inline=True)
@@ -117,6 +117,21 @@ def design_step(A, p, o, s, so, V, alpha, theta, q, h, xi, de_prev, throttle_pre
 def tracking_step(A, p, o, s, so, theta, theta_d, q, theta_d_dot, V, V_d):
     """e1 = theta - theta_d (Eq. 15), e1' = q - theta_d', e2 = V - V_d (Eq. 32)."""
     return theta - theta_d, q - theta_d_dot, V - V_d
+
+
+#: Time constant of the low-pass on the differenced speed, the ``V_dot`` signal [s] [choice]:
+#: about a tenth of the speed loop's (1 / 0.5 s^-1 in docs/examples), 20 control steps at 0.01 s.
+TAU_V_DOT_S = 0.2
+
+
+@kernel(inline=True)
+def kinematics_step(A, p, o, s, so, dt, V, alpha, theta):
+    """gamma = theta - alpha and V' = (V - V_last) / dt through the low-pass y += dt / (tau + dt)
+    (raw - y) (backward Euler, tau ``p[o]``); state (last V, y), V' = 0 at the first step."""
+    raw = 0.0 if math.isnan(s[so]) else (V - s[so]) / dt
+    V_dot = s[so + 1] + dt / (p[o] + dt) * (raw - s[so + 1])
+    s[so], s[so + 1] = V, V_dot
+    return theta - alpha, V_dot
 
 
 @kernel(inline=True)
@@ -218,7 +233,7 @@ def chain(controller: Block) -> tuple[Block, ...]:
         Block("morphing", morphing_mod.FIELDS, ("t",), ("xi",), kernel=morphing_step,
               pack=lambda run: morphing_mod.pack(run.spec.morphing), rate="plant"),
         Block("stall", (), ("alpha", "xi"), ("beyond_linear",), kernel=stall_step),
-        Block("references", references_mod.FIELDS, ("t",), ("V_d", "V_d_dot", "h_d"),
+        Block("references", references_mod.FIELDS, ("t",), ("V_d", "V_d_dot", "h_d", "h_d_dot"),
               kernel=references_step,
               pack=lambda run: references_mod.pack(run.spec.speed, run.spec.altitude)),
         Block("guidance", guidance_mod.FIELDS, ("dt", "h", "h_d", "prev.h_hedge", "prev.theta_hedge"),
@@ -231,6 +246,9 @@ def chain(controller: Block) -> tuple[Block, ...]:
               pack=lambda run: model_mod.model_block(run.aero)),
         Block("tracking", (), ("theta", "theta_d", "q", "theta_d_dot", "V", "V_d"),
               ("e1", "e1_dot", "e2"), kernel=tracking_step),
+        Block("kinematics", ("tau_V_dot",), ("dt", "V", "alpha", "theta"), ("gamma", "V_dot"),
+              ("V_last", "V_dot"), kernel=kinematics_step, pack=lambda run: (TAU_V_DOT_S,),
+              init=lambda run, trim: (math.nan, 0.0)),
         Block("limits", lim, (), lim, kernel=limits_step,
               pack=lambda run: (run.spec.limits.de_min_rad, run.spec.limits.de_max_rad,
                                 run.spec.limits.throttle_min, run.spec.limits.throttle_max)),
