@@ -21,7 +21,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from mfv_jsb.loop.simulate import COLUMNS, Event, RunResult, RunSpec
+from mfv_jsb.loop.simulate import Event, RunResult, RunSpec
 from mfv_jsb.studies.scenario import Study
 from mfv_jsb.vehicle.model import Trim
 
@@ -93,8 +93,10 @@ class Result:
         return self.run.events
 
     def table(self) -> dict[str, np.ndarray]:
-        """The logged time series as plain arrays, one per column (``timeseries.csv``'s columns)."""
-        return {c: self.run.series[c].copy() for c in COLUMNS}
+        """The logged time series as plain arrays, one per column: every column of
+        ``timeseries.csv``, in its order (the contract columns, then the controller's own logged
+        outputs and any realism or lateral columns)."""
+        return {c: v.copy() for c, v in self.run.series.items()}
 
     def to_dataframe(self):
         """The logged time series as a ``pandas.DataFrame`` (columns as :meth:`table`).

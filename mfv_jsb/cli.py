@@ -67,8 +67,10 @@ def check_writable(folder: Path, option: str = "--out") -> None:
 
 
 def _load(args: argparse.Namespace, plant: str | None = None):
-    from mfv_jsb.studies.scenario import load_study
-    return load_study(_scenario_path(args.file), plant_override=plant)
+    from mfv_jsb.studies.scenario import load_study, with_duration
+    study = load_study(_scenario_path(args.file), plant_override=plant)
+    duration = getattr(args, "duration", None)
+    return study if duration is None else with_duration(study, duration)
 
 
 def _metric(value: float | None, unit: str) -> str:
@@ -326,6 +328,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="write the data and summaries without drawing figures (most of a short run's time)")
     r.add_argument("--workers", type=positive_int, default=None,
                    help="processes flying the runs (default: the cores, at most one per run; 1: one after another)")
+    r.add_argument("--duration", type=float, default=None, metavar="S",
+                   help="cut every run longer than S seconds to S (a quick smoke run; recorded in "
+                        "scenario.resolved.yaml; a whole number of control steps)")
     r.set_defaults(func=_run)
 
     v = sub.add_parser("validate", help="check a scenario or campaign file without flying it")

@@ -5,6 +5,7 @@ import re
 import subprocess
 import sys
 import types
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -57,6 +58,17 @@ def test_table_and_dataframe(monkeypatch):
     fake.DataFrame = lambda data: ("frame", sorted(data))
     monkeypatch.setitem(sys.modules, "pandas", fake)
     assert res.to_dataframe() == ("frame", sorted(t))
+
+
+def test_table_carries_every_logged_column_as_timeseries_csv_does():
+    """A controller's own logged outputs (the example PID's integrals) are in table() too, in
+    timeseries.csv's order."""
+    from mfv_jsb.results.report import _timeseries_csv
+    study = mfv_jsb.load_study(ROOT / "scenarios" / "example-own-controller.yaml", plant="reduced")
+    res = mfv_jsb.fly(replace(study.runs[0], duration_s=1.0))
+    t = res.table()
+    assert list(t) == _timeseries_csv(res.run.series).split("\n", 1)[0].split(",")
+    assert list(t)[-2:] == ["int_e1", "int_e2"] and np.isfinite(t["int_e1"]).all()
 
 
 def test_trim_on_both_plants():

@@ -165,6 +165,79 @@ def test_the_example_controller_flies_beside_smc_ppc_on_both_plants():
         assert np.max(np.abs(res["smc_ppc"].series["e1_deg"])) < np.max(np.abs(pid["e1_deg"]))
 
 
+def test_the_signals_gamma_V_dot_and_h_d_dot(tmp_path):
+    """gamma = theta - alpha, V_dot the low-passed backward difference of V (0 at the first
+    step; its prev. one step late), h_d_dot the climb rate of the altitude command."""
+    from mfv_jsb.loop.chain import TAU_V_DOT_S
+    (tmp_path / "seen.py").write_text(textwrap.dedent(f"""
+        import sys
+        sys.path.insert(0, {str(EXAMPLES)!r})
+        from pitch_speed_pid import PitchSpeedPID, pid
+
+        def seen(p, s, *args):
+            *base, gamma, V_dot, h_d_dot, prev_V_dot = args
+            return (*pid(p, s, *base), gamma, V_dot, h_d_dot, prev_V_dot)
+
+        class Seen(PitchSpeedPID):
+            inputs = PitchSpeedPID.inputs + ("gamma", "V_dot", "h_d_dot", "prev.V_dot")
+            outputs = PitchSpeedPID.outputs + ("seen_gamma", "seen_V_dot", "seen_h_d_dot", "seen_prev")
+            named_step = staticmethod(seen)
+    """))
+    spec = replace(pid_spec(), controller="seen:Seen", search_path=(str(tmp_path),))
+    r = run(spec)
+    assert r.ok and spec.log_every == 1
+    x, dt = r.series, spec.dt_control_s
+    deg = 180.0 / math.pi
+    # degrees of (theta - alpha) against the difference of the logged degrees: rounding only
+    np.testing.assert_allclose(x["seen_gamma"] * deg, x["theta_deg"] - x["alpha_deg"], rtol=0, atol=1e-12)
+    climbing = (x["t"] > 10.0 + 1e-9)
+    assert (x["seen_h_d_dot"][climbing] == 3.0).all() and (x["seen_h_d_dot"][~climbing] == 0.0).all()
+    y, want = 0.0, [0.0]
+    for k in range(1, len(x["V"])):
+        y = y + dt / (TAU_V_DOT_S + dt) * ((x["V"][k] - x["V"][k - 1]) / dt - y)
+        want.append(y)
+    # the same recursion on the logged V, in the loop's order of operations
+    np.testing.assert_allclose(x["seen_V_dot"], want, rtol=1e-12, atol=1e-15)
+    assert x["seen_V_dot"][0] == 0.0 and np.abs(x["seen_V_dot"]).max() > 1e-3
+    np.testing.assert_array_equal(x["seen_prev"][1:], x["seen_V_dot"][:-1])
+    assert x["seen_prev"][0] == 0.0
+
+
+def test_the_summaries_say_when_a_controller_does_not_track_the_guidance(tmp_path):
+    """A controller with its own pitch command (it reads theta, not theta_d or e1) is still judged
+    on e1 against the guidance's theta_d: the study and campaign summaries say so, for it only."""
+    from mfv_jsb.campaign.spec import load_campaign
+    from mfv_jsb.campaign.summary import render, summarize
+    from mfv_jsb.studies.study import comparison_notes, metrics_of
+    (tmp_path / "level.py").write_text(textwrap.dedent(f"""
+        import sys
+        sys.path.insert(0, {str(EXAMPLES)!r})
+        from pitch_speed_pid import PitchSpeedPID, pid
+
+        def level(p, s, dt, theta, q, e2, V_d_dot, f1, g1, f2, g2):
+            return pid(p, s, dt, theta - 0.04, q, 0.0, e2, V_d_dot, f1, g1, f2, g2)   # its own command
+
+        class Level(PitchSpeedPID):
+            name = "level"
+            inputs = ("dt", "theta", "q", "e2", "V_d_dot", "f1", "g1", "f2", "g2")
+            named_step = staticmethod(level)
+    """))
+    own = replace(pid_spec(duration_s=1.0), name="level", controller="level:Level",
+                  search_path=(str(tmp_path),))
+    results = (run(own), run(pid_spec(duration_s=1.0)))
+    notes = [n for n in comparison_notes(results, {r.spec.name: metrics_of(r) for r in results})
+             if "built-in guidance's theta_d" in n]
+    assert len(notes) == 1 and notes[0].startswith("Run(s) level:") and "pid" not in notes[0]
+    (tmp_path / "s.yaml").write_text(
+        "study: {name: s}\ndefaults: {plant: reduced, envelope: paper-scenario2, time: {duration_s: 1}}\n"
+        f"runs:\n  - {{name: level, controller: {tmp_path / 'level.py'}:Level}}\n"
+        f"  - {{name: pid, controller: {PID.replace('..', str(ROOT))}}}\n")
+    (tmp_path / "c.yaml").write_text("campaign: {name: c}\nbase: s.yaml\nsamples: 1\n"
+                                     "dispersions: {disturbance.scale: 1}\n")
+    s = summarize(load_campaign(tmp_path / "c.yaml"), [])
+    assert s["e1_not_tracked"] == ["level"] and "arm(s) level do not read" in render(s, [])
+
+
 def test_the_example_controller_runs_in_a_batch_beside_compiled_runs():
     """A batch mixing layouts (the Python-path PID and compiled SMC+PPC) gives each run's single result."""
     ppc = RunSpec(name="p", plant="reduced", controller="smc_ppc", params=PPC,

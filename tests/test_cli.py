@@ -216,6 +216,11 @@ def refused(capsys, *args: str) -> str:
     (["rerun", "nowhere", "x"], "argument sample"),
     (["rerun", "nowhere", "0"], "not a campaign folder"),
     (["rerun", "nowhere", "0", "--workers", "0"], "--workers: must be a whole number from 1"),
+    (["run", "scenario1.yaml", "--duration", "0"], "--duration: expected a positive number of seconds"),
+    (["run", "scenario1.yaml", "--duration", "nan"], "--duration: expected a positive number of seconds"),
+    (["run", "scenario1.yaml", "--duration", "abc"], "argument --duration: invalid float value"),
+    (["run", "scenario1.yaml", "--duration", "0.015"],
+     "--duration 0.015 (runs[0].time.duration_s): must be a whole number of control steps"),
     (["list", "extra"], "unrecognized arguments"),
     (["fly"], "invalid choice"),
 ])
@@ -289,6 +294,21 @@ def test_no_figures_writes_everything_else_and_complete(tmp_path):
         assert "## Figures" not in (d / "summary.md").read_text()
         assert json.loads((d / "summary.json").read_text())["figures"] == []
     assert json.loads((bare / "compare" / "small" / "compare.json").read_text())["runs"]["a"]["figures"] == []
+
+
+def test_duration_shortens_every_longer_run_and_is_recorded(tmp_path):
+    """--duration 0.5: run a (2 s) flies 0.5 s, run b (0.3 s) keeps its own; the resolved files
+    say what flew."""
+    import yaml
+    study = tmp_path / "s.yaml"
+    study.write_text(SMALL + "  - {name: b, time: {duration_s: 0.3}}\n")
+    proc = mfv("run", str(study), "--duration", "0.5", "--no-figures", "--out", str(tmp_path / "o"))
+    assert proc.returncode == 0, proc.stderr
+    for run, seconds in (("a", 0.5), ("b", 0.3)):
+        d = tmp_path / "o" / "small" / run
+        assert yaml.safe_load((d / "scenario.resolved.yaml").read_text())["run"]["time"]["duration_s"] == seconds
+        t = np.loadtxt(d / "timeseries.csv", delimiter=",", skiprows=1, usecols=0)
+        assert t[-1] == pytest.approx(seconds) and len(t) == round(seconds / 0.01) + 1
 
 
 def test_help_text_on_every_option_and_positional():

@@ -35,6 +35,7 @@ from matplotlib.figure import Figure
 
 from mfv_jsb.campaign.runner import (ERROR, KEYS, RESULTS, CampaignOutcome, columns, read_results)
 from mfv_jsb.campaign.spec import Campaign, Fixed
+from mfv_jsb.loop.simulate import controller_of
 from mfv_jsb.results.breaches import BREACHED, FLEW
 from mfv_jsb.results.labels import run_name
 from mfv_jsb.results.forked import run_forked
@@ -115,6 +116,10 @@ def summarize(campaign: Campaign, rows: Sequence[Mapping[str, str]]) -> dict[str
         "arms": {arm: _arm(rs, campaign.parameters) for arm, rs in by_arm.items()},
         "failures": failures,
         "breached": breached,
+        # arms whose controller does not read the guidance's theta_d: their e1 compliance is
+        # judged against a pitch command they do not track
+        "e1_not_tracked": [r.name for r in campaign.study.runs
+                           if not controller_of(r).reads_guidance()],
     }
 
 
@@ -142,6 +147,9 @@ def render(s: Mapping[str, Any], figures: Sequence[str]) -> str:
              "Inside the band for the whole run (flown to the end, every logged step of that "
              "channel inside; a run breached on e2 still counts for e1); rows with status `error` "
              "are not counted.", "",
+             *([f"e1 is measured against the built-in guidance's theta_d, which arm(s) "
+                f"{', '.join(s['e1_not_tracked'])} do not read: their e1 compliance judges a pitch "
+                "command they do not track.", ""] if s.get("e1_not_tracked") else []),
              "| arm | rows | statuses | inside ±mu (e1 and e2) | e1 ±mu | e2 ±mu | inside guaranteed band (e1 and e2) |",
              "|---|---|---|---|---|---|---|"]
     for arm, a in s["arms"].items():

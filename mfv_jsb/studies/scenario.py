@@ -35,6 +35,7 @@ mistake worth stopping). The baselines have no envelope of their own, so theirs 
 
 from __future__ import annotations
 
+import math
 import re
 from functools import lru_cache
 from dataclasses import MISSING, dataclass, field, fields, replace
@@ -62,7 +63,7 @@ from mfv_jsb.studies.schema import (AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, REQUIR
 from mfv_jsb.loop.simulate import RunSpec, controller_of
 
 __all__ = ["ScenarioError", "Study", "dump_gains", "list_presets", "load_preset_file", "load_study",
-           "parse_study", "preset_params", "read_yaml", "resolved", "PLANTS", "FAULT_CASES",
+           "parse_study", "preset_params", "read_yaml", "resolved", "with_duration", "PLANTS", "FAULT_CASES",
            "DEFAULT_PRESET", "PRESET_FILE_SUFFIXES", "MAX_STEPS", "MAX_PLANT_STEPS",
            "MAX_STUDY_PLANT_STEPS", "RESERVED_NAMES", "check_work", "plant_steps"]
 
@@ -691,6 +692,33 @@ def load_study(path: str | Path, plant_override: str | None = None) -> Study:
     """
     path = Path(path)
     return replace(parse_study(read_yaml(path), str(path), plant_override), source=path)
+
+
+def with_duration(study: Study, seconds: float, option: str = "--duration") -> Study:
+    """``study`` with every run longer than ``seconds`` cut to ``seconds`` (``mfv-jsb run --duration``).
+
+    [choice] It only shortens: a run already shorter keeps its own duration. The shortened
+    study is validated again from :func:`resolved` (every rule of the ``time`` section: whole
+    control steps, at least one step, the step caps), so what flies is what
+    ``scenario.resolved.yaml`` records.
+
+    Raises
+    ------
+    ScenarioError
+        ``seconds`` is not a positive finite number, or not a whole number of some run's control
+        steps; naming the file, the option and the run.
+    """
+    source = str(study.source or "<data>")
+    if not (isinstance(seconds, (int, float)) and math.isfinite(seconds) and seconds > 0.0):
+        raise ScenarioError(source, option, f"expected a positive number of seconds, got {seconds!r}")
+    data = resolved(study)
+    for run in data["runs"]:
+        run["time"]["duration_s"] = min(float(seconds), run["time"]["duration_s"])
+    try:
+        short = parse_study(data, source)
+    except ScenarioError as exc:
+        raise ScenarioError(source, f"{option} {seconds:g} ({exc.path})", exc.problem) from None
+    return replace(short, source=study.source)
 
 
 def _dump_run(spec: RunSpec) -> dict[str, Any]:

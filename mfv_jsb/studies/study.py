@@ -100,6 +100,11 @@ def comparison_notes(results: tuple[RunResult, ...], metrics: dict[str, dict[str
         if hits:
             notes.append(f"Run {r.spec.name}: actuator limits reached ({', '.join(hits)}); "
                          "errors grow while an actuator saturates.")
+    own = [r.spec.name for r in results if not controller_of(r.spec).reads_guidance()]
+    if own:
+        notes.append(f"Run(s) {', '.join(own)}: the controller does not read the built-in guidance's "
+                     "theta_d (nor e1); their e1, its bands and any compliance on e1 are measured "
+                     "against that theta_d all the same, a pitch command they do not track.")
     kept = [f"{r.spec.name} ({r.spec.controller}): {_kept(metrics[r.spec.name])}" for r in results]
     notes.append("Bands kept at every logged step: " + "; ".join(kept) + ".")
     by_ctrl = {r.spec.controller: r.spec.name for r in results}
