@@ -7,12 +7,14 @@ The Python API (:mod:`mfv_jsb.api`), loaded on first use so that ``import mfv_js
 - :func:`fly` (spec, plant=None) -> :class:`Result`: ``status``, ``ok``, ``message``,
   ``metrics``, ``events``, ``table()`` (numpy arrays), ``to_dataframe()`` (with pandas);
 - :func:`trim` (V, h, xi, gamma_deg, plant) -> a trim;
+- :func:`linearize` (plant, V, h, xi, axes) -> a python-control ``StateSpace`` (optional extra
+  ``mfv-jsb[control]``);
 - :func:`completion` (folder) -> a results folder's completion record, or None.
 """
 
 __version__ = "0.1.0"
 
-_API = ("Result", "completion", "fly", "load_study", "trim")
+_API = ("Result", "completion", "fly", "linearize", "load_study", "trim")
 __all__ = ["__version__", *_API]
 
 

@@ -168,6 +168,19 @@ def trim(V: float = 50.0, h: float = 3000.0, xi: float = 0.0, gamma_deg: float =
     return ReducedModel(load_aircraft()).trim(V, h, xi, gamma)
 
 
+def linearize(plant: Plant = "reduced", V: float = 50.0, h: float = 3000.0, xi: float = 0.0,
+              axes: Literal["longitudinal", "lateral"] = "longitudinal", g: float | None = None):
+    """A plant linearised about its level trim as a python-control ``StateSpace`` (named states,
+    inputs and outputs, SI units in the names); needs ``pip install 'mfv-jsb[control]'``.
+
+    See :func:`mfv_jsb.studies.statespace.linearize` for the parameters: ``plant`` ``"reduced"``
+    (paper Eq. 1) or ``"jsbsim"`` (FGLinearization), ``axes`` ``"longitudinal"`` or
+    ``"lateral"`` (JSBSim only); the eigenvalues are those ``mfv-jsb modes`` computes.
+    """
+    from mfv_jsb.studies.statespace import linearize as _linearize
+    return _linearize(plant, V, h, xi, axes, g)
+
+
 def completion(folder: str | Path) -> dict[str, Any] | None:
     """The completion record of a study or campaign folder, or None if it is not complete.
 
@@ -177,4 +190,4 @@ def completion(folder: str | Path) -> dict[str, Any] | None:
     return read_complete(Path(folder))
 
 
-__all__ = ["Result", "completion", "fly", "load_study", "trim"]
+__all__ = ["Result", "completion", "fly", "linearize", "load_study", "trim"]
