@@ -88,3 +88,14 @@ def test_without_python_control_one_line_error(monkeypatch):
 def test_bad_arguments(kw, fragment):
     with pytest.raises(ValueError, match=fragment):
         mfv_jsb.linearize(**kw)
+
+
+def test_readme_python_control_snippet_runs():
+    import re
+    from pathlib import Path
+    text = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    section = text.split("## python-control models", 1)[1].split("\n## ", 1)[0]
+    snippet = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    scope: dict = {}
+    exec(compile(snippet, "README.md", "exec"), scope)      # noqa: S102 - the README's own code
+    assert scope["P"].state_labels[0] == "V_m_s" and np.isfinite(scope["pm"])
