@@ -1,6 +1,7 @@
 """The Navion's lateral-directional data in Nelson's frames (aero/mfv/stability-axes-on = 1):
 stability-axis moments on stability-axis rates, a body side force that is exactly Nelson's, lift
-and drag untouched; 0 (the default) is the earlier application, bit for bit."""
+and drag untouched (the default every run flies); 0, `lateral_frames: legacy`, is the earlier
+application, bit for bit."""
 
 from __future__ import annotations
 
@@ -100,3 +101,35 @@ def test_symmetric_flight_is_the_same_aircraft_bitwise(cruise):
         on, off = _state(c, 1.0, {}), _state(c, 0.0, {})
         assert on == off, xi
         assert on["moments/l-aero-lbsft"] == 0.0 and on["forces/fby-aero-lbs"] == 0.0
+
+
+def _frames_study(tmp_path, extra: str = ""):
+    from mfv_jsb.studies.scenario import load_study
+    path = tmp_path / "s.yaml"
+    path.write_text("study: {name: s}\nruns:\n  - {name: a, controller: smc_ppc, preset: paper-scenario2"
+                    + extra + "}\n")
+    return load_study(path)
+
+
+def test_runs_fly_nelsons_frames_unless_the_scenario_says_legacy(tmp_path):
+    """``lateral_frames`` (default nelson) reaches the plant's stability-axes-on and the resolved
+    scenario; the key names match aerogen's table."""
+    import yaml
+    from mfv_jsb.loop.simulate import make_plant
+    from mfv_jsb.studies.scenario import parse_study, resolved
+    assert aerogen.STABILITY_AXES_DEFAULT == 1 and set(aerogen.LATERAL_FRAMES) == {"nelson", "legacy"}
+    for extra, frames, on in (("", "nelson", 1.0), (", lateral_frames: legacy", "legacy", 0.0)):
+        study = _frames_study(tmp_path, extra)
+        spec = study.runs[0]
+        assert spec.lateral_frames == frames
+        assert resolved(study)["runs"][0]["lateral_frames"] == frames
+        assert parse_study(yaml.safe_load(yaml.safe_dump(resolved(study), sort_keys=False))) == study
+        assert make_plant(spec, None).props.get(aerogen.STABILITY_AXES_ON) == on
+
+
+def test_unknown_lateral_frames_is_one_line(tmp_path):
+    from mfv_jsb.studies.scenario import ScenarioError
+    with pytest.raises(ScenarioError, match=r"lateral_frames.*unknown lateral frames 'body'"):
+        _frames_study(tmp_path, ", lateral_frames: body")
+    with pytest.raises(ValueError, match="unknown lateral frames"):
+        JSBSimPlant(lateral_frames="body")

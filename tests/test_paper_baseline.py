@@ -5,7 +5,9 @@ into blocks: every metric of every run (wall time aside) and every 100th logged 
 column. Any change to the loop, the layout or the plants must leave them equal to 1e-9 relative
 (the redesign's promise; bitwise where the arithmetic is unchanged). Regenerate only for a
 deliberate change of the physics, with ``python tests/test_paper_baseline.py`` and a commit
-message that says why.
+message that says why. Re-recorded (issue 25): JSBSim flying Nelson's lateral frames by default
+(metrics moved by up to 1.9e-6 relative, series by 8.1e-7 of a column's largest value: the
+Earth-rate lateral motion through the Coriolis force, docs/modes.md).
 """
 
 from __future__ import annotations

@@ -62,9 +62,9 @@
     <property value="0.610383225">fcs/mfv/throttle</property>
     <property value="0.0">disturbance/d1-rad_sec2</property>
     <property value="0.0">disturbance/d2-mps2</property>
-    <!-- 1: the lateral-directional data in Nelson's frames (stability axes); 0: the earlier body-axis
-         application, which the paper studies were recorded with (aerogen.STABILITY_AXES_ON). -->
-    <property value="0">aero/mfv/stability-axes-on</property>
+    <!-- 1: the lateral-directional data in Nelson's frames (stability axes), what every run flies by
+         default; 0: the earlier body-axis application, lateral_frames: legacy (aerogen.STABILITY_AXES_ON). -->
+    <property value="1">aero/mfv/stability-axes-on</property>
     <!-- Uncertainty factors on the aerodynamic terms (1 = nominal), set by a Monte Carlo run. -->
     <property value="1.0">uncertainty/CL-scale</property>
     <property value="1.0">uncertainty/CD-scale</property>

@@ -103,6 +103,10 @@ class RunSpec:
         The lateral-directional law (:mod:`mfv_jsb.control.lateral`) or None (ailerons and
         rudder at 0). Present in the chain only when set or when the run is asymmetric
         (:attr:`lateral_axes`); a symmetric run without it flies the paper's chain.
+    lateral_frames
+        The frames of the JSBSim plant's lateral-directional data
+        (:data:`mfv_jsb.vehicle.aerogen.LATERAL_FRAMES`): ``"nelson"`` (default) or ``"legacy"``.
+        The reduced model has no lateral states and ignores it.
     """
 
     name: str
@@ -131,6 +135,7 @@ class RunSpec:
     seed: int = 0
     morphing_fault: MorphingFault | None = None
     lateral: LateralParams | None = None
+    lateral_frames: Literal["nelson", "legacy"] = "nelson"
 
     def __post_init__(self) -> None:
         unknown = [name for name, _ in self.plant_scales if name not in model_mod.SCALE_NAMES]
@@ -185,7 +190,7 @@ def make_plant(spec: RunSpec, aero: aero_mod.AeroData):
     if spec.plant == "jsbsim":
         from mfv_jsb.plants.jsbsim import JSBSimPlant
         return JSBSimPlant(dt=spec.dt_plant_s, scales=spec.scales, realism=spec.realism, seed=spec.seed,
-                           asymmetric=spec.asymmetric)
+                           asymmetric=spec.asymmetric, lateral_frames=spec.lateral_frames)
     if spec.plant == "reduced":
         if spec.lateral_axes:
             raise ValueError("the reduced model is longitudinal: it cannot fly a lateral or asymmetric run")

@@ -38,6 +38,14 @@ LATERAL_INPUTS = (aerogen.AILERON, aerogen.RUDDER, aerogen.XI_LEFT, aerogen.XI_R
 LATERAL_OUTPUTS = ("attitude/phi-rad", "aero/beta-rad", "velocities/p-rad_sec", "velocities/r-rad_sec")
 #: Earth rotation rate JSBSim uses (WGS84), rad/s.
 OMEGA_EARTH = 7.292115e-5
+#: JSBSim's integrator of each state group (FGPropagate's eIntegrateType: 0 none, 1 rectangular
+#: Euler, 2 trapezoidal, 3 Adams-Bashforth 2, 4 AB3, 5 AB4; read on this machine, JSBSim 1.3.3,
+#: its defaults are 1, 3, 1, 4), set on every FDM before its ``run_ic`` (runs, trims and
+#: linearisations alike).
+INTEGRATORS = {"simulation/integrator/rate/rotational": 1,
+               "simulation/integrator/rate/translational": 3,
+               "simulation/integrator/position/rotational": 1,
+               "simulation/integrator/position/translational": 4}
 
 
 class _LoggingBridge(jsbsim.FGLogger):
@@ -109,8 +117,10 @@ class Properties:
         self.node(name).set_double_value(value)
 
 
-def new_fdm(root: Path | None = None, dt: float = 0.01) -> jsbsim.FGFDMExec:
-    """A fresh FDM with the mfv aircraft loaded, quiet, at time step ``dt`` (s)."""
+def new_fdm(root: Path | None = None, dt: float = 0.01,
+            integrators: Mapping[str, int] | None = None) -> jsbsim.FGFDMExec:
+    """A fresh FDM with the mfv aircraft loaded, quiet, at time step ``dt`` (s), integrating with
+    ``integrators`` (property -> JSBSim integrator code; default :data:`INTEGRATORS`)."""
     _install_logger()
     jsbsim.FGJSBBase().debug_lvl = 0
     fdm = jsbsim.FGFDMExec(str(root or paths.project_root()))
@@ -120,6 +130,8 @@ def new_fdm(root: Path | None = None, dt: float = 0.01) -> jsbsim.FGFDMExec:
     if not fdm.load_model("mfv"):
         raise RuntimeError("JSBSim could not load aircraft 'mfv' (see the log)")
     fdm.set_dt(dt)
+    for name, code in (INTEGRATORS if integrators is None else integrators).items():
+        fdm[name] = code
     return fdm
 
 
@@ -129,7 +141,7 @@ class JSBSimPlant:
     Parameters
     ----------
     dt
-        Plant time step (s); JSBSim integrates with its default integrators at this step.
+        Plant time step (s); JSBSim integrates with :data:`INTEGRATORS` at this step.
     root
         JSBSim root; default: the installed project's.
     latitude_deg, heading_deg
@@ -148,6 +160,10 @@ class JSBSimPlant:
         Per-side span (``morph/asymmetric-on`` = 1): the halves follow ``morph/xi-left`` and
         ``morph/xi-right`` (:meth:`step_lateral`), ``morph/xi`` their mean. Off (default), both
         follow ``morph/xi`` and the aircraft is the symmetric one, bit for bit.
+    lateral_frames
+        A key of :data:`~mfv_jsb.vehicle.aerogen.LATERAL_FRAMES`, written to ``aero/mfv/stability-axes-on`` of every FDM this
+        plant builds (default ``nelson``). Symmetric flight is the same in both, bitwise, so the
+        trim does not depend on it.
     """
 
     name = "jsbsim"
@@ -155,9 +171,12 @@ class JSBSimPlant:
     def __init__(self, dt: float = 0.01, root: Path | None = None,
                  latitude_deg: float = 0.0, heading_deg: float = 0.0,
                  scales: Mapping[str, float] | None = None, realism: Realism | None = None,
-                 seed: int = 0, asymmetric: bool = False) -> None:
+                 seed: int = 0, asymmetric: bool = False, lateral_frames: str = "nelson") -> None:
         self.dt = dt
         self.asymmetric = asymmetric
+        if lateral_frames not in aerogen.LATERAL_FRAMES:
+            raise ValueError(f"unknown lateral frames {lateral_frames!r}; valid: {', '.join(aerogen.LATERAL_FRAMES)}")
+        self.lateral_frames = lateral_frames
         self._realism = jsbsim_properties(realism, seed) if realism is not None and realism.effects else {}
         self._root = root
         self._lat, self._psi = latitude_deg, heading_deg
@@ -184,6 +203,7 @@ class JSBSimPlant:
             self.props.set(name, value)
         if self.asymmetric:
             self.props.set(aerogen.ASYMMETRIC_ON, 1.0)
+        self.props.set(aerogen.STABILITY_AXES_ON, aerogen.LATERAL_FRAMES[self.lateral_frames])
         self._lat_in = tuple(p(n).set_double_value for n in LATERAL_INPUTS)
         self._lat_out = tuple(p(n).get_double_value for n in LATERAL_OUTPUTS)
         # Bound methods, looked up once: the closed loop calls these every step.

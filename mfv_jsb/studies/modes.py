@@ -189,10 +189,21 @@ def longitudinal_modes(A: np.ndarray) -> dict[str, dict[str, float]]:
     ValueError
         If the block has not two oscillatory pairs (the modes cannot be named then).
     """
-    ev = np.linalg.eigvals(np.asarray(A)[:4, :4])
-    upper = sorted((e for e in ev if e.imag > 0.0), key=abs)
+    return name_longitudinal_roots(np.linalg.eigvals(np.asarray(A)[:4, :4]))
+
+
+def name_longitudinal_roots(roots: Sequence[complex]) -> dict[str, dict[str, float]]:
+    """:func:`longitudinal_modes` from the roots themselves (the faster oscillatory pair is the
+    short period; real roots, such as the altitude mode, are left out).
+
+    Raises
+    ------
+    ValueError
+        If there are not two oscillatory pairs.
+    """
+    upper = sorted((e for e in np.asarray(roots, dtype=complex) if e.imag > 0.0), key=abs)
     if len(upper) != 2:
-        raise ValueError(f"expected two oscillatory longitudinal modes, eigenvalues {ev}")
+        raise ValueError(f"expected two oscillatory longitudinal modes, eigenvalues {list(roots)}")
     phugoid, short = upper
     return {name: {"omega_rad_s": float(abs(e)), "zeta": float(-e.real / abs(e))}
             for name, e in (("short_period", short), ("phugoid", phugoid))}

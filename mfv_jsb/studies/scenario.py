@@ -359,6 +359,7 @@ _RUN = Section(dict, {
     "morphing": F(Sub(_MORPHING), default=MorphingSchedule()),
     "morphing_fault": F(Sub(_MORPHING_FAULT, optional=True), default=None),
     "lateral": F(LateralConv(), default=AUTO),
+    "lateral_frames": F(Choice(_literal(RunSpec, "lateral_frames"), "lateral frames"), default="nelson"),
     "references": F(Sub(_REFERENCES), default=_References()),
     "time": F(Sub(_TIME), default=_Time()),
     "breach_rule": F(Choice(BREACH_RULES, "breach rule"), default=_RS["breach_rule"]),
@@ -535,7 +536,8 @@ def _run(node: YamlMap, loc: Loc, folder: str | None = None) -> RunSpec:
         log_every=s["log_every"], V_min=vlim.V_min, V_max=vlim.V_max,
         plant_scales=s["uncertainty"], V0_offset=s["initial"].dV, h0_offset=s["initial"].dh,
         search_path=search_path, realism=s["realism"], morphing_fault=s["morphing_fault"],
-        lateral=(lateral_law.default() if s["morphing_fault"] else None) if s["lateral"] == AUTO else s["lateral"])
+        lateral=(lateral_law.default() if s["morphing_fault"] else None) if s["lateral"] == AUTO else s["lateral"],
+        lateral_frames=s["lateral_frames"])
 
 
 def _at(node: YamlMap, dotted: str, loc: Loc) -> Loc:
@@ -705,6 +707,7 @@ def _dump_run(spec: RunSpec) -> dict[str, Any]:
         "envelope": dump_section(_ENVELOPES, _Envelopes(*spec.envelopes)),
         **{key: f[key].conv.dump(getattr(spec, key))
            for key in ("faults", "limits", "disturbance", "morphing", "morphing_fault", "lateral")},
+        "lateral_frames": spec.lateral_frames,
         "references": dump_section(_REFERENCES, _References(spec.speed, spec.altitude)),
         "time": dump_section(_TIME, _Time(spec.duration_s, spec.dt_plant_s, spec.dt_control_s)),
         "breach_rule": spec.breach_rule, "log_every": spec.log_every,

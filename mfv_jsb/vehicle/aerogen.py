@@ -432,13 +432,15 @@ D2 = "disturbance/d2-mps2"
 #: C_l_*, C_n_* on stability-axis rates, rotated into body moments through alpha; a side force
 #: whose body component is exactly Nelson's C_Y, drag and lift staying on the wind axes);
 #: 0: the earlier application (the same numbers as body-axis derivatives on body rates, C_Y on the
-#: wind-axis side force), bitwise. [choice] Gated, default 0 (:data:`STABILITY_AXES_DEFAULT`), because the paper studies' 6-DOF
-#: plant has an Earth-rate lateral motion (|beta| ~1e-6 rad) whose heading drift reaches the longitudinal
-#: channel through the Coriolis force: with 1, their recorded JSBSim numbers move by up to 1.9e-6
-#: relative, beyond the paper baseline's 1e-9 (docs/modes.md).
+#: wind-axis side force), bitwise. Every run flies 1 unless its scenario says ``lateral_frames: legacy``
+#: (the JSBSim plant writes it on every FDM: :data:`mfv_jsb.plants.jsbsim.LATERAL_FRAMES`).
 STABILITY_AXES_ON = "aero/mfv/stability-axes-on"
-#: Its value in the XML (what the loop's plant flies unless a run sets it).
-STABILITY_AXES_DEFAULT = 0
+#: Its value in the XML (what a bare FDM of the aircraft flies).
+STABILITY_AXES_DEFAULT = 1
+#: The frames a run flies (scenario key ``lateral_frames``) -> :data:`STABILITY_AXES_ON`: ``nelson``
+#: (the default) Nelson's stability-axis derivatives in stability axes, ``legacy`` the earlier
+#: body-axis application (docs/modes.md).
+LATERAL_FRAMES = {"nelson": 1.0, "legacy": 0.0}
 #: The roll and yaw rates (rad/s) the Navion's C_l_p, C_l_r, C_n_p, C_n_r multiply: with
 #: STABILITY_AXES_ON the stability-axis rates p_s = p cos(alpha) + r sin(alpha),
 #: r_s = r cos(alpha) - p sin(alpha) of the body rates relative to the air, else those body rates.
@@ -874,8 +876,8 @@ def render_xml(t: TableSet, inp: AeroInputs = INPUTS, inputs: tuple[float, float
     <property value="{inputs[1]:.9f}">{THROTTLE}</property>
     <property value="0.0">{D1}</property>
     <property value="0.0">{D2}</property>
-    <!-- 1: the lateral-directional data in Nelson's frames (stability axes); 0: the earlier body-axis
-         application, which the paper studies were recorded with (aerogen.STABILITY_AXES_ON). -->
+    <!-- 1: the lateral-directional data in Nelson's frames (stability axes), what every run flies by
+         default; 0: the earlier body-axis application, lateral_frames: legacy (aerogen.STABILITY_AXES_ON). -->
     <property value="{STABILITY_AXES_DEFAULT}">{STABILITY_AXES_ON}</property>
     <!-- Uncertainty factors on the aerodynamic terms (1 = nominal), set by a Monte Carlo run. -->
 {scale_props}
@@ -1046,12 +1048,10 @@ def render_datasheet(t: TableSet, inp: AeroInputs = INPUTS) -> str:
         "  axis adds `aero/force/Y_wind_axis` = Y (1 / cos beta - 1) + D tan beta, which makes the body side force",
         "  exactly Nelson's Y = qbar S (C_Y_beta beta + C_Y_dr dr).",
         "- 0: the earlier application, bit for bit: the same numbers as body-axis derivatives on the",
-        "  body rates, C_Y on the wind-axis side force (an effective body-axis C_Y_beta - C_D). The paper studies",
-        "  were recorded with it: their 6-DOF plant has an Earth-rate lateral motion (|beta| ~1e-6 rad) whose heading drift",
-        "  reaches the longitudinal channel through the Coriolis force, so 1 moves their JSBSim numbers by up to",
-        "  1.9e-6 relative, beyond the paper baseline's 1e-9 (docs/modes.md).",
+        "  body rates, C_Y on the wind-axis side force (an effective body-axis C_Y_beta - C_D); a scenario selects",
+        "  it with `lateral_frames: legacy`. Its spiral is slightly divergent at the Navion condition (docs/modes.md).",
         "",
-        f"The XML's default is {STABILITY_AXES_DEFAULT}. Symmetric flight (beta = p = r = 0, no aileron or rudder) is the",
+        f"The XML's default is {STABILITY_AXES_DEFAULT}, and every run flies 1 unless its scenario says otherwise. Symmetric flight (beta = p = r = 0, no aileron or rudder) is the",
         "same in both, bitwise; the asymmetric-morphing moments (below) are body moments in both. Pitch is not touched.",
         "",
         "## Lateral-directional span rules (`realism/span-on` = 1)",
