@@ -7,7 +7,10 @@ column. Any change to the loop, the layout or the plants must leave them equal t
 deliberate change of the physics, with ``python tests/test_paper_baseline.py`` and a commit
 message that says why. Re-recorded (issue 25): JSBSim flying Nelson's lateral frames by default
 (metrics moved by up to 1.9e-6 relative, series by 8.1e-7 of a column's largest value: the
-Earth-rate lateral motion through the Coriolis force, docs/modes.md).
+Earth-rate lateral motion through the Coriolis force, docs/modes.md); then JSBSim integrating
+with Adams-Bashforth 2 on all four state groups (``plants.jsbsim.INTEGRATORS``): tracking metrics
+moved by up to 2.3 % (scenario 1 case 1 max |e1| 0.0863 -> 0.0843 deg), the others by at most
+0.33 %, recovery times by one 10-ms sample.
 """
 
 from __future__ import annotations

@@ -41,11 +41,15 @@ OMEGA_EARTH = 7.292115e-5
 #: JSBSim's integrator of each state group (FGPropagate's eIntegrateType: 0 none, 1 rectangular
 #: Euler, 2 trapezoidal, 3 Adams-Bashforth 2, 4 AB3, 5 AB4; read on this machine, JSBSim 1.3.3,
 #: its defaults are 1, 3, 1, 4), set on every FDM before its ``run_ic`` (runs, trims and
-#: linearisations alike).
-INTEGRATORS = {"simulation/integrator/rate/rotational": 1,
+#: linearisations alike). [choice] AB2 on all four: with the defaults' Euler rotational rate and
+#: attitude the flown Dutch roll is 5 % less damped at dt = 10 ms than its linear roots (zeta 0.167
+#: vs 0.176); AB2 everywhere flies it to 0.04 %, AB3 or AB4 gain nothing more (the remaining
+#: first-order terms are JSBSim's alpha-dot lag and input timing, docs/plant-differences.md).
+#: The multistep history starts from the derivatives ``run_ic`` computes: deterministic.
+INTEGRATORS = {"simulation/integrator/rate/rotational": 3,
                "simulation/integrator/rate/translational": 3,
-               "simulation/integrator/position/rotational": 1,
-               "simulation/integrator/position/translational": 4}
+               "simulation/integrator/position/rotational": 3,
+               "simulation/integrator/position/translational": 3}
 
 
 class _LoggingBridge(jsbsim.FGLogger):
