@@ -18,6 +18,9 @@ Not a test: it measures and prints, absolute figures and ratios. Repetitions are
   (``turbulence.model: jsbsim_milspec``, the realistic profile's intensity) instead of the shared
   Dryden series; JSBSim only (its Tustin form is refused: it does not fly in JSBSim 1.3.3).
 - ``closed_reduced_step_us``: the same on the reduced plant.
+- ``jsbsim_sim_s_per_wall_s``: simulated seconds per wall second of that JSBSim run with JSBSim's
+  own default integrators (``before``) and the plant's :data:`mfv_jsb.plants.jsbsim.INTEGRATORS`
+  (``after``, Adams-Bashforth 2 on every state group: issue 25), interleaved.
 - ``python_jsbsim_step_us`` / ``python_reduced_step_us``: the same run through the Python loop
   (``simulate.run(spec, python=True)``: the loop in Python, each block's compiled kernel called
   from it); ``pid_reduced_step_us``: the plain-Python controller of ``docs/examples`` (its
@@ -125,6 +128,19 @@ def closed_loop_step(plant: str, python: bool = False, realism: str = "ideal", c
 
     (full, steps), (empty, _) = timed(DURATION_S), timed(0.0)
     return (full - empty) / steps
+
+
+def sim_s_per_wall_s(integrators: dict[str, int] | None = None) -> float:
+    """Simulated seconds per wall second of the closed-loop JSBSim run of :func:`closed_loop_step`
+    with ``integrators`` on every FDM (``{}``: JSBSim's defaults; None: the plant's own)."""
+    from mfv_jsb.plants import jsbsim as jsb
+
+    saved = jsb.INTEGRATORS
+    jsb.INTEGRATORS = saved if integrators is None else integrators
+    try:
+        return _spec("jsbsim").dt_control_s / closed_loop_step("jsbsim")
+    finally:
+        jsb.INTEGRATORS = saved
 
 
 def pid_step() -> float:
@@ -427,11 +443,14 @@ def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bo
         closed_loop_step("jsbsim", realism=name)
     steps: dict[str, list[float]] = {k: [] for k in ("bare", "bare_real", "jsbsim", "reduced",
                                                      "py_jsbsim", "py_reduced", "pid", "real_jsbsim",
-                                                     "real_reduced", *TURBULENCE_OPTIONS)}
+                                                     "real_reduced", "int_before", "int_after",
+                                                     *TURBULENCE_OPTIONS)}
     for _ in range(reps):
         steps["bare"].append(bare_jsbsim_step())
         steps["bare_real"].append(bare_jsbsim_step(realism="realistic"))
         steps["jsbsim"].append(closed_loop_step("jsbsim"))
+        steps["int_before"].append(sim_s_per_wall_s({}))
+        steps["int_after"].append(sim_s_per_wall_s())
         steps["real_jsbsim"].append(closed_loop_step("jsbsim", realism="realistic"))
         for name in TURBULENCE_OPTIONS:
             steps[name].append(closed_loop_step("jsbsim", realism=name))
@@ -458,6 +477,7 @@ def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bo
         "closed_reduced_realistic_step_us": med["real_reduced"] * 1e6,
         **{f"closed_{name}_step_us": med[name] * 1e6 for name in TURBULENCE_OPTIONS},
         "ratio_closed_jsbsim_to_bare": med["jsbsim"] / med["bare"],
+        "jsbsim_sim_s_per_wall_s": {"before": med["int_before"], "after": med["int_after"]},
         "ratio_closed_jsbsim_realistic_to_bare": med["real_jsbsim"] / med["bare"],
         "ratio_closed_jsbsim_realistic_to_bare_realistic": med["real_jsbsim"] / med["bare_real"],
         "ratio_closed_reduced_to_closed_jsbsim": med["reduced"] / med["jsbsim"],
@@ -512,6 +532,8 @@ def format_report(r: dict) -> str:
              f"  bare JSBSim step           {r['bare_jsbsim_step_us']:8.2f} us   (the floor)",
              f"  closed-loop JSBSim step    {r['closed_jsbsim_step_us']:8.2f} us   "
              f"x{r['ratio_closed_jsbsim_to_bare']:.2f} bare",
+             f"  JSBSim run, sim-s / wall-s {r['jsbsim_sim_s_per_wall_s']['after']:8.0f}      "
+             f"(JSBSim's default integrators: {r['jsbsim_sim_s_per_wall_s']['before']:.0f})",
              f"  closed-loop reduced step   {r['closed_reduced_step_us']:8.2f} us   "
              f"x{r['ratio_closed_reduced_to_closed_jsbsim']:.2f} closed-loop JSBSim",
              f"  bare JSBSim, realistic FDM {r['bare_jsbsim_realistic_step_us']:8.2f} us   "
