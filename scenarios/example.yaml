@@ -113,6 +113,9 @@ defaults:
                                  # {phi_cmd_deg: 0, k_phi: 1.33, k_p: 0.17, k_i: 1.33, k_r: 0.75,
                                  #  k_beta: 0.50, k_ib: 0.21, da_max_deg: 20, dr_max_deg: 25}
                                  # (docs/lateral.md; a mapping flies the law on a symmetric run too)
+  lateral_frames: nelson         # nelson (default: the Navion's stability-axis derivatives in
+                                 # stability axes, Nelson's frames) | legacy (the earlier body-axis
+                                 # application, slightly divergent spiral; JSBSim only: docs/modes.md)
 
   references:
     speed:                       # V_d = V0, then a ramp of dV over (t_start_s, t_end_s]

@@ -19,9 +19,9 @@ RUN_KEYS = {"status", "t_end_s", "overlap_s", "samples", "truncated", "note", "s
             "figures"}
 
 #: Bounds on |JSBSim - reduced| of each run's tracking metrics. Measured (JSBSim 1.3.3, dt 10 ms,
-#: 140 s): max |e1| 4.9e-3 deg (SMC, SMC-RL), 3.2e-4 deg (SMC+PPC); max |e2| at most 3.7e-4 m/s;
-#: max |h - h_d| at most 0.118 m (SMC); RMS e1 and e2 within 0.34 % of each other. The gap does not
-#: shrink with dt (timestep study: SMC+PPC 3.2e-4 -> 3.4e-4 deg at dt/4), so it is the model, not
+#: 140 s, AB2 integrators): max |e1| 5.4e-3 deg (SMC, SMC-RL), 3.9e-4 deg (SMC+PPC); max |e2| at
+#: most 3.7e-4 m/s; max |h - h_d| at most 0.117 m (SMC); RMS e1 and e2 within 0.34 % of each other.
+#: The gap does not shrink with dt (its numerical part is 0.006 deg of theta), so it is the model, not
 #: the integrators: mostly the reduced model's g = 9.8 against JSBSim's 9.7706 (trim offset 0.019
 #: deg in alpha and theta, docs/plant-differences.md). Bounds are about 3x the measurement: a
 #: disturbance or fault acting on one plant only moves these by 0.1 deg / 0.01 m/s and more.
@@ -148,3 +148,22 @@ def test_timestep_errors_converge(tmp_path):
                 d1, d2 = abs(e1["change_vs_finest"][k]), abs(e2["change_vs_finest"][k])
                 assert d2 < SHRINK * d1, (name, plant, k, d1, d2)
                 assert d1 < REL_CHANGE * e4["values"][k], (name, plant, k, d1)
+
+
+#: Issue 25: at the shipped 10-ms step every Scenario 2 metric of the time-step study is within 1 %
+#: of its dt/4 value on JSBSim (measured: at most 0.35 %, SMC-RL max |e2|) except SMC's max |e2|:
+#: +2.3 % (0.01500 vs 0.01467 m/s, its peak at the 50 s bias onset), JSBSim's one-plant-step input
+#: timing, which no integrator removes (docs/plant-differences.md); bounded here at 3 % so that a
+#: change of it shows.
+CONVERGED, INPUT_TIMING = 0.01, 0.03
+
+
+def test_scenario2_is_converged_at_the_shipped_step_on_jsbsim():
+    ts = timestep_study(load_study(SCENARIO2), factors=(1, 4), plants=("jsbsim",))
+    for name, per_plant in ts["runs"].items():
+        coarse, fine = per_plant["jsbsim"]
+        assert coarse["status"] == fine["status"] == "ok"
+        for k in TIMESTEP_METRICS:
+            rel = abs(coarse["change_vs_finest"][k] / fine["values"][k])
+            bound = INPUT_TIMING if (name, k) == ("smc", "max_abs_e2") else CONVERGED
+            assert rel < bound, (name, k, rel)

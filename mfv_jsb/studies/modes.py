@@ -143,10 +143,11 @@ def jsbsim_linearisation(trim: Trim, root: Path | None = None, realism: Realism 
     root
         JSBSim root holding the aircraft; default: the installed project's.
     realism
-        Realism effects of the plant (default: the ideal plant of the paper studies).
+        Realism effects of the plant (default: the ideal plant the paper studies fly).
     stability_axes
         The aircraft's :data:`~mfv_jsb.vehicle.aerogen.STABILITY_AXES_ON`: the lateral data in
-        Nelson's frames (default) or the earlier body-axis application (the paper studies' plant).
+        Nelson's frames (default, what every run flies) or the earlier body-axis application
+        (``lateral_frames: legacy``).
 
     Returns
     -------
@@ -263,11 +264,11 @@ def lateral_point(trim: Trim, A_jsbsim: np.ndarray, g_eff: float, root: Path | N
     -------
     dict
         ``modes`` and ``A`` (state order :data:`~mfv_jsb.studies.lateral_modes.LATERAL_STATE`)
-        of ``jsbsim`` (the ideal plant of the paper studies: Navion derivatives on b0, constant
+        of ``jsbsim`` (the ideal plant every run flies: Navion derivatives on b0, constant
         inertia; the lateral data in Nelson's frames), ``jsbsim_span_mass`` (the realism span
         rules and panel mass on, the same trim: the panels move neither mass nor CG),
-        ``jsbsim_legacy`` (the ideal plant with the earlier body-axis application, which the paper
-        studies fly: :data:`~mfv_jsb.vehicle.aerogen.STABILITY_AXES_ON` = 0) and ``navion_hand``
+        ``jsbsim_legacy`` (the ideal plant with the earlier body-axis application,
+        ``lateral_frames: legacy``: :data:`~mfv_jsb.vehicle.aerogen.STABILITY_AXES_ON` = 0) and ``navion_hand``
         (the Navion derivatives assembled by hand as the aircraft applies them:
         :func:`~mfv_jsb.studies.lateral_modes.navion_matrix` at the trim alpha);
         ``hand_max_abs_diff`` = max |A_jsbsim - A_hand|.
@@ -307,8 +308,8 @@ def navion_book_check(root: Path | None = None) -> dict:
         book's model: stability axes; standard-atmosphere density and JSBSim's effective
         gravity), ``navion_as_flown`` (the same derivatives as the aircraft applies them, in body
         axes at the trim alpha), ``jsbsim`` (the lateral data in Nelson's frames),
-        ``jsbsim_legacy`` (the earlier body-axis application, wind-axis side force: the paper
-        studies' plant); ``rel_diff`` (each / nelson - 1).
+        ``jsbsim_legacy`` (the earlier body-axis application, wind-axis side force:
+        ``lateral_frames: legacy``); ``rel_diff`` (each / nelson - 1).
     """
     t = jsb.trim(NELSON_V, 0.0, 0.0, root=root)
     _, A_jsb, g_eff = jsbsim_linearisation(t, root)
@@ -386,15 +387,15 @@ def _modes_row(p: dict) -> list[str]:
 
 
 #: Lateral plants of the report: key in ``point["lateral"]["modes"]`` and label.
-_LATERAL_PLANTS = (("jsbsim", "ideal"), ("jsbsim_span_mass", "span + mass"),
+_LATERAL_PLANTS = (("jsbsim", "ideal, Nelson's frames (flown)"), ("jsbsim_span_mass", "span + mass, Nelson's frames"),
                    ("jsbsim_legacy", "ideal, legacy frames"))
 #: Rows of the book check: key in ``navion_book_check()["modes"]`` and label.
 _BOOK_ROWS = (("nelson", "Nelson (book roots)"),
               ("nelson_derivatives", "book's dimensional derivatives, assembled here"),
               ("navion_stability_axes", "Navion coefficients, book's model (stability axes)"),
               ("navion_as_flown", "Navion coefficients as the aircraft applies them"),
-              ("jsbsim", "JSBSim FGLinearization"),
-              ("jsbsim_legacy", "JSBSim, legacy frames (paper studies)"))
+              ("jsbsim", "JSBSim FGLinearization, Nelson's frames (flown)"),
+              ("jsbsim_legacy", "JSBSim, legacy frames (lateral_frames: legacy)"))
 _LATERAL_HEAD = ["DR ω [rad/s]", "DR ζ", "DR period [s]", "roll λ [1/s]", "roll τ [s]",
                  "spiral λ [1/s]", "spiral t½ / t2 [s]"]
 
@@ -417,9 +418,9 @@ def lateral_table(points: Sequence[dict], navion: dict | None = None) -> list[st
         "## Lateral-directional modes (eigenvalues of the (beta, p, r, phi) block)",
         "",
         "JSBSim's FGLinearization at its own trim. ideal: the Navion derivatives on b0, constant "
-        "inertia, in Nelson's frames (aero/mfv/stability-axes-on = 1); span + mass: the realism span "
-        "rules and telescoping panel mass on; ideal, legacy frames: the earlier body-axis application "
-        "the paper studies fly (= 0). DR Dutch roll; t½ time to half amplitude (stable), t2 time to "
+        "inertia, in Nelson's frames (aero/mfv/stability-axes-on = 1), the plant every run flies "
+        "(flown); span + mass: the realism span rules and telescoping panel mass on; ideal, legacy "
+        "frames: the earlier body-axis application (= 0; a scenario's lateral_frames: legacy). DR Dutch roll; t½ time to half amplitude (stable), t2 time to "
         "double (unstable). Hand-assembled Navion matrix vs FGLinearization (ideal): "
         f"max |ΔA| = {worst:.2e} over xi.",
         "",
