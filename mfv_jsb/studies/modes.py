@@ -35,7 +35,7 @@ from mfv_jsb.realism.config import Mass, Realism, Span
 from mfv_jsb.studies.lateral_modes import (LATERAL_MODES, LATERAL_STATE, NELSON_DERIVATIVES, NELSON_ROOTS,
                                            NELSON_V, lateral_matrix, lateral_modes, name_lateral_roots,
                                            navion_matrix)
-from mfv_jsb.vehicle import aerogen, atmosphere, paths
+from mfv_jsb.vehicle import atmosphere, paths
 from mfv_jsb.vehicle import units
 from mfv_jsb.vehicle.aero import AeroData, load_aircraft
 from mfv_jsb.vehicle.model import G_PAPER, ReducedModel, Trim, TrimError
@@ -161,8 +161,8 @@ def jsbsim_linearisation(trim: Trim, root: Path | None = None, realism: Realism 
     """
     xml = paths.aircraft_file(root).read_text()
     with tempfile.TemporaryDirectory(prefix="mfv-lin-") as tmp:
-        plant = jsb.JSBSimPlant(root=_inert_engine_root(Path(tmp), xml), realism=realism)
-        plant.props.set(aerogen.STABILITY_AXES_ON, float(stability_axes))    # before run_ic
+        plant = jsb.JSBSimPlant(root=_inert_engine_root(Path(tmp), xml), realism=realism,
+                                lateral_frames="nelson" if stability_axes else "legacy")
         plant.set_condition(trim)
         g_eff = plant.effective_gravity()
         lin = jsbsim.FGLinearization(plant.fdm)
