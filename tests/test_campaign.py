@@ -130,7 +130,13 @@ BAD = [
     # realism intensities: ranges, and an effect no arm has on (BASE is the ideal profile)
     ("dispersions:\n  realism.sensors.noise_scale: {uniform: {low: -1.0, high: 1.0}}\n",
      "realism.sensors.noise_scale", "outside the parameter's range"),
-    ("dispersions:\n  realism.engine.time_constant_s: 0.0\n", "realism.engine.time_constant_s", "must be > 0"),
+    ("dispersions:\n  realism.engine.time_constant_s: 0.0\n", "realism.engine.time_constant_s",
+     "must be in [0.01, 10] s"),
+    # issue 21, item 5: a dispersion of a realism intensity stays inside the value's documented range
+    ("dispersions:\n  realism.turbulence.scale: {uniform: {low: 0.0, high: 1e300}}\n",
+     "realism.turbulence.scale", "highest value 1e+300 is outside the parameter's range: must be in [0, 10]"),
+    ("dispersions:\n  realism.sensors.V.bias: {normal: {mean: 0.0, std: 0.1}}\n",
+     "realism.sensors.V.bias", "lowest value -inf is outside the parameter's range"),
     ("dispersions:\n  realism.turbulence.scale: 1.0\n", "dispersions.realism.turbulence.scale",
      "no arm of base.yaml has realism turbulence on"),
 ]

@@ -107,3 +107,14 @@ def test_shipped_realistic_strict_campaign_loads():
     assert (real.study.runs[0].controller, real.study.runs[0].params) == (
         "smc_ppc_ftc", preset("smc_ppc_ftc", "strict-realistic"))
     assert not any(spec.realism.effects for spec in ideal.study.runs)
+
+
+def test_a_noise_factor_that_takes_a_channel_out_of_its_range_is_refused(tmp_path):
+    """issue 21, item 5: the factor's own range is wide; each channel's noise range still holds."""
+    from mfv_jsb.studies.schema import ScenarioError
+    ok = write(tmp_path, "  realism.sensors.noise_scale: {uniform: {low: 0.0, high: 40.0}}\n")
+    assert load_campaign(ok).dispersions[-1][0] == "realism.sensors.noise_scale"
+    bad = write(tmp_path, "  realism.sensors.noise_scale: {uniform: {low: 0.0, high: 60.0}}\n")
+    with pytest.raises(ScenarioError, match=r"c\.yaml: dispersions\.realism\.sensors\.noise_scale: its value 60 "
+                                            r"is refused for arm 'ftc': Sensors\.V\.noise_std must be in \[0, 10\] m/s"):
+        load_campaign(bad)

@@ -53,7 +53,23 @@ def test_resolved_round_trips():
     ({"sensors": {"q": {"noise_std_deg": 0.1}}}, "realism.sensors.q.noise_std_deg: unknown key"),
     ({"turbulence": {"probability_of_exceedance": 0.5}}, "probability_of_exceedance: must be one of"),
     ({"actuators": {"elevator": {"min_deg": 25}}}, "realism.actuators.elevator.max_deg: must be > min_deg"),
-    ({"engine": {"time_constant_s": 0}}, "realism.engine.time_constant_s: must be > 0"),
+    ({"engine": {"time_constant_s": 0}}, "realism.engine.time_constant_s: must be in [0.01, 10] s"),
+    # issue 21, item 5: every value has a documented range, refused in one line before any allocation
+    ({"sensors": {"q": {"delay_s": 1e9}}}, "realism.sensors.q.delay_s: must be in [0, 1] s"),
+    ({"turbulence": {"scale": 1e300}}, "realism.turbulence.scale: must be in [0, 10]"),
+    ({"engine": {"time_constant_s": 1e9}}, "realism.engine.time_constant_s: must be in [0.01, 10] s"),
+    ({"actuators": {"elevator": {"time_constant_s": 1e300}}},
+     "realism.actuators.elevator.time_constant_s: must be in [0.001, 1] s"),
+    ({"actuators": {"elevator": {"max_deg": 1e300}}}, "realism.actuators.elevator.max_deg: must be in [-90, 90] deg"),
+    ({"actuators": {"rudder": {"rate_limit_deg_s": 1e-300}}},
+     "realism.actuators.rudder.rate_limit_deg_s: must be in [1, 1000] deg/s"),
+    ({"sensors": {"V": {"noise_std": 1e300}}}, "realism.sensors.V.noise_std: must be in [0, 10] m/s"),
+    ({"sensors": {"alpha": {"bias_deg": -1e300}}}, "realism.sensors.alpha.bias_deg: must be in [-10, 10] deg"),
+    ({"sensors": {"h": {"quantum": 1e9}}}, "realism.sensors.h.quantum: must be in [0, 50] m"),
+    ({"gust": {"amplitude_mps": 1e300}}, "realism.gust.amplitude_mps: must be in [-30, 30] m/s"),
+    ({"gust": {"t_start_s": 1e300}}, "realism.gust.t_start_s: must be in [0, 1e+06] s"),
+    ({"turbulence": {"wind20_mps": 1e9}}, "realism.turbulence.wind20_mps: must be in [0, 50] m/s"),
+    ({"mass": {"panel_mass_kg": 1e9}}, "realism.mass.panel_mass_kg: must be in [0, 200] kg"),
 ])
 def test_bad_realism_is_one_line_naming_the_field(section, where):
     with pytest.raises(ScenarioError) as exc:
@@ -83,3 +99,50 @@ def test_switched_off_jsbsim_is_bitwise_the_plain_aircraft():
         return np.array(out)
 
     assert np.array_equal(fly(False), fly(True))
+
+
+def test_a_delay_longer_than_the_run_is_refused_before_its_buffer_is_allocated():
+    data = dict(BASE, defaults={"plant": "reduced", "time": {"duration_s": 0.5},
+                                "realism": {"profile": "realistic", "sensors": {"q": {"delay_s": 0.8}}}})
+    with pytest.raises(ScenarioError, match=r"defaults\.realism\.sensors\.q\.delay_s: must be <= the run's "
+                                            r"duration_s 0\.5 s"):
+        parse_study(data, "s.yaml")
+    data["defaults"]["realism"]["sensors"]["q"]["delay_s"] = 0.4
+    assert parse_study(data, "s.yaml").runs[0].realism.sensors.q.delay_s == 0.4
+
+
+def test_elevator_limits_have_a_range():
+    with pytest.raises(ScenarioError, match=r"defaults\.limits\.de_max_deg: must be in \[-90, 90\] deg"):
+        parse_study(dict(BASE, defaults={"limits": {"de_max_deg": 1e300}}), "s.yaml")
+
+
+@pytest.mark.parametrize("build", [
+    lambda: __import__("mfv_jsb.realism.config", fromlist=["Sensor"]).Sensor(delay_s=1e9),
+    lambda: __import__("mfv_jsb.realism.config", fromlist=["Gust"]).Gust(amplitude_mps=1e300),
+    lambda: __import__("mfv_jsb.realism.config", fromlist=["Mass"]).Mass(panel_mass_kg=-1.0),
+])
+def test_the_dataclasses_hold_the_same_ranges(build):
+    with pytest.raises(ValueError, match="must be in"):
+        build()
+
+
+def test_sensors_check_each_channel_against_its_own_range():
+    from dataclasses import replace as _replace
+    from mfv_jsb.realism.config import Sensors
+    s = Sensors()
+    with pytest.raises(ValueError, match=r"Sensors\.alpha\.noise_std must be in \[0, 0\.17"):
+        _replace(s, alpha=_replace(s.alpha, noise_std=1.0))      # 57 deg: fine for V in m/s, not alpha
+    assert _replace(s, V=_replace(s.V, noise_std=1.0)).V.noise_std == 1.0
+
+
+def test_run_with_an_absurd_delay_is_one_line_exit_2_and_writes_nothing(tmp_path):
+    import subprocess
+    import sys
+    path = tmp_path / "s.yaml"
+    path.write_text("study: {name: s}\ndefaults: {plant: reduced, controller: smc_ppc, time: {duration_s: 2},\n"
+                    "  realism: {profile: realistic, sensors: {q: {delay_s: 1e9}}}}\nruns:\n  - {name: a}\n")
+    proc = subprocess.run([sys.executable, "-m", "mfv_jsb", "run", str(path), "--out", str(tmp_path / "out")],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
+    assert "realism.sensors.q.delay_s: must be in [0, 1] s" in proc.stderr and "Traceback" not in proc.stderr
+    assert not (tmp_path / "out").exists()

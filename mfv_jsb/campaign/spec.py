@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import math
 import zlib
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -42,7 +42,8 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from mfv_jsb.mission.faults import Bias
-from mfv_jsb.realism.config import SENSOR_CHANNELS
+from mfv_jsb.checks import Range
+from mfv_jsb.realism.config import RANGES, SENSOR_CHANNELS, SENSOR_RANGES
 from mfv_jsb.vehicle.model import SCALE_NAMES
 from mfv_jsb.studies.scenario import INFO, PLANTS, Study, load_study, plant_steps
 from mfv_jsb.studies.schema import (AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, REQUIRED, ROOT, UNIT_INTERVAL,
@@ -202,6 +203,8 @@ class _Dist(Conv):
 
 #: Pseudo-attribute of ``realism.sensors``: a factor on every channel's ``noise_std``.
 NOISE_SCALE = "noise_scale"
+NOISE_SCALE_RANGE = Range(0.0, 100.0, "a factor: the realistic profile's noise times 100 is beyond "
+                          "every channel's own range", "")
 
 class Param(NamedTuple):
     """A dispersible parameter: where it goes in a RunSpec, its range, its meaning."""
@@ -247,18 +250,20 @@ PARAMETERS: dict[str, Param] = {
                                   "runaway half: the xi it runs to, [0, 1]"),
     # Realism intensities (docs/realism.md); each sample's noise and turbulence come from its
     # own seed (sample_seed) already, so the seed needs no dispersion of its own.
-    "realism.turbulence.scale": Param(("realism", "turbulence", "scale"), Number(NON_NEGATIVE),
-                                      "factor on the Dryden / JSBSim turbulence intensities, >= 0"),
-    "realism.gust.amplitude_mps": Param(("realism", "gust", "amplitude_mps"), Number(),
+    "realism.turbulence.scale": Param(("realism", "turbulence", "scale"), Number(RANGES["Turbulence"]["scale"]),
+                                      "factor on the Dryden / JSBSim turbulence intensities"),
+    "realism.gust.amplitude_mps": Param(("realism", "gust", "amplitude_mps"), Number(RANGES["Gust"]["amplitude_mps"]),
                                         "1-cosine gust amplitude, m/s"),
-    "realism.gust.t_start_s": Param(("realism", "gust", "t_start_s"), Number(NON_NEGATIVE),
+    "realism.gust.t_start_s": Param(("realism", "gust", "t_start_s"), Number(RANGES["Gust"]["t_start_s"]),
                                     "1-cosine gust start, s"),
-    "realism.sensors.noise_scale": Param(("realism", "sensors", NOISE_SCALE), Number(NON_NEGATIVE),
-                                         "factor on every sensor channel's noise_std, >= 0"),
-    "realism.sensors.V.bias": Param(("realism", "sensors", "V", "bias"), Number(),
+    "realism.sensors.noise_scale": Param(("realism", "sensors", NOISE_SCALE), Number(NOISE_SCALE_RANGE),
+                                         "factor on every sensor channel's noise_std (each channel's "
+                                         "noise stays in its range)"),
+    "realism.sensors.V.bias": Param(("realism", "sensors", "V", "bias"), Number(SENSOR_RANGES["V"]["bias"]),
                                     "airspeed sensor bias, m/s"),
     "realism.engine.time_constant_s": Param(("realism", "engine", "time_constant_s"),
-                                            Number(POSITIVE), "engine lag time constant, s"),
+                                            Number(RANGES["Engine"]["time_constant_s"]),
+                                            "engine lag time constant, s"),
 }
 #: Parameters of a sub-object the base run must have (a dispersion does not invent the fault).
 _NEEDS = {"morphing_fault": "a morphing_fault"}
@@ -466,6 +471,7 @@ def parse_campaign(data: Any, source: str | Path, plant_override: str | None = N
                                 f"realism {effect} on, so it would change nothing (base study: "
                                 f"realism profile realistic or realism.{effect}.enabled)",
                                 node.loc[name].line)
+    _check_extremes(study, dispersions, top["dispersions"][0], source)
     samples, rows = top["samples"], top["samples"] * len(study.runs)
     work = samples * sum(plant_steps(spec) for spec in study.runs)
     for size, cap, what in ((rows, MAX_ROWS, "rows (samples x arms)"),
@@ -476,6 +482,22 @@ def parse_campaign(data: Any, source: str | Path, plant_override: str | None = N
     info = top["campaign"]
     return Campaign(info.name, info.description, study, top["samples"], top["seed"], dispersions,
                     top["chunk"], source, base_path)
+
+
+def _check_extremes(study: Study, dispersions: Sequence[tuple[str, Distribution]], node: YamlMap,
+                    source: Path) -> None:
+    """Refuse a dispersion whose lowest or highest draw gives an arm a value its run description
+    refuses (a noise factor taking a channel's noise out of its range), before anything flies."""
+    for name, dist in dispersions:
+        for x in sorted(set(dist.support())):
+            if not math.isfinite(x):
+                continue
+            for spec in study.runs:
+                try:
+                    apply_draws(spec, {name: x})
+                except ValueError as exc:
+                    raise ScenarioError(str(source), f"dispersions.{name}", f"its value {x:g} is refused "
+                                        f"for arm {spec.name!r}: {exc}", node.loc[name].line) from None
 
 
 def load_campaign(path: str | Path, plant_override: str | None = None,

@@ -13,12 +13,66 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import Literal
 
-from mfv_jsb.checks import require_finite, require_non_negative, require_positive
+from mfv_jsb.checks import Range, require_range
+from mfv_jsb.mission.faults import SURFACE_RANGE
 
 __all__ = ["Servo", "Actuators", "Engine", "Sensor", "Sensors", "Turbulence", "Gust", "Mass",
-           "Span", "Realism", "PROFILES", "profile", "SENSOR_CHANNELS", "POE_LEVELS"]
+           "Span", "Realism", "PROFILES", "profile", "SENSOR_CHANNELS", "POE_LEVELS", "RANGES",
+           "SENSOR_RANGES"]
 
 _rad = math.radians
+
+# --------------------------------------------------------------------------- ranges
+# Every realism value has a documented range (docs/realism.md, "Ranges"), in SI units, checked
+# by the dataclasses below and by the YAML loader (the same objects), so a value outside it is
+# one line before anything is allocated. [choice] The ends are physical (what the effect can
+# be on this aircraft), not numerical; a new effect or sensor channel adds its rows here.
+_TIME = "s"
+_LAG = Range(0.0, 1.0, "0 is none; a slower lag no longer measures the 0.6 s short period", _TIME)
+_DELAY = Range(0.0, 1.0, "0 is none; a longer transport delay is a broken data link, not a sensor", _TIME)
+
+
+def _channel(noise: float, bias: float, quantum: float, unit: str, what: str) -> dict[str, Range]:
+    return {"noise_std": Range(0.0, noise, f"up to {what}", unit),
+            "bias": Range(-bias, bias, f"up to {what}", unit),
+            "time_constant_s": _LAG, "delay_s": _DELAY,
+            "quantum": Range(0.0, quantum, f"up to half of {what}", unit)}
+
+
+#: Each measured channel's ranges: noise (std), bias, lag, delay, quantum.
+SENSOR_RANGES: dict[str, dict[str, Range]] = {
+    "V": _channel(10.0, 10.0, 5.0, "m/s", "20 % of the 50 m/s trim speed"),
+    "alpha": _channel(_rad(10.0), _rad(10.0), _rad(5.0), "rad", "the linear lift range"),
+    "theta": _channel(_rad(10.0), _rad(10.0), _rad(5.0), "rad", "the largest pitch command of a mission"),
+    "q": _channel(_rad(20.0), _rad(10.0), _rad(10.0), "rad/s", "the pitch rates of the paper's manoeuvres"),
+    "h": _channel(100.0, 100.0, 50.0, "m", "the height of the paper's climb"),
+}
+#: The ranges of every other realism value, by dataclass and field.
+RANGES: dict[str, dict[str, Range]] = {
+    "Servo": {
+        "time_constant_s": Range(1e-3, 1.0, "faster than any plant step, up to 20 x the F-16 servo's "
+                                 "0.05 s (slower than the short period)", _TIME),
+        "rate_limit_rad_s": Range(_rad(1.0), _rad(1000.0), "a nearly stuck surface (a stuck one is a "
+                                  "fault) up to beyond any servo (F-16: 60 deg/s)", "rad/s"),
+        "min_rad": SURFACE_RANGE, "max_rad": SURFACE_RANGE},
+    "Engine": {"time_constant_s": Range(0.01, 10.0, "a piston engine takes ~0.5 s (Cook 2007), a large "
+                                        "turbofan ~5 s to spool up", _TIME)},
+    "Turbulence": {
+        "wind20_mps": Range(0.0, 50.0, "twice MIL-F-8785C's severe 45 kt wind at 20 ft", "m/s"),
+        "scale": Range(0.0, 10.0, "a factor on the MIL-F-8785C intensities: 10 x light is past the "
+                       "severe curve, more gives gusts faster than the aircraft", "")},
+    "Gust": {
+        "amplitude_mps": Range(-30.0, 30.0, "1.5 x the 15-20 m/s design gusts of FAR 25.341 and "
+                               "MIL-F-8785C", "m/s"),
+        "half_length_m": Range(1.0, 1000.0, "up to twice the MIL-F-8785C turbulence scale length, 533 m", "m"),
+        "t_start_s": Range(0.0, 1e6, "a start after the run's end is no gust; no run is longer", _TIME)},
+    "Mass": {"panel_mass_kg": Range(0.0, 200.0, "each panel at most 16 % of the 1247 kg empty aircraft", "kg")},
+}
+
+
+def _check_ranges(obj: object, table: dict[str, Range]) -> None:
+    for name, span in table.items():
+        require_range(obj, name, span)
 
 
 @dataclass(frozen=True, slots=True)
@@ -32,8 +86,7 @@ class Servo:
     max_rad: float = _rad(20.0)
 
     def __post_init__(self) -> None:
-        require_positive(self, "time_constant_s", "rate_limit_rad_s")
-        require_finite(self, "min_rad", "max_rad")
+        _check_ranges(self, RANGES["Servo"])
         if not self.min_rad < self.max_rad:
             raise ValueError(f"Servo.max_rad must be > min_rad, got {self.min_rad!r}, {self.max_rad!r}")
 
@@ -56,14 +109,15 @@ class Engine:
     time_constant_s: float = 0.5
 
     def __post_init__(self) -> None:
-        require_positive(self, "time_constant_s")
+        _check_ranges(self, RANGES["Engine"])
 
 
 @dataclass(frozen=True, slots=True)
 class Sensor:
     """One measured channel: lag, white noise, bias, transport delay, quantization (that order,
     JSBSim's ``FGSensor`` order). Zero disables a stage (``time_constant_s``, ``delay_s``,
-    ``quantum``); units are the channel's SI unit (m/s, rad, rad/s, m)."""
+    ``quantum``); units are the channel's SI unit (m/s, rad, rad/s, m). The ranges depend on
+    the channel (:data:`SENSOR_RANGES`), checked by :class:`Sensors`; here only the widest."""
 
     noise_std: float = 0.0
     bias: float = 0.0
@@ -72,8 +126,9 @@ class Sensor:
     quantum: float = 0.0
 
     def __post_init__(self) -> None:
-        require_finite(self, "bias")
-        require_non_negative(self, "noise_std", "time_constant_s", "delay_s", "quantum")
+        for name in ("noise_std", "bias", "time_constant_s", "delay_s", "quantum"):
+            widest = max((r[name] for r in SENSOR_RANGES.values()), key=lambda r: r.high - r.low)
+            require_range(self, name, widest)
 
 
 #: Measured channels, in the order of the sensor kernels' state and the ``*_meas`` columns.
@@ -90,6 +145,13 @@ class Sensors:
     theta: Sensor = Sensor(_rad(0.05), _rad(0.2), 0.0, 0.01, _rad(0.01))
     q: Sensor = Sensor(_rad(0.03), _rad(0.05), 0.0, 0.01, _rad(500.0 / 65536))
     h: Sensor = Sensor(0.3, 1.0, 0.1, 0.02, 0.1)
+
+    def __post_init__(self) -> None:
+        for channel, table in SENSOR_RANGES.items():
+            sensor = getattr(self, channel)
+            for name, span in table.items():
+                if not span.contains(getattr(sensor, name)):
+                    raise ValueError(f"Sensors.{channel}.{name} {span.problem()}, got {getattr(sensor, name)!r}")
 
 
 #: MIL-F-8785C Fig. 7 probability-of-exceedance curves (the index JSBSim's ``severity`` takes).
@@ -126,7 +188,7 @@ class Turbulence:
         if self.probability_of_exceedance not in POE_LEVELS:
             raise ValueError(f"Turbulence.probability_of_exceedance must be one of "
                              f"{', '.join(f'{p:g}' for p in POE_LEVELS)}, got {self.probability_of_exceedance!r}")
-        require_non_negative(self, "wind20_mps", "scale")
+        _check_ranges(self, RANGES["Turbulence"])
 
 
 @dataclass(frozen=True, slots=True)
@@ -143,9 +205,7 @@ class Gust:
     def __post_init__(self) -> None:
         if self.axis not in ("u", "w"):
             raise ValueError(f"Gust.axis must be 'u' or 'w', got {self.axis!r}")
-        require_finite(self, "amplitude_mps")
-        require_positive(self, "half_length_m")
-        require_non_negative(self, "t_start_s")
+        _check_ranges(self, RANGES["Gust"])
 
 
 @dataclass(frozen=True, slots=True)
@@ -156,7 +216,7 @@ class Mass:
     panel_mass_kg: float = 30.0
 
     def __post_init__(self) -> None:
-        require_non_negative(self, "panel_mass_kg")
+        _check_ranges(self, RANGES["Mass"])
 
 
 @dataclass(frozen=True, slots=True)

@@ -47,7 +47,7 @@ from mfv_jsb.control.registry import registered, resolve
 from mfv_jsb.control.guidance import AltitudeGuidance
 from mfv_jsb.control.ppc import PerformanceEnvelope
 from mfv_jsb.mission.disturbances import Disturbance
-from mfv_jsb.mission.faults import ActuatorFault, ActuatorLimits, Bias, FaultSet, paper_case
+from mfv_jsb.mission.faults import SURFACE_RANGE, ActuatorFault, ActuatorLimits, Bias, FaultSet, paper_case
 from mfv_jsb.vehicle.atmosphere import MAX_ALTITUDE_M, altitude_problem
 from mfv_jsb.vehicle.model import SCALE_NAMES
 from mfv_jsb.mission.morphing import MorphingSchedule
@@ -194,7 +194,8 @@ class Faults(Conv):
 
 
 _LIMITS = Section(ActuatorLimits, {
-    "de_min_deg": F(Number(deg=True), "de_min_rad"), "de_max_deg": F(Number(deg=True), "de_max_rad"),
+    "de_min_deg": F(Number(SURFACE_RANGE, deg=True), "de_min_rad"),
+    "de_max_deg": F(Number(SURFACE_RANGE, deg=True), "de_max_rad"),
     "throttle_min": F(Number(UNIT_INTERVAL)), "throttle_max": F(Number(UNIT_INTERVAL)),
 }, rules=(Rule("de_max_deg", lambda v: v["de_min_deg"] < v["de_max_deg"], "must be > de_min_deg"),
           Rule("throttle_max", lambda v: v["throttle_min"] < v["throttle_max"], "must be > throttle_min")))
@@ -290,20 +291,30 @@ _UNCERTAINTY = Section(_scales, {name: F(Number(POSITIVE), default=1.0) for name
 _INITIAL = Section(_Initial, {"dV": F(Number()), "dh": F(Number())},
                    hint="start offsets from the references' initial speed [m/s] and altitude [m]")
 
+_R = realism.RANGES      # the documented ranges of the realism values (SI), checked as read
+
+
 def _servo() -> Section:
+    r = _R["Servo"]
     return Section(realism.Servo, {
-        "time_constant_s": F(Number(POSITIVE)), "rate_limit_deg_s": F(Number(POSITIVE, deg=True), "rate_limit_rad_s"),
-        "min_deg": F(Number(deg=True), "min_rad"), "max_deg": F(Number(deg=True), "max_rad")},
+        "time_constant_s": F(Number(r["time_constant_s"])),
+        "rate_limit_deg_s": F(Number(r["rate_limit_rad_s"], deg=True), "rate_limit_rad_s"),
+        "min_deg": F(Number(r["min_rad"], deg=True), "min_rad"), "max_deg": F(Number(r["max_rad"], deg=True), "max_rad")},
         rules=(Rule("max_deg", lambda v: v["min_deg"] < v["max_deg"], "must be > min_deg"),))
 
 
-def _sensor(unit: str) -> Section:
-    """A sensor channel; angles and rates are written in degrees (``unit`` "_deg" or "_dps")."""
+#: The YAML unit suffix of each sensor channel: angles and rates are written in degrees.
+_SENSOR_UNITS = {"V": "", "alpha": "_deg", "theta": "_deg", "q": "_dps", "h": ""}
+
+
+def _sensor(channel: str) -> Section:
+    """A sensor channel's section, its values checked against the channel's ranges."""
+    unit, r = _SENSOR_UNITS[channel], realism.SENSOR_RANGES[channel]
     deg = bool(unit)
     return Section(realism.Sensor, {
-        f"noise_std{unit}": F(Number(NON_NEGATIVE, deg=deg), "noise_std"),
-        f"bias{unit}": F(Number(deg=deg), "bias"), "time_constant_s": F(Number(NON_NEGATIVE)),
-        "delay_s": F(Number(NON_NEGATIVE)), f"quantum{unit}": F(Number(NON_NEGATIVE, deg=deg), "quantum")})
+        f"noise_std{unit}": F(Number(r["noise_std"], deg=deg), "noise_std"),
+        f"bias{unit}": F(Number(r["bias"], deg=deg), "bias"), "time_constant_s": F(Number(r["time_constant_s"])),
+        "delay_s": F(Number(r["delay_s"])), f"quantum{unit}": F(Number(r["quantum"], deg=deg), "quantum")})
 
 
 _ON = F(Boolean())
@@ -312,22 +323,23 @@ _REALISM = Section(realism.Realism, {
     "actuators": F(Sub(Section(realism.Actuators, {
         "enabled": _ON, **{k: F(Sub(_servo(), inherit=True)) for k in ("elevator", "aileron", "rudder")}}),
         inherit=True)),
-    "engine": F(Sub(Section(realism.Engine, {"enabled": _ON, "time_constant_s": F(Number(POSITIVE))}),
+    "engine": F(Sub(Section(realism.Engine, {"enabled": _ON,
+                                             "time_constant_s": F(Number(_R["Engine"]["time_constant_s"]))}),
                     inherit=True)),
     "sensors": F(Sub(Section(realism.Sensors, {
-        "enabled": _ON, "V": F(Sub(_sensor(""), inherit=True)), "alpha": F(Sub(_sensor("_deg"), inherit=True)),
-        "theta": F(Sub(_sensor("_deg"), inherit=True)), "q": F(Sub(_sensor("_dps"), inherit=True)),
-        "h": F(Sub(_sensor(""), inherit=True))}), inherit=True)),
+        "enabled": _ON, **{c: F(Sub(_sensor(c), inherit=True)) for c in realism.SENSOR_CHANNELS}}),
+        inherit=True)),
     "turbulence": F(Sub(Section(realism.Turbulence, {
         "enabled": _ON, "model": F(Choice(_literal(realism.Turbulence, "model"), "turbulence model")),
         "probability_of_exceedance": F(Number((lambda x: x in realism.POE_LEVELS, "must be one of "
                                                + ", ".join(f"{p:g}" for p in realism.POE_LEVELS)))),
-        "wind20_mps": F(Number(NON_NEGATIVE)), "scale": F(Number(NON_NEGATIVE))}), inherit=True)),
+        **{k: F(Number(_R["Turbulence"][k])) for k in ("wind20_mps", "scale")}}), inherit=True)),
     "gust": F(Sub(Section(realism.Gust, {
-        "enabled": _ON, "amplitude_mps": F(Number()), "half_length_m": F(Number(POSITIVE)),
-        "t_start_s": F(Number(NON_NEGATIVE)), "axis": F(Choice(_literal(realism.Gust, "axis"), "gust axis"))}),
+        "enabled": _ON, **{k: F(Number(_R["Gust"][k])) for k in ("amplitude_mps", "half_length_m", "t_start_s")},
+        "axis": F(Choice(_literal(realism.Gust, "axis"), "gust axis"))}),
         inherit=True)),
-    "mass": F(Sub(Section(realism.Mass, {"enabled": _ON, "panel_mass_kg": F(Number(NON_NEGATIVE))}), inherit=True)),
+    "mass": F(Sub(Section(realism.Mass, {"enabled": _ON, "panel_mass_kg": F(Number(_R["Mass"]["panel_mass_kg"]))}),
+                  inherit=True)),
     "span": F(Sub(Section(realism.Span, {"enabled": _ON}), inherit=True)),
 }, hint="profile: ideal | realistic, then per-effect overrides")
 
@@ -519,6 +531,12 @@ def _run(node: YamlMap, loc: Loc, folder: str | None = None) -> RunSpec:
     if s["log_every"] > steps:
         raise Invalid(_at(node, "log_every", loc), f"must be <= the run's {steps} control steps, "
                                                    f"got {s['log_every']}")
+    sensors = s["realism"].sensors
+    for channel in realism.SENSOR_CHANNELS if sensors.enabled else ():
+        if getattr(sensors, channel).delay_s > time.duration_s:   # its buffer holds delay / dt steps
+            raise Invalid(_at(node, f"realism.sensors.{channel}.delay_s", loc),
+                          f"must be <= the run's duration_s {time.duration_s:g} s (a delay longer than "
+                          "the run measures nothing)")
     a = refs.altitude
     for key, h in (("initial.dh", a.h0 + s["initial"].dh),
                    ("references.altitude.climb_rate",

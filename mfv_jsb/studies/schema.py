@@ -19,6 +19,8 @@ from typing import Any, Callable, NamedTuple
 
 import yaml
 
+from mfv_jsb.checks import Range
+
 NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*\Z")   # a folder-safe name
 #: Longest name (a study, campaign or run names a folder; a 255-byte file name is the usual limit).
 MAX_NAME = 64
@@ -237,9 +239,13 @@ class Conv:
 
 @dataclass(frozen=True)
 class Number(Conv):
-    """A real number; ``inf`` allows ``.inf`` (= never), ``optional`` allows null, ``deg`` converts to rad."""
+    """A real number; ``inf`` allows ``.inf`` (= never), ``optional`` allows null, ``deg`` converts to rad.
 
-    check: Check | None = None
+    ``check`` is a ``(predicate, problem)`` pair on the value as written, or a documented
+    :class:`~mfv_jsb.checks.Range` on the value in SI units (after ``deg``'s conversion).
+    """
+
+    check: Check | Range | None = None
     inf: bool = False
     optional: bool = False
     deg: bool = False
@@ -255,9 +261,13 @@ class Number(Conv):
             raise Invalid(loc, f"must be a finite number, got an integer of {len(str(value))} digits") from None
         if math.isnan(x) or (math.isinf(x) and not self.inf):
             raise Invalid(loc, f"must be a finite number, got {value!r}")
-        if self.check and not self.check[0](x):
+        si = math.radians(x) if self.deg else x
+        if isinstance(self.check, Range):           # a documented range, in SI units
+            if not self.check.contains(si):
+                raise Invalid(loc, f"{self.check.problem(self.deg)}, got {value!r}")
+        elif self.check and not self.check[0](x):
             raise Invalid(loc, f"{self.check[1]}, got {value!r}")
-        return math.radians(x) if self.deg else x
+        return si
 
     def dump(self, value: Any) -> Any:
         return degrees(value) if self.deg and value is not None else value
