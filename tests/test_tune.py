@@ -2,15 +2,18 @@
 writes a preset file a scenario loads by path, and bad tuning files are refused."""
 
 import json
+import pickle
+import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 
+from mfv_jsb.results.outdir import claim
 from mfv_jsb.studies.scenario import load_preset_file, load_study
 from mfv_jsb.studies.schema import ScenarioError
-from mfv_jsb.studies.tune import TuneError, tune
+from mfv_jsb.studies.tune import TuneError, read_state, tune
 from mfv_jsb.studies.tune_spec import gain_of, load_tuning
 
 # SMC+PPC strict under fault case 2 leaves the speed funnel at 13.6 s (throttle saturated as the
@@ -79,7 +82,8 @@ def test_small_tuning_improves_on_its_start_and_writes_everything(straight):
     assert record["best"]["gains"] == s.best["gains"]
     assert [h["generation"] for h in record["history"]] == [1, 2, 3]
     assert record["history"][-1]["best_so_far"] == s.best["objective"]
-    for name in ("tuned.yaml", "convergence.png", "summary.md", "state.pkl", "tune.yaml", "scenario.yaml"):
+    for name in ("tuned.yaml", "convergence.png", "summary.md", "state.json", "tune.yaml", "scenario.yaml",
+                 "complete.json", ".mfv-jsb.json"):
         assert (out.tune_dir / name).is_file(), name
     summary = (out.tune_dir / "summary.md").read_text()
     assert "| reduced (4 samples) | all cases | tuned |" in summary
@@ -159,6 +163,17 @@ BAD = [
     ("sigma0: 0.3", "sigma0: 2", "optimizer.sigma0: must be in (0, 1]"),
     ("    disturbance.scale: {uniform: {low: 0.5, high: 1.5}}\n", "    disturbance.scale: -1\n",
      "training.dispersions.disturbance.scale: must be >= 0"),
+    # issue 21, item 3: gain bounds inside a documented range, the whole work capped
+    ("k2: {low: 1.0, high: 50.0, scale: log}", "k2: {low: 1.0e-300, high: 1.0e300, scale: log}",
+     "gains.k2.high: must be in [-1e+06, 1e+06]"),
+    ("k2: {low: 1.0, high: 50.0, scale: log}", "k2: {low: 1.0e-12, high: 50.0, scale: log}",
+     "gains.k2.low: must be in [1e-09, 1e+06] (a log-scale bound"),
+    ("k2: {low: 1.0, high: 50.0, scale: log}", "k2: {low: 1.0, high: .inf, scale: log}",
+     "gains.k2.high: must be a finite number"),
+    # (1 + 10000 x 1000) x 3 samples x 2000 steps + 2 x (4 + 1) validation samples x 2000 steps
+    ("population: 4, generations: 2,", "population: 1000, generations: 10000,",
+     "optimizer.generations: the tuning flies 60,000,026,000 plant steps in all"),
+    ("controller: smc_ppc", "controller: nowhere.py:Nothing", "controller: controller 'nowhere:Nothing'"),
 ]
 
 
@@ -212,3 +227,142 @@ def test_cli_on_a_dask_cluster_gives_the_same_gains(straight, tmp_path):
     record = json.loads((tmp_path / "out" / "small" / "tune.json").read_text())
     assert record["best"] == json.loads(json.dumps(ref.state.best))
     assert record["history"] == json.loads(json.dumps(ref.state.history))
+
+
+# ----------------------------------------------------------------------------- issue 21, item 3
+
+def test_the_state_replays_to_the_same_optimizer(straight):
+    """state.json holds plain numbers; replaying them into a fresh CMA-ES gives the same state."""
+    d, out = straight
+    state = read_state(load_tuning(d / "small.yaml"), out.tune_dir)
+    assert state.generation == 3 and state.best == out.state.best and state.history == out.state.history
+    assert list(state.es.mean) == list(out.state.es.mean) and state.es.sigma == out.state.es.sigma
+    assert [list(x) for x in state.es.ask()] == [list(x) for x in out.state.es.ask()]   # and continues alike
+
+
+def _copy(straight, tmp_path) -> Path:
+    """The straight tuning's folder copied under tmp_path/out, with its files; the tuning file's path."""
+    _, out = straight
+    shutil.copytree(out.tune_dir, tmp_path / "out" / "small")
+    return write(tmp_path)
+
+
+def _edit(data: dict) -> str:
+    import hashlib
+    body = {k: v for k, v in data.items() if k != "sha256"}
+    return json.dumps({**body, "sha256": hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()})
+
+
+def _damaged(text: str) -> dict[str, str]:
+    data = json.loads(text)
+    other = dict(data, tune="another")
+    told = json.loads(text)
+    told["told"][1]["f"].reverse()      # the objectives' ranking changed, sha256 recomputed: the replay
+    #                                     asks for other candidates (CMA-ES reads only the ranking)
+    return {"empty": "", "truncated": text[: len(text) // 2], "random bytes": "\x00\xff garbage",
+            "bit flip": text.replace('"f": [', '"f": [1', 1), "foreign": _edit(other),
+            "a list": "[1, 2, 3]", "edited and re-hashed": _edit(told)}
+
+
+@pytest.mark.parametrize("kind", ["empty", "truncated", "random bytes", "bit flip", "foreign", "a list",
+                                  "edited and re-hashed", "missing"])
+def test_a_damaged_foreign_or_missing_state_is_one_line(straight, tmp_path, kind):
+    path = _copy(straight, tmp_path)
+    state = tmp_path / "out" / "small" / "state.json"
+    if kind == "missing":
+        state.unlink()
+    else:
+        state.write_text(_damaged(state.read_text())[kind])
+    before = {p: p.read_bytes() for p in (tmp_path / "out").rglob("*") if p.is_file()}
+    with pytest.raises(TuneError) as exc:
+        tune(load_tuning(path), tmp_path / "out", generations=4, workers=1, resume=True)
+    assert "\n" not in str(exc.value) and ("state.json" in str(exc.value)), str(exc.value)
+    assert {p: p.read_bytes() for p in (tmp_path / "out").rglob("*") if p.is_file()} == before
+
+
+class _Evil:
+    def __init__(self, target: str) -> None:
+        self.target = target
+
+    def __reduce__(self):
+        return (Path.write_text, (Path(self.target), "pwned"))
+
+
+def test_a_crafted_pickle_never_runs(straight, tmp_path):
+    """A state.pkl whose unpickling would write a file: refused in one line, the file never appears."""
+    path = _copy(straight, tmp_path)
+    d = tmp_path / "out" / "small"
+    (d / "state.json").unlink()
+    target = tmp_path / "pwned.txt"
+    (d / "state.pkl").write_bytes(pickle.dumps(_Evil(str(target))))
+    proc = mfv("tune", str(path), "--out", str(tmp_path / "out"), "--resume", "--workers", "1")
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr, proc.stderr
+    assert "state.pkl, a pickle: never read" in proc.stderr
+    assert not target.exists()
+
+
+def test_damaged_state_on_the_command_line_is_one_line_exit_2(straight, tmp_path):
+    path = _copy(straight, tmp_path)
+    (tmp_path / "out" / "small" / "state.json").write_text('{"format": "mfv-jsb tune state 1", "tu')
+    proc = mfv("tune", str(path), "--out", str(tmp_path / "out"), "--resume", "--workers", "1")
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr, proc.stderr
+    assert "state.json: cannot resume from it: not JSON" in proc.stderr
+
+
+def test_a_second_tune_into_a_folder_being_written_is_refused(tmp_path):
+    path = write(tmp_path)
+    with claim(tmp_path / "out" / "small", "tune", "small"):      # another process's lock, as seen here
+        proc = mfv("tune", str(path), "--out", str(tmp_path / "out"), "--workers", "1")
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
+    assert "being written by another mfv-jsb process" in proc.stderr
+    assert sorted(p.name for p in (tmp_path / "out" / "small").iterdir()) == [".lock", ".mfv-jsb.json"]
+
+
+def test_a_study_folder_is_not_a_tuning_folder(tmp_path):
+    path = write(tmp_path)
+    (tmp_path / "out" / "small").mkdir(parents=True)
+    (tmp_path / "out" / "small" / ".mfv-jsb.json").write_text('{"kind": "study", "name": "small"}')
+    proc = mfv("tune", str(path), "--out", str(tmp_path / "out"), "--workers", "1")
+    assert proc.returncode == 2 and "holds the results of the study 'small'" in proc.stderr, proc.stderr
+
+
+def test_generations_over_the_cap_are_refused_before_anything_is_written(tmp_path):
+    path = write(tmp_path)
+    proc = mfv("tune", str(path), "--out", str(tmp_path / "out"), "--generations", "20000")
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
+    assert "--generations 20000: must be at most 10,000" in proc.stderr and not (tmp_path / "out").exists()
+
+
+PID_CASES = """\
+study: {name: cases}
+defaults:
+  plant: reduced
+  controller: ctl/pid.py:PitchSpeedPID
+  preset: default
+  envelope: paper-scenario2
+  disturbance: {kind: paper}
+  time: {duration_s: 4.0}
+  breach_rule: saturate
+runs:
+  - {name: case2, faults: {case: 2}}
+"""
+
+
+def test_a_controller_named_by_a_file_path_is_tuned(tmp_path):
+    """tune resolves the controller like a scenario: here a plain-Python file beside the tuning file."""
+    (tmp_path / "ctl").mkdir()
+    shutil.copy(Path(__file__).resolve().parent.parent / "docs" / "examples" / "pitch_speed_pid.py",
+                tmp_path / "ctl" / "pid.py")
+    text = (TUNING.replace("controller: smc_ppc", "controller: ctl/pid.py:PitchSpeedPID")
+            .replace("preset: strict", "preset: default")
+            .replace("  k2: {low: 1.0, high: 50.0, scale: log}\n", "  kp2: {low: 0.1, high: 2.0, scale: log}\n")
+            .replace("optimizer: {population: 4, generations: 2, sigma0: 0.3}",
+                     "optimizer: {population: 2, generations: 1, sigma0: 0.3}")
+            .replace("samples: 3", "samples: 1").replace("validation: {samples: 4, seed: 2, jsbsim_samples: 1}",
+                                                        "validation: {samples: 1, seed: 2}"))
+    tuning = load_tuning(write(tmp_path, text, PID_CASES))
+    assert tuning.controller == f"{(tmp_path / 'ctl' / 'pid.py').resolve()}:PitchSpeedPID"
+    out = tune(tuning, tmp_path / "out", workers=1)
+    assert out.state.generation == 1 and set(out.state.best["gains"]) == {"kp2", "guidance.k_p"}
+    controller, params = load_preset_file(out.tune_dir / "tuned.yaml")
+    assert controller == tuning.controller and gain_of(params, "kp2") == out.state.best["gains"]["kp2"]

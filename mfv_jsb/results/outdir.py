@@ -1,8 +1,9 @@
 """Output folders you can trust: whose a folder is, one writer at a time, a completion record last.
 
-A study folder (``OUT/<study>``) or campaign folder (``OUT/<campaign>``) carries:
+A study folder (``OUT/<study>``), campaign folder (``OUT/<campaign>``) or tuning folder
+(``OUT/<tuning>``) carries:
 
-- ``.mfv-jsb.json``, the marker: ``{"kind": "study" | "campaign", "name": ...}``, written when
+- ``.mfv-jsb.json``, the marker: ``{"kind": "study" | "campaign" | "tune", "name": ...}``, written when
   the folder is claimed;
 - ``.lock``, locked (``fcntl.flock``, exclusive, non-blocking) by the process writing the folder;
   a second writer is refused with one line (:class:`FolderError`, exit code 2). The kernel drops
@@ -12,8 +13,8 @@ A study folder (``OUT/<study>``) or campaign folder (``OUT/<campaign>``) carries
   last (what was flown, statuses, package version, times). A folder without it is incomplete,
   whatever else it holds.
 
-Policy [choice]: a study or campaign may write into a folder that does not exist, is empty or is
-marked with its own kind. A folder of the other kind (marked, or a pre-marker campaign with its
+Policy [choice]: a study, campaign or tuning may write into a folder that does not exist, is empty
+or is marked with its own kind. A folder of another kind (marked, or a pre-marker campaign with its
 ``manifest.json`` / ``results.csv``) is refused even with ``--force``: a study never overwrites
 a campaign's files, nor a campaign a study's. An unmarked folder holding anything else is refused
 unless ``--force`` (studies; it then becomes a study folder). A study claiming its folder clears
@@ -33,7 +34,9 @@ from pathlib import Path
 from typing import Any, Literal
 
 MARKER, LOCK, COMPLETE = ".mfv-jsb.json", ".lock", "complete.json"
-Kind = Literal["study", "campaign"]
+Kind = Literal["study", "campaign", "tune"]
+#: The kinds of folder, each never written by another.
+KINDS = ("study", "campaign", "tune")
 #: Files by which a folder written before markers existed is recognised as a campaign's.
 _CAMPAIGN_FILES = ("manifest.json", "results.csv")
 
@@ -85,14 +88,15 @@ def check_folder(folder: Path, kind: Kind, force: bool = False) -> None:
     have, name = owner(folder)
     if have in (None, kind):
         return
-    if have in ("study", "campaign"):
+    if have in KINDS:
         named = f" {name!r}" if name else ""
         raise FolderError(f"{folder}: holds the results of the {have}{named}; a {kind} never "
                           f"overwrites a {have}'s files: choose another --out or another name")
     if not force:
+        hint = (", or pass --force to write there (a study's files in it are replaced, other files kept)"
+                if kind == "study" else "")
         raise FolderError(f"{folder}: holds files that are not an mfv-jsb {kind}'s (no {MARKER}); "
-                          "choose another --out, or pass --force to write there (a study's files in it are "
-                          "replaced, other files kept)")
+                          f"choose another --out{hint}")
 
 
 @contextlib.contextmanager

@@ -11,27 +11,33 @@ task) on local processes or a Dask cluster. The objective of a candidate is the 
 its terms (:data:`~mfv_jsb.studies.tune_spec.TERMS`) over its rows.
 
 [choice] CMA-ES (the ``cma`` package) rather than scipy's differential evolution: ask/tell hands
-one generation to the batch at a time, and the whole optimizer state pickles, so a killed
-tuning resumes exactly where it stopped. Its normal draws come from a numpy ``Generator``
-seeded by the file's seed and carried in that state (cma's default is numpy's global RNG).
+one generation to the batch at a time. Its normal draws come from a numpy ``Generator`` seeded
+by the file's seed (cma's default is numpy's global RNG), so the optimizer is a pure function of
+(tuning, the objectives told): ``state.json`` records every generation's candidates and
+objectives as plain numbers, and ``--resume`` rebuilds the optimizer by replaying them into a
+fresh strategy with the same seed, checking that each replayed generation asks for exactly the
+recorded candidates and that the final mean and step size equal the recorded ones. No code is
+read from the folder (no pickle): a damaged, edited, foreign or missing state is one line.
 
 Reproducible: a run equals itself bitwise whatever the batch it is in, the draws depend only on
 (seed, sample, parameter), and the objective is a sum in a fixed order, so the same file gives
-the same gains whatever the worker count; after every generation ``state.pkl`` is replaced
+the same gains whatever the worker count; after every generation ``state.json`` is replaced
 atomically, and ``--resume`` continues from the last completed generation exactly.
 
 Output folder ``OUT/<name>/``: ``tune.json`` (``baseline`` and ``best`` {gains, objective,
 terms}, ``history`` per generation), ``tuned.yaml`` (a preset file a scenario loads with
 ``preset: path/to/tuned.yaml``), ``convergence.png``, ``summary.md`` (baseline vs tuned on
-the held-out samples, reduced plant and a JSBSim subset), ``state.pkl`` and verbatim copies of
-the tuning and scenario files (``--resume`` checks them).
+the held-out samples, reduced plant and a JSBSim subset), ``state.json`` and verbatim copies of
+the tuning and scenario files (``--resume`` checks them). The folder is claimed like a study's or
+a campaign's (:func:`mfv_jsb.results.outdir.claim`: marker, lock, ``complete.json`` written last).
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 import os
-import pickle
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from concurrent.futures import Executor
@@ -47,14 +53,22 @@ from mfv_jsb.campaign.runner import CampaignError, Task, fly_task, make_executor
 from mfv_jsb.campaign.spec import Campaign
 from mfv_jsb.campaign.summary import wilson
 from mfv_jsb.loop.simulate import RunSpec
+from mfv_jsb.results.outdir import claim, write_complete
 from mfv_jsb.results.plots import markdown_figure, new_figure, write_figure
-from mfv_jsb.results.report import atomic_write_bytes, atomic_write_text, markdown_table, to_json
+from mfv_jsb.results.report import atomic_write_text, markdown_table, to_json
 from mfv_jsb.control.registry import resolve
 from mfv_jsb.studies.scenario import Study, dump_gains
-from mfv_jsb.studies.tune_spec import TERMS, Tuning, gain_of, with_gains
+from mfv_jsb.studies.tune_spec import TERMS, Tuning, check_generations, gain_of, with_gains
 
-STATE, RECORD, PRESET, FIGURE, SUMMARY = "state.pkl", "tune.json", "tuned.yaml", "convergence.png", "summary.md"
+STATE, RECORD, PRESET, FIGURE, SUMMARY = "state.json", "tune.json", "tuned.yaml", "convergence.png", "summary.md"
 TUNING_COPY, SCENARIO_COPY = "tune.yaml", "scenario.yaml"
+#: The pickled state of earlier versions: never read (a pickle runs code), only recognised.
+LEGACY_STATE = "state.pkl"
+#: ``state.json``'s format name.
+STATE_FORMAT = "mfv-jsb tune state 1"
+#: Largest ``state.json`` read (10 000 generations of 1000 candidates in 20 gains is ~4 GB: a
+#: [choice] cap well above any tuning the work cap lets fly, below what fits in memory).
+MAX_STATE_BYTES = 1_000_000_000
 #: Objective of a term no run could measure (every row failed to start).
 UNMEASURED = 1e6
 
@@ -153,7 +167,7 @@ def evaluate(tuning: Tuning, pool: Workers, candidates: Sequence[Mapping[str, fl
 # --------------------------------------------------------------------------- the optimizer
 
 class StandardNormal:
-    """cma's ``randn`` option from a seeded numpy Generator (picklable, so resume is exact)."""
+    """cma's ``randn`` option from a seeded numpy Generator (so the optimizer replays exactly)."""
 
     def __init__(self, seed: int) -> None:
         self.rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(0x7E57,)))
@@ -173,13 +187,18 @@ def _strategy(tuning: Tuning, x0: Sequence[float]):
 
 @dataclass
 class State:
-    """Everything a tuning needs to continue: the optimizer, generations done, records."""
+    """Everything a tuning needs to continue: the optimizer, generations done, records.
+
+    ``told`` holds each completed generation as plain numbers: its candidates ``x`` (unit
+    cube), their objectives ``f`` and the terms of its best candidate (``state.json``).
+    """
 
     es: Any
     generation: int
     baseline: dict[str, Any]
     best: dict[str, Any]
     history: list[dict[str, Any]]
+    told: list[dict[str, Any]]
 
 
 def _record(gains: Mapping[str, float], s: Score) -> dict[str, Any]:
@@ -191,7 +210,135 @@ def _sources(tuning: Tuning) -> dict[str, str]:
             SCENARIO_COPY: tuning.scenario.read_text(encoding="utf-8")}
 
 
+def _x0(tuning: Tuning) -> list[float]:
+    start = start_gains(tuning)
+    return [g.unit(start[g.path]) for g in tuning.gains]
+
+
+def _new_state(tuning: Tuning, baseline: dict[str, Any]) -> State:
+    return State(_strategy(tuning, _x0(tuning)), 0, baseline, baseline, [], [])
+
+
+def advance(tuning: Tuning, state: State, X: Sequence[Sequence[float]], f: Sequence[float],
+            terms: Mapping[str, float]) -> None:
+    """Tell the optimizer one generation (candidates ``X``, objectives ``f``, the terms of its
+    best) and update the records: the one step both a tuning and its replay take."""
+    state.es.tell(X, list(f))
+    j = min(range(len(f)), key=lambda i: f[i])
+    if f[j] < state.best["objective"]:
+        state.best = {"gains": gains_at(tuning, X[j]), "objective": f[j], "terms": dict(terms)}
+    state.generation += 1
+    state.history.append({"generation": state.generation, "best": f[j], "median": float(np.median(f)),
+                          "best_so_far": state.best["objective"], "sigma": float(state.es.sigma)})
+    state.told.append({"x": [[float(v) for v in x] for x in X], "f": [float(v) for v in f],
+                       "terms": dict(terms)})
+
+
+def _digest(body: Mapping[str, Any]) -> str:
+    return hashlib.sha256(json.dumps(body, sort_keys=True).encode("utf-8")).hexdigest()
+
+
+def _save(d: Path, tuning: Tuning, state: State) -> None:
+    body = {"format": STATE_FORMAT, "tune": tuning.name, "baseline": state.baseline, "told": state.told,
+            "mean": [float(v) for v in state.es.mean], "sigma": float(state.es.sigma)}
+    atomic_write_text(d / STATE, json.dumps({**body, "sha256": _digest(body)}, sort_keys=True))
+
+
+class _Bad(Exception):
+    """Internal: why a state file cannot be replayed."""
+
+
+def _numbers(value: Any, n: int | None, what: str) -> list[float]:
+    if not isinstance(value, list) or (n is not None and len(value) != n) or \
+            any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value):
+        raise _Bad(f"{what} is not a list of {n if n is not None else 'some'} numbers")
+    return [float(v) for v in value]
+
+
+def _terms(tuning: Tuning, value: Any, what: str) -> dict[str, float]:
+    names = [k for k, _ in tuning.objective]
+    if not isinstance(value, dict) or sorted(value) != sorted(names):
+        raise _Bad(f"{what} does not hold the objective's terms {', '.join(names)}")
+    return dict(zip(names, _numbers([value[k] for k in names], len(names), what)))
+
+
+def replay(tuning: Tuning, data: Any) -> State:
+    """The state a ``state.json`` body records, rebuilt by replaying its generations.
+
+    Raises
+    ------
+    _Bad
+        The body is not this tuning's, or does not replay to the recorded optimizer.
+    """
+    if not isinstance(data, dict) or data.get("format") != STATE_FORMAT:
+        raise _Bad(f"not a tuning state (format {STATE_FORMAT!r} expected)")
+    if data.get("tune") != tuning.name:
+        raise _Bad(f"the state of another tuning ({str(data.get('tune'))[:40]!r})")
+    base = data.get("baseline")
+    if not isinstance(base, dict) or base.get("gains") != start_gains(tuning):
+        raise _Bad("its baseline gains are not this tuning's start")
+    baseline = {"gains": start_gains(tuning), "objective": _numbers([base.get("objective")], 1, "baseline")[0],
+                "terms": _terms(tuning, base.get("terms"), "the baseline")}
+    told = data.get("told")
+    if not isinstance(told, list):
+        raise _Bad("no list of generations")
+    state = _new_state(tuning, baseline)
+    pop, n = tuning.optimizer.population, len(tuning.gains)
+    for g, record in enumerate(told, 1):
+        if not isinstance(record, dict):
+            raise _Bad(f"generation {g} is not a record")
+        X = state.es.ask()
+        asked = [[float(v) for v in x] for x in X]
+        stored = record.get("x")
+        if not isinstance(stored, list) or len(stored) != pop or \
+                [_numbers(x, n, f"generation {g}'s candidate") for x in stored] != asked:
+            raise _Bad(f"generation {g} does not replay: the optimizer asks for other candidates than "
+                       "the ones recorded")
+        advance(tuning, state, X, _numbers(record.get("f"), pop, f"generation {g}'s objectives"),
+                _terms(tuning, record.get("terms"), f"generation {g}'s best terms"))
+    if _numbers(data.get("mean"), n, "the mean") != [float(v) for v in state.es.mean] or \
+            _numbers([data.get("sigma")], 1, "sigma")[0] != float(state.es.sigma):
+        raise _Bad("the replayed optimizer's mean and step size differ from the recorded ones")
+    return state
+
+
+def read_state(tuning: Tuning, d: Path) -> State:
+    """The state of the tuning in ``d``, rebuilt from its ``state.json`` (module docstring).
+
+    Raises
+    ------
+    TuneError
+        One line: the file is missing, unreadable, damaged (its sha256 does not match its
+        content), another tuning's, or does not replay exactly.
+    """
+    path = d / STATE
+    try:
+        with open(path, "rb") as fh:
+            raw = fh.read(MAX_STATE_BYTES + 1)
+        if len(raw) > MAX_STATE_BYTES:
+            raise _Bad(f"larger than {MAX_STATE_BYTES:,} bytes")
+        try:
+            data = json.loads(raw.decode("utf-8"))
+        except (UnicodeDecodeError, ValueError, RecursionError) as exc:
+            raise _Bad(f"not JSON ({type(exc).__name__}: {str(exc)[:80]}); empty or truncated?") from None
+        if not isinstance(data, dict) or "sha256" not in data:
+            raise _Bad("no sha256 of its content")
+        body = {k: v for k, v in data.items() if k != "sha256"}
+        if _digest(body) != data["sha256"]:
+            raise _Bad("its sha256 does not match its content (damaged or edited)")
+        return replay(tuning, body)
+    except OSError as exc:
+        raise TuneError(f"{path}: cannot read the tuning state ({exc.strerror or exc}); choose another "
+                        "--out or start again") from None
+    except _Bad as exc:
+        raise TuneError(f"{path}: cannot resume from it: {exc}; choose another --out or start again") from None
+
+
 def _load_state(tuning: Tuning, d: Path, resume: bool) -> State | None:
+    """The state to continue from (None: start), after the folder's checks (module docstring)."""
+    if (d / LEGACY_STATE).exists() and not (d / STATE).exists():
+        raise TuneError(f"{d} holds a tuning state of an earlier version ({LEGACY_STATE}, a pickle: never "
+                        "read, it could run code); start the tuning again in another --out")
     if not (d / STATE).exists():
         if resume and d.exists() and any(d.iterdir()):
             raise TuneError(f"{d} has no {STATE} to resume from; choose another --out")
@@ -200,11 +347,7 @@ def _load_state(tuning: Tuning, d: Path, resume: bool) -> State | None:
         raise TuneError(f"{d} already holds a tuning; pass --resume to continue it, or choose another --out")
     if any(not (d / n).is_file() or (d / n).read_text(encoding="utf-8") != t for n, t in _sources(tuning).items()):
         raise TuneError(f"{d} holds a different tuning (tuning or scenario file changed); choose another --out")
-    return pickle.loads((d / STATE).read_bytes())   # noqa: S301 - our own file, written below
-
-
-def _save(d: Path, state: State) -> None:
-    atomic_write_bytes(d / STATE, pickle.dumps(state))
+    return read_state(tuning, d)
 
 
 def optimize(tuning: Tuning, d: Path, pool: Workers, generations: int, resume: bool,
@@ -215,23 +358,14 @@ def optimize(tuning: Tuning, d: Path, pool: Workers, generations: int, resume: b
         for name, text in _sources(tuning).items():
             atomic_write_text(d / name, text)
         start = start_gains(tuning)
-        base = _record(start, evaluate(tuning, pool, [start])[0])
-        x0 = [g.unit(start[g.path]) for g in tuning.gains]
-        state = State(_strategy(tuning, x0), 0, base, base, [])
-        _save(d, state)
+        state = _new_state(tuning, _record(start, evaluate(tuning, pool, [start])[0]))
+        _save(d, tuning, state)
     while state.generation < generations and not state.es.stop():
         X = state.es.ask()
-        candidates = [gains_at(tuning, x) for x in X]
-        scores = evaluate(tuning, pool, candidates)
-        state.es.tell(X, [s.objective for s in scores])
+        scores = evaluate(tuning, pool, [gains_at(tuning, x) for x in X])
         j = min(range(len(scores)), key=lambda i: scores[i].objective)
-        if scores[j].objective < state.best["objective"]:
-            state.best = _record(candidates[j], scores[j])
-        state.generation += 1
-        state.history.append({"generation": state.generation, "best": scores[j].objective,
-                              "median": float(np.median([s.objective for s in scores])),
-                              "best_so_far": state.best["objective"], "sigma": float(state.es.sigma)})
-        _save(d, state)
+        advance(tuning, state, X, [s.objective for s in scores], scores[j].terms)
+        _save(d, tuning, state)
         write_record(tuning, d, state)
         if progress:
             progress(state.generation, generations, state.best["objective"])
@@ -295,7 +429,7 @@ def write_record(tuning: Tuning, d: Path, state: State, validation: Mapping[str,
 
 def preset_file(tuning: Tuning, best: Mapping[str, float]) -> str:
     """tuned.yaml: a preset file (controller, base, gains complete) a scenario loads by path."""
-    presets = resolve(tuning.controller).presets
+    presets = resolve(tuning.controller, tuning.search_path).presets
     base = tuning.preset if tuning.preset in presets else next(iter(presets))
     data = {"controller": tuning.controller, "base": base,
             "description": f"tuned by mfv-jsb tune {tuning.name} from {tuning.preset}",
@@ -397,19 +531,31 @@ def tune(tuning: Tuning, out_dir: Path, *, generations: int | None = None, resum
     Raises
     ------
     TuneError
-        The folder holds another tuning, or one without ``resume``; no executor.
+        The folder holds another tuning, or one without ``resume``, or a state that does not
+        replay; ``generations`` above the caps; no executor.
+    FolderError
+        The folder belongs to a study or campaign, or another process is writing it.
     """
     d = Path(out_dir) / tuning.name
     total = generations or tuning.optimizer.generations
-    with open_workers(workers, scheduler) as pool:
-        state = optimize(tuning, d, pool, total, resume, progress)
-        validation = validate(tuning, pool, state.best["gains"])
-    write_record(tuning, d, state, validation)
-    atomic_write_text(d / PRESET, preset_file(tuning, state.best["gains"]))
-    convergence_figure(tuning, state, d / FIGURE)
-    atomic_write_text(d / SUMMARY, render(tuning, state, validation))
+    problem = check_generations(tuning, total)
+    if problem:
+        raise TuneError(problem)
+    _load_state(tuning, d, resume)           # the folder's checks, before it is claimed (nothing written)
+    with claim(d, "tune", tuning.name):
+        with open_workers(workers, scheduler) as pool:
+            state = optimize(tuning, d, pool, total, resume, progress)
+            validation = validate(tuning, pool, state.best["gains"])
+        write_record(tuning, d, state, validation)
+        atomic_write_text(d / PRESET, preset_file(tuning, state.best["gains"]))
+        convergence_figure(tuning, state, d / FIGURE)
+        atomic_write_text(d / SUMMARY, render(tuning, state, validation))
+        write_complete(d, "tune", tuning.name, {
+            "generations": state.generation, "baseline_objective": state.baseline["objective"],
+            "best_objective": state.best["objective"], "files": [RECORD, PRESET, FIGURE, SUMMARY, STATE]})
     return TuneOutcome(d, state, validation)
 
 
-__all__ = ["Score", "State", "TuneError", "TuneOutcome", "Workers", "arms", "evaluate", "gains_at",
-           "open_workers", "optimize", "score", "start_gains", "tune", "validate"]
+__all__ = ["Score", "State", "TuneError", "TuneOutcome", "Workers", "advance", "arms", "evaluate",
+           "gains_at", "open_workers", "optimize", "read_state", "replay", "score", "start_gains", "tune",
+           "validate"]

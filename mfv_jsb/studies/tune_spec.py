@@ -3,7 +3,8 @@
 A tuning file (``scenarios/tune-*.yaml``)::
 
     tune:       {name, description}       # name: the output folder
-    controller: smc_ppc                   # the controller tuned
+    controller: smc_ppc                   # the controller tuned: a registered name, module:Class
+                                          # or file.py:Class (relative to this file), as in a scenario
     preset:     strict                    # its start: a preset name or a preset file (.yaml)
     scenario:   tune-cases.yaml           # its runs are the training cases (relative to this file);
                                           # each flies `controller` with exactly the start parameters
@@ -29,7 +30,9 @@ Objective [choice]: ``J = sum_k w_k T_k`` over :data:`TERMS`, each a mean over t
 effect: first the fraction of runs leaving +-mu, then the time spent outside, then the errors
 (and saturation) break ties. Every term comes from the metrics a campaign row streams.
 
-Sizes are bounded (:data:`LIMITS`) so a typo cannot ask for a week of flying. Errors are
+Sizes are bounded (:data:`LIMITS`, and the whole work in plant steps like a campaign's,
+:data:`MAX_TUNE_PLANT_STEPS`) so a typo cannot ask for a week of flying; gain bounds are
+finite, ordered and inside :data:`BOUND_RANGE` (docs/realism.md, Ranges). Errors are
 :class:`~mfv_jsb.studies.schema.ScenarioError`: one line naming the file, the field and the line.
 """
 
@@ -42,20 +45,32 @@ from pathlib import Path
 from typing import Any, Literal, NamedTuple
 
 from mfv_jsb.campaign.spec import Campaign, read_dispersions
-from mfv_jsb.control.registry import registered
+from mfv_jsb.checks import Range
 from mfv_jsb.control.ppc import PerformanceEnvelope
 from mfv_jsb.loop.simulate import OK, RunSpec
-from mfv_jsb.studies.scenario import INFO, Study, load_study, preset_params
+from mfv_jsb.studies.scenario import INFO, Study, _controller, load_study, plant_steps, preset_params
 from mfv_jsb.studies.schema import (NON_NEGATIVE, REQUIRED, ROOT, Choice, F, Integer, Invalid, Loc,
                                     Number, Raw, Rule, ScenarioError, Section, Sub, Text, as_map,
                                     read_section, read_yaml, suggest, tree)
 
-__all__ = ["Gain", "LIMITS", "Optimizer", "TERMS", "Tuning", "load_tuning", "parse_tuning",
-           "tunable_paths", "with_gains"]
+__all__ = ["BOUND_RANGE", "Gain", "LIMITS", "LOG_LOW", "MAX_TUNE_PLANT_STEPS", "Optimizer", "TERMS",
+           "Tuning", "load_tuning", "parse_tuning", "plant_steps_of", "tunable_paths", "with_gains"]
 
 #: Upper bounds of the sizes a tuning file may ask for.
 LIMITS = {"samples": 100_000, "population": 1_000, "generations": 10_000,
           "runs_per_generation": 1_000_000, "jsbsim_samples": 1_000}
+#: Most plant steps a whole tuning may fly: the start, every generation's candidates on the
+#: training samples, and the validation (baseline and tuned on the held-out samples, reduced and
+#: JSBSim). [choice] Twice the campaign cap: the shipped tunings fly 3.4e8 and 5.1e8 (1e9 with
+#: ``--generations 60``), about 4 h of the reduced batch on two workers at the cap.
+MAX_TUNE_PLANT_STEPS = 10_000_000_000
+#: The range every gain bound lies in. [choice] The shipped presets' gains lie between 1e-5
+#: (a guidance integral gain) and 60; three decades beyond either end is still a gain, more is
+#: a typo (a bound of 1e300 flies a saturated bang-bang law, not the controller).
+BOUND_RANGE = Range(-1e6, 1e6, "three decades beyond the shipped presets' largest gain, 60")
+#: The smallest lower bound of a ``scale: log`` gain.
+LOG_LOW = Range(1e-9, 1e6, "a log-scale bound > 0, at most four decades below the smallest shipped "
+                "gain, 1e-5")
 
 
 # --------------------------------------------------------------------------- objective terms
@@ -179,12 +194,14 @@ def with_gains(params: Any, gains: Mapping[str, float]) -> Any:
 
 
 _SCALES = ("linear", "log")
-_FINITE = Number()
-_GAIN = Section(dict, {"low": F(_FINITE, default=REQUIRED), "high": F(_FINITE, default=REQUIRED),
+_BOUND = Number(BOUND_RANGE)
+_GAIN = Section(dict, {"low": F(_BOUND, default=REQUIRED), "high": F(_BOUND, default=REQUIRED),
                        "scale": F(Choice(_SCALES, "scale"), default="linear")},
                 rules=(Rule("high", lambda v: v["high"] > v["low"], "must be > low"),
                        Rule("low", lambda v: v["scale"] != "log" or v["low"] > 0.0,
-                            "must be > 0 for scale: log")))
+                            "must be > 0 for scale: log"),
+                       Rule("low", lambda v: v["scale"] != "log" or LOG_LOW.contains(v["low"]),
+                            f"{LOG_LOW.problem()} for scale: log")))
 
 
 def _gains(value: Any, loc: Loc, start: Any, where: str) -> tuple[Gain, ...]:
@@ -246,7 +263,7 @@ _VALIDATION = Section(dict, {"samples": F(Integer(_upto(LIMITS["samples"])), def
                                   "must be <= samples (the JSBSim subset is the first of them)"),))
 _TOP = Section(dict, {
     "tune": F(INFO, default=REQUIRED),
-    "controller": F(Choice(tuple(registered()), "controller"), default=REQUIRED),
+    "controller": F(Raw(), default=REQUIRED),     # resolved as a scenario's (scenario._controller)
     "preset": F(Raw(), default=REQUIRED),
     "scenario": F(Raw(), default=REQUIRED),
     "gains": F(Raw(), default=REQUIRED),
@@ -268,7 +285,8 @@ class Tuning:
     ----------
     name, description : str
     controller, preset : str
-        The tuned controller and its start as written (a preset name or a preset file).
+        The tuned controller (a registered name, ``module:Class``, or an absolute ``file.py:Class``)
+        and its start as written (a preset name or a preset file).
     start : Any
         The start parameters (the controller's parameter dataclass).
     gains : tuple of Gain
@@ -284,6 +302,8 @@ class Tuning:
         How many of the held-out samples are also flown on JSBSim.
     source, scenario : Path or None
         The tuning file and the scenario file.
+    search_path : tuple of str
+        Folders made importable to resolve ``controller`` (the tuning file's, for ``module:Class``).
     """
 
     name: str
@@ -300,6 +320,7 @@ class Tuning:
     jsbsim_samples: int
     source: Path | None = field(default=None, compare=False)
     scenario: Path | None = field(default=None, compare=False)
+    search_path: tuple[str, ...] = ()
 
     @property
     def runs(self) -> tuple[RunSpec, ...]:
@@ -341,7 +362,7 @@ def parse_tuning(data: Any, source: str | Path) -> Tuning:
         if data is None:
             raise Invalid(ROOT, "the file is empty; expected a mapping with keys " + ", ".join(_TOP.fields))
         top = read_section(_TOP, tree(data, ROOT), ROOT)
-        controller = top["controller"]
+        controller, _, search_path = _controller(*top["controller"], str(folder))
         preset_value, preset_loc = top["preset"]
         start = preset_params(controller, preset_value, preset_loc, folder, "the tuning file")
         preset = str(preset_value)
@@ -365,6 +386,10 @@ def parse_tuning(data: Any, source: str | Path) -> Tuning:
             raise Invalid(ROOT.child("optimizer").child("population"),
                           f"population x training.samples x scenario runs = {runs:,} runs a generation, "
                           f"more than {LIMITS['runs_per_generation']:,}")
+        work = plant_steps_of(study, optimizer.population, optimizer.generations, training["samples"],
+                              validation["samples"], validation["jsbsim_samples"])
+        if work > MAX_TUNE_PLANT_STEPS:
+            raise Invalid(ROOT.child("optimizer").child("generations"), _too_much(work))
     except Invalid as exc:
         raise ScenarioError(str(source), exc.loc.path or "(top level)", exc.problem, exc.loc.line) from None
     info = top["tune"]
@@ -374,7 +399,32 @@ def parse_tuning(data: Any, source: str | Path) -> Tuning:
                        seed=validation["seed"])
     return Tuning(info.name, info.description, controller, preset, start, gains, weights,
                   optimizer, top["seed"], training_set, held_out, validation["jsbsim_samples"],
-                  source, scenario)
+                  source, scenario, search_path)
+
+
+def plant_steps_of(study: Study, population: int, generations: int, samples: int,
+                   validation_samples: int, jsbsim_samples: int) -> int:
+    """Plant steps of a whole tuning: the start and ``generations`` x ``population`` candidates
+    on ``samples`` training samples of every case, then baseline and tuned on the held-out
+    samples (every case on the reduced plant, the first ``jsbsim_samples`` on JSBSim)."""
+    case_steps = sum(plant_steps(spec) for spec in study.runs)
+    return ((1 + generations * population) * samples + 2 * (validation_samples + jsbsim_samples)) * case_steps
+
+
+def _too_much(work: int) -> str:
+    return (f"the tuning flies {work:,} plant steps in all ((1 + generations x population) x training "
+            f"samples x the cases' steps, plus the validation): more than the cap "
+            f"{MAX_TUNE_PLANT_STEPS:,}; ask for fewer generations, candidates or samples")
+
+
+def check_generations(tuning: Tuning, generations: int) -> str | None:
+    """Why flying ``tuning`` to ``generations`` (``--generations``) is refused, or None."""
+    o = tuning.optimizer
+    if generations > LIMITS["generations"]:
+        return f"--generations {generations}: must be at most {LIMITS['generations']:,}"
+    work = plant_steps_of(tuning.training.study, o.population, generations, tuning.training.samples,
+                          tuning.validation.samples, tuning.jsbsim_samples)
+    return f"--generations {generations}: {_too_much(work)}" if work > MAX_TUNE_PLANT_STEPS else None
 
 
 def load_tuning(path: str | Path) -> Tuning:
