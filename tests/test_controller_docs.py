@@ -7,7 +7,7 @@ from pathlib import Path
 from mfv_jsb.control.interface import GUIDANCE_SIGNALS, SIGNALS, signal_table, signal_unit
 from mfv_jsb.control.registry import resolve
 from mfv_jsb.loop.blocks import LOOP_SIGNALS
-from mfv_jsb.loop.chain import layout_for
+from mfv_jsb.loop.chain import TAU_V_DOT_S, layout_for
 
 ROOT = Path(__file__).resolve().parent.parent
 DOC = ROOT / "docs" / "controllers.md"
@@ -34,6 +34,8 @@ def test_every_signal_has_a_unit_and_is_provided_by_the_loop():
         assert what and unit and "[" not in unit, name
         assert name in provided, f"{name} is in SIGNALS but no block writes it"
     assert {"h_d_dot", "gamma", "V_dot"} <= set(SIGNALS)
+    # the filter the table states is the one the loop flies (control/ cannot import loop/)
+    assert f"time constant {TAU_V_DOT_S:g} s" in SIGNALS["V_dot"]
     assert set(GUIDANCE_SIGNALS) <= set(SIGNALS)
 
 
