@@ -21,8 +21,10 @@ a controller may instead declare the **named form**, ``named_step(p, s, *inputs)
 where ``p.kp1`` reads parameter ``kp1`` and ``s.int_e1`` reads (``s.int_e1 = x`` writes) state
 ``int_e1``; a field named ``K[0]``, ``K[1]``, ... is read as the array ``p.K`` (a read-only view).
 The class then gets a packed ``step`` that wraps it (:func:`packed_step`), so the loop, its
-offsets and the compiled path are unchanged and the two forms give the same numbers bit for bit. Signals a controller may read (:data:`SIGNALS`): time and control
-step, the measured state, the tracking errors and command derivatives, the reduced-model
+offsets and the compiled path are unchanged and the two forms give the same numbers bit for bit.
+
+Signals a controller may read (:data:`SIGNALS`; docs/controllers.md): time and control step,
+the measured state, gamma and a filtered V_dot, the tracking errors and command derivatives, the reduced-model
 subsystems f1 g1 f2 g2 at the measured state (paper Eqs. 10-13), the actuator limits, and any
 signal of the previous step as ``prev.X`` (``prev.de`` / ``prev.throttle``: the inputs applied
 after faults and limits; ``prev.de_cmd``: its own last command). Outputs beyond the commands:
