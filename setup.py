@@ -1,4 +1,4 @@
-"""Build step: copy the aircraft and the shipped scenarios into the package as data.
+"""Build step: copy the aircraft, the shipped scenarios and their JSON Schemas into the package as data.
 
 [choice] The repository keeps ``aircraft/`` and ``scenarios/`` at the top (JSBSim's folder
 convention: ``jsbsim --root . --aircraft mfv``; aerogen writes ``aircraft/``), so there is one
@@ -15,7 +15,7 @@ from setuptools.command.build_py import build_py
 
 HERE = Path(__file__).resolve().parent
 #: (source folder under the checkout, file pattern): mirrored under mfv_jsb/data/.
-DATA = (("aircraft/mfv", "*.xml"), ("scenarios", "*.yaml"))
+DATA = (("aircraft/mfv", "*.xml"), ("scenarios", "*.yaml"), ("scenarios/schemas", "*.json"))
 
 
 class BuildWithData(build_py):

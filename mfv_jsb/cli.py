@@ -1,4 +1,4 @@
-"""The ``mfv-jsb`` command: run, validate, list, trim, modes, timestep, bench, campaign, rerun, tune."""
+"""The ``mfv-jsb`` command: run, validate, list, schema, trim, modes, timestep, bench, campaign, rerun, tune."""
 
 from __future__ import annotations
 
@@ -163,6 +163,15 @@ def _list(args: argparse.Namespace) -> int:
         print(f"{title}:")
         for p in group:
             print(f"  {p.name}")
+    return 0
+
+
+def _schema(args: argparse.Namespace) -> int:
+    from mfv_jsb.studies.json_schema import KINDS, schema_text
+    if args.kind not in KINDS:
+        raise ScenarioError(args.kind, "(kind)", f"no {args.kind} file format in this version; "
+                            f"schemas: {', '.join(KINDS)}")
+    sys.stdout.write(schema_text(args.kind))
     return 0
 
 
@@ -334,6 +343,11 @@ def _parser() -> argparse.ArgumentParser:
 
     ls = sub.add_parser("list", help="list controllers, their presets and shipped scenarios")
     ls.set_defaults(func=_list)
+
+    sc = sub.add_parser("schema", help="print the JSON Schema (draft 2020-12) of a scenario, campaign or "
+                                       "tuning file, for editors (yaml-language-server)")
+    sc.add_argument("kind", choices=("scenario", "campaign", "tune", "frontier"), help="the file kind")
+    sc.set_defaults(func=_schema)
 
     t = sub.add_parser("trim", help="trim the vehicle and print alpha, theta, elevator, throttle as JSON")
     t.add_argument("--plant", choices=("reduced", "jsbsim"), default="reduced",

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=schemas/scenario.json
 # Asymmetric morphing (issue 15): paper Scenario 2 (fault case 2, Table 5 gains) with SMC+PPC,
 # and the left wing half's telescoping panel stuck from 30 s (at xi = 0.4) while the right one
 # keeps extending to xi = 1. The lift and drag asymmetry rolls and yaws the aircraft (strip

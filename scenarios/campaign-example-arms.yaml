@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=schemas/scenario.json
 # The arms of campaign-example.yaml: SMC+PPC and SMC under fault case 2, 100 s.
 study:
   name: campaign-example-arms

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=schemas/campaign.json
 # A small Monte Carlo campaign, every field commented. Run it with
 #   mfv-jsb campaign scenarios/campaign-example.yaml            # local processes, one per core
 #   mfv-jsb campaign scenarios/campaign-example.yaml --plant jsbsim --workers 2

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=schemas/campaign.json
 # The plain-Python PID of docs/examples as a campaign arm beside SMC+PPC: dispersed case-2
 # faults and model uncertainty on the reduced plant (the PID flies the Python loop, SMC+PPC the
 # compiled batch).

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=schemas/campaign.json
 # Monte Carlo campaign over the paper's Scenario 2 comparison (SMC, SMC-RL, SMC+PPC under fault
 # case 2) on the reduced plant: 1000 samples of dispersed fault onsets, effectiveness losses,
 # bias amplitudes and frequencies, disturbance scale, aerodynamic uncertainty and initial

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=schemas/scenario.json
 # The arms of campaign-strict.yaml: the fault-tolerant SMC+PPC (smc_ppc_ftc, strict) against the
 # paper's controllers, unchanged: SMC+PPC with its two paper presets and with strict, SMC and
 # SMC-RL. Judged bands: SMC+PPC arms by their own envelopes (paper-scenario1: mu1_inf 0.86 deg,

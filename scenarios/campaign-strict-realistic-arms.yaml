@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=schemas/scenario.json
 # The arms of campaign-strict-realistic.yaml: campaign-strict-arms.yaml's fault-tolerant arm on
 # the realistic plant (docs/realism.md), with the preset designed for it (strict-realistic; the
 # same strict band), and the paper's SMC+PPC (Table 5) for comparison. Each sample's sensor

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=schemas/campaign.json
 # campaign-strict.yaml (same fault, disturbance and aerodynamic dispersions) on the realistic
 # plant (docs/realism.md), plus the realism intensities: each sample's sensor noise and
 # turbulence are drawn from the sample's own seed, and the turbulence intensity, the sensor

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=schemas/campaign.json
 # Monte Carlo campaign of the strict funnel (issue 13, docs/ftc.md): does the fault-tolerant
 # SMC+PPC keep e1 and e2 inside +-mu(t) at every step under dispersed faults on both
 # actuators (up to the Table 4 sizes), aerodynamic uncertainty and disturbance scale? Each

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=schemas/scenario.json
 # Bring your own controller: docs/examples/pitch_speed_pid.py (plain Python, outside the
 # package) flies beside SMC+PPC under the paper's Scenario 2 faults:
 #   mfv-jsb run scenarios/example-own-controller.yaml --plant both     # JSBSim and reduced model

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=schemas/scenario.json
 # Paper Scenario 1 (section 5, Table 4): SMC+PPC through the span morphing (xi 0 -> 1 over
 # 10-60 s) and the climb 3000 -> 3150 m, under each of the five actuator fault cases.
 # LOE from 30 s, bias from 50 s. Every field is documented in example.yaml.

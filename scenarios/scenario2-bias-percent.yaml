@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=schemas/scenario.json
 # Sensitivity variant of Scenario 2 [choice]: the throttle bias of fault case 2 read as 0.5 % of
 # full throttle (u2* = 0.005 cos(0.01 t)) instead of paper-model.md's 0.5 (50 %). Everything else
 # as scenarios/scenario2.yaml. With the 50 % reading SMC+PPC's speed error is 0.15 m/s (it leaves

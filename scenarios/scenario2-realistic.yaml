@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=schemas/scenario.json
 # Paper Scenario 2 (scenario2.yaml: SMC, SMC-RL and SMC+PPC under the case-2 faults, same run
 # names) on the realistic plant (docs/realism.md): servo and engine lags, sensor noise, bias,
 # lag, delay and quantization, Dryden turbulence (light, 1e-2 exceedance), a 1-cosine vertical

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=schemas/scenario.json
 # Paper Scenario 2 (section 5, Table 5): SMC, SMC-RL and SMC+PPC under the case-2 faults
 # (elevator 80 % from 30 s; biases 0.05 cos(0.01 t) rad and 0.5 cos(0.01 t) from 50 s).
 # All three are judged against the SMC+PPC paper-scenario2 envelopes

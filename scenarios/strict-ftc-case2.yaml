@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=schemas/scenario.json
 # The four controllers against the strict (Table 5) envelopes in fault case 2 (issue 13's
 # comparison figure, docs/ftc.md): smc_ppc_ftc strict, SMC+PPC with the paper's Table 5 gains,
 # SMC and SMC-RL, unchanged. breach_rule saturate: every run flies the whole mission, so the

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=schemas/scenario.json
 # The strict funnel on the realistic plant (issue 13 item 2, second file): smc_ppc_ftc under
 # the five Table 4 fault cases (LOE from 30 s, bias from 50 s) on JSBSim with the realism
 # profile `realistic` (docs/realism.md: servo and engine lags, sensor noise, bias, lag, delay

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=schemas/scenario.json
 # The strict funnel held under faults: the fault-tolerant SMC+PPC (smc_ppc_ftc, preset strict,
 # delta = 1 on both channels, so the guaranteed band IS the plotted +-mu(t) of Table 5:
 # mu1: 4.58 -> 0.57 deg, mu2: 0.5 -> 0.084 m/s) through the span morphing and the climb, under

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=schemas/scenario.json
 # Training cases of tune-smc-ppc-ftc-strict.yaml: the fault-tolerant SMC+PPC (smc_ppc_ftc,
 # strict) under the Table 4 fault cases 1-5 on the reduced plant, breaches flown through
 # (breach_rule saturate), so a candidate that leaves the funnel is graded by how long it stays out.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=schemas/tune.json
 # Tune the fault-tolerant SMC+PPC's `strict` preset (smc_ppc_ftc, delta = 1, docs/ftc.md) over
 # Table 4-like dispersions, on the batched reduced model; validated on held-out samples on the
 # reduced plant and on a JSBSim subset (issue 14, item 4's second file).

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=schemas/scenario.json
 # Training cases of scenarios/tune-smc-ppc-strict.yaml: SMC+PPC with the `strict` preset
 # (delta ~ 1: the guaranteed band is the plotted band +-mu) under the paper's five Table 4
 # fault cases, on the reduced plant, with Scenario 2's morphing and disturbances.

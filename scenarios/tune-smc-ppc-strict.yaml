@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=schemas/tune.json
 # Tune SMC+PPC's `strict` preset (delta ~ 1: the guaranteed band is the plotted band +-mu) for the
 # strict funnel over Table 4-like dispersions, on the batched reduced model; validated on held-out
 # samples on the reduced plant and on a JSBSim subset.

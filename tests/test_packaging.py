@@ -18,7 +18,8 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 SOURCES = ("pyproject.toml", "setup.py", "MANIFEST.in", "README.md", "mfv_jsb", "aircraft", "scenarios")
 DATA = sorted([f"aircraft/mfv/{p.name}" for p in (ROOT / "aircraft" / "mfv").glob("*.xml")]
-              + [f"scenarios/{p.name}" for p in (ROOT / "scenarios").glob("*.yaml")])
+              + [f"scenarios/{p.name}" for p in (ROOT / "scenarios").glob("*.yaml")]
+              + [f"scenarios/schemas/{p.name}" for p in (ROOT / "scenarios" / "schemas").glob("*.json")])
 
 
 @pytest.fixture(scope="module")

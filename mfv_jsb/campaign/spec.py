@@ -48,7 +48,7 @@ from mfv_jsb.studies.scenario import INFO, PLANTS, Study, load_study, plant_step
 from mfv_jsb.studies.schema import (AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, REQUIRED, ROOT, UNIT_INTERVAL,
                             Choice, Conv, F, Integer, Invalid, Loc, Number, Raw, Rule,
                             ScenarioError, Section, Text, YamlList, YamlMap, as_map, describe,
-                            read_section, read_yaml, suggest, tree)
+                            read_section, read_yaml, section_json, suggest, tree)
 from mfv_jsb.loop.simulate import RunSpec
 
 
@@ -156,16 +156,21 @@ class _Numbers(Conv):
             raise Invalid(loc, f"expected a non-empty list of numbers, got {got}")
         return tuple(Number().read(v, value.loc[i], None) for i, v in enumerate(value))
 
+    def json(self) -> dict[str, Any]:
+        return {"type": "array", "items": {"type": "number"}, "minItems": 1}
+
 
 _FINITE = Number()
 _DISTRIBUTIONS = {
-    "uniform": Section(Uniform, {"low": F(_FINITE), "high": F(_FINITE)},
-                       rules=(Rule("high", lambda v: v["high"] > v["low"], "must be > low"),)),
-    "normal": Section(Normal, {"mean": F(_FINITE), "std": F(Number(POSITIVE)),
-                               "low": F(Number(inf=True)), "high": F(Number(inf=True))},
+    "uniform": Section(Uniform, {"low": F(_FINITE, doc="lowest draw"), "high": F(_FINITE, doc="draws stay below it")},
+                       rules=(Rule("high", lambda v: v["high"] > v["low"], "must be > low"),),
+                       hint="uniform on [low, high)"),
+    "normal": Section(Normal, {"mean": F(_FINITE, doc="mean"), "std": F(Number(POSITIVE), doc="standard deviation"),
+                               "low": F(Number(inf=True), doc="draws below are clipped to it"),
+                               "high": F(Number(inf=True), doc="draws above are clipped to it")},
                       rules=(Rule("high", lambda v: v["high"] > v["low"], "must be > low"),),
                       hint="low and high clip the draws"),
-    "choice": Section(Pick, {"values": F(_Numbers())}),
+    "choice": Section(Pick, {"values": F(_Numbers(), doc="equally likely values")}, hint="one of the values"),
 }
 _FORMS = ("a number (fixed)", "{uniform: {low, high}}", "{normal: {mean, std, low, high}}",
           "{choice: {values: [...]}}")
@@ -196,6 +201,29 @@ class _Dist(Conv):
                 raise Invalid(value.loc[kind], f"its {end} value {x:g} is outside the parameter's "
                                                 f"range: {check[1]}{clip}")
         return dist
+
+    def json(self) -> dict[str, Any]:
+        """A number in the parameter's range, or one distribution whose draws stay in it (a
+        normal's ``low`` / ``high`` required where the range has that bound)."""
+        value = self.value.json()
+        bounds = {k: v for k, v in value.items() if k != "type"}
+        forms: list[dict[str, Any]] = [value]
+        for kind, section in _DISTRIBUTIONS.items():
+            body = section_json(section)
+            for key in ("low", "high", "values"):
+                if key in body["properties"]:
+                    prop = body["properties"][key]
+                    (prop.setdefault("items", {}) if key == "values" else prop).update(bounds)
+            if kind == "normal":
+                ends = [end for end, words in (("low", ("minimum", "exclusiveMinimum")),
+                                               ("high", ("maximum", "exclusiveMaximum")))
+                        if any(w in bounds for w in words)]
+                if ends:
+                    body["required"] = sorted(set(body.get("required", [])) | set(ends))
+            body["description"] = section.hint
+            forms.append({"type": "object", "properties": {kind: body}, "required": [kind],
+                          "additionalProperties": False})
+        return {"anyOf": forms}
 
 
 # --------------------------------------------------------------------------- parameters
@@ -387,6 +415,16 @@ def apply_draws(spec: RunSpec, draws: Mapping[str, float]) -> RunSpec:
     return spec
 
 
+#: The ``dispersions`` mapping: every parameter optional, at least one given (:func:`read_dispersions`).
+DISPERSIONS = Section(dict, {name: F(_Dist(p.value), default=None, doc=p.doc) for name, p in PARAMETERS.items()},
+                      hint="parameter -> a number (fixed) or a distribution; see mfv_jsb.campaign.spec.PARAMETERS")
+
+
+def dispersions_json() -> dict[str, Any]:
+    """The JSON Schema of a ``dispersions`` mapping."""
+    return {**section_json(DISPERSIONS), "minProperties": 1}
+
+
 def read_dispersions(value: Any, loc: Loc) -> tuple[tuple[str, Distribution], ...]:
     """The ``dispersions`` mapping at ``loc`` (parameter -> distribution), in PARAMETERS order.
 
@@ -398,20 +436,18 @@ def read_dispersions(value: Any, loc: Loc) -> tuple[tuple[str, Distribution], ..
     node = as_map(value, loc)
     if not node:
         raise Invalid(loc, "expected at least one dispersed parameter; valid: " + ", ".join(PARAMETERS))
-    section = Section(dict, {name: F(_Dist(p.value), default=None) for name, p in PARAMETERS.items()},
-                      hint="see mfv_jsb.campaign.spec.PARAMETERS")
-    read = read_section(section, node, loc)
+    read = read_section(DISPERSIONS, node, loc)
     return tuple((name, d) for name, d in read.items() if d is not None)
 
 
 _TOP = Section(dict, {
-    "campaign": F(INFO, default=REQUIRED),
-    "base": F(Raw(), default=REQUIRED),
-    "plant": F(Choice(PLANTS, "plant"), default=None),
-    "samples": F(Integer(AT_LEAST_ONE), default=REQUIRED),
-    "seed": F(Integer(NON_NEGATIVE), default=0),
-    "chunk": F(Integer(AT_LEAST_ONE), default=None),
-    "dispersions": F(Raw(), default=REQUIRED),
+    "campaign": F(INFO, default=REQUIRED, doc="name (the output folder) and description"),
+    "base": F(Raw(Text()), default=REQUIRED, doc="the base scenario file, relative to this file; its runs are the arms"),
+    "plant": F(Choice(PLANTS, "plant"), default=None, doc="override every arm's plant"),
+    "samples": F(Integer(AT_LEAST_ONE), default=REQUIRED, doc="Monte Carlo samples; each flies every arm"),
+    "seed": F(Integer(NON_NEGATIVE), default=0, doc="master seed of the draws"),
+    "chunk": F(Integer(AT_LEAST_ONE), default=None, doc="samples per task (default: chosen by the runner)"),
+    "dispersions": F(Raw(dispersions_json), default=REQUIRED, doc="dispersed parameter -> distribution"),
 })
 
 

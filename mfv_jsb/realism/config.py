@@ -24,7 +24,17 @@ _rad = math.radians
 @dataclass(frozen=True, slots=True)
 class Servo:
     """One control-surface actuator: first-order lag, rate limit, position limits (JSBSim's
-    ``<actuator>``: lag coefficient ``1 / time_constant_s``, ``<rate_limit>``, ``<clipto>``)."""
+    ``<actuator>``: lag coefficient ``1 / time_constant_s``, ``<rate_limit>``, ``<clipto>``).
+
+    Parameters
+    ----------
+    time_constant_s : float
+        First-order lag time constant [s].
+    rate_limit_rad_s : float
+        Rate limit [rad/s].
+    min_rad, max_rad : float
+        Position limits [rad].
+    """
 
     time_constant_s: float = 1.0 / 20.2
     rate_limit_rad_s: float = _rad(60.0)
@@ -40,7 +50,15 @@ class Servo:
 
 @dataclass(frozen=True, slots=True)
 class Actuators:
-    """Elevator, aileron and rudder servos (Stevens & Lewis F-16 actuator model, docs/realism.md)."""
+    """Elevator, aileron and rudder servos (Stevens & Lewis F-16 actuator model, docs/realism.md).
+
+    Parameters
+    ----------
+    enabled : bool
+        Fly the servos (else the commanded surface positions act at once).
+    elevator, aileron, rudder : Servo
+        Each surface's servo.
+    """
 
     enabled: bool = False
     elevator: Servo = Servo()
@@ -50,7 +68,15 @@ class Actuators:
 
 @dataclass(frozen=True, slots=True)
 class Engine:
-    """First-order thrust response T' = (T_cmd - T) / time_constant_s (Cook 2007, Eq. 2.34)."""
+    """First-order thrust response T' = (T_cmd - T) / time_constant_s (Cook 2007, Eq. 2.34).
+
+    Parameters
+    ----------
+    enabled : bool
+        Fly the thrust lag (else the commanded thrust acts at once).
+    time_constant_s : float
+        Thrust lag time constant [s].
+    """
 
     enabled: bool = False
     time_constant_s: float = 0.5
@@ -63,7 +89,21 @@ class Engine:
 class Sensor:
     """One measured channel: lag, white noise, bias, transport delay, quantization (that order,
     JSBSim's ``FGSensor`` order). Zero disables a stage (``time_constant_s``, ``delay_s``,
-    ``quantum``); units are the channel's SI unit (m/s, rad, rad/s, m)."""
+    ``quantum``); units are the channel's SI unit (m/s, rad, rad/s, m).
+
+    Parameters
+    ----------
+    noise_std : float
+        White-noise standard deviation, in the channel's unit.
+    bias : float
+        Constant offset, in the channel's unit.
+    time_constant_s : float
+        First-order lag [s]; 0: none.
+    delay_s : float
+        Transport delay [s]; 0: none.
+    quantum : float
+        Quantization step, in the channel's unit; 0: none.
+    """
 
     noise_std: float = 0.0
     bias: float = 0.0
@@ -82,7 +122,23 @@ SENSOR_CHANNELS = ("V", "alpha", "theta", "q", "h")
 
 @dataclass(frozen=True, slots=True)
 class Sensors:
-    """What the controller reads: airspeed, angle of attack, pitch, pitch rate, altitude."""
+    """What the controller reads: airspeed, angle of attack, pitch, pitch rate, altitude.
+
+    Parameters
+    ----------
+    enabled : bool
+        Fly the sensor models (else the controller reads the true state).
+    V : Sensor
+        Airspeed channel [m/s].
+    alpha : Sensor
+        Angle-of-attack channel (written in deg).
+    theta : Sensor
+        Pitch channel (written in deg).
+    q : Sensor
+        Pitch-rate channel (written in deg/s).
+    h : Sensor
+        Altitude channel [m].
+    """
 
     enabled: bool = False
     V: Sensor = Sensor(0.2, 0.5, 0.05, 0.02, 0.02)
@@ -105,6 +161,20 @@ class Turbulence:
     ``probability_of_exceedance`` picks the intensity curve of MIL-F-8785C Fig. 7 (1e-2 light,
     1e-3 moderate, 1e-5 severe); ``wind20_mps`` is the wind at 20 ft for the low-altitude model
     (15 kt light). ``scale`` multiplies the intensities (a campaign can disperse it).
+    
+
+    Parameters
+    ----------
+    enabled : bool
+        Fly the continuous turbulence.
+    model : {"dryden", "jsbsim_milspec"}
+        The shared seeded Dryden field (both plants) or JSBSim's MIL-F-8785C model (JSBSim only).
+    probability_of_exceedance : float
+        Intensity curve of MIL-F-8785C Fig. 7 (1e-2 light, 1e-3 moderate, 1e-5 severe).
+    wind20_mps : float
+        Wind at 20 ft for the low-altitude model [m/s].
+    scale : float
+        Factor on the intensities [-].
     """
 
     enabled: bool = False
@@ -132,7 +202,21 @@ class Turbulence:
 @dataclass(frozen=True, slots=True)
 class Gust:
     """MIL-F-8785C 3.7.3 discrete gust: v = (amplitude / 2)(1 - cos(pi x / half_length)),
-    0 <= x = V (t - t_start) <= 2 half_length; ``axis`` ``"w"`` (vertical, + down) or ``"u"``."""
+    0 <= x = V (t - t_start) <= 2 half_length; ``axis`` ``"w"`` (vertical, + down) or ``"u"``.
+
+    Parameters
+    ----------
+    enabled : bool
+        Fly the discrete gust.
+    amplitude_mps : float
+        Gust amplitude [m/s].
+    half_length_m : float
+        Half length of the 1-cosine [m].
+    t_start_s : float
+        When the gust starts [s].
+    axis : {"u", "w"}
+        Vertical (w, + down) or along the body x axis (u).
+    """
 
     enabled: bool = False
     amplitude_mps: float = 3.0
@@ -150,7 +234,15 @@ class Gust:
 
 @dataclass(frozen=True, slots=True)
 class Mass:
-    """Telescoping panel mass moving outboard with xi (JSBSim point masses; Ixx, Izz change)."""
+    """Telescoping panel mass moving outboard with xi (JSBSim point masses; Ixx, Izz change).
+
+    Parameters
+    ----------
+    enabled : bool
+        Move the panel masses with xi (inertia changes).
+    panel_mass_kg : float
+        Mass of each telescoping panel [kg].
+    """
 
     enabled: bool = False
     panel_mass_kg: float = 30.0
@@ -162,14 +254,28 @@ class Mass:
 @dataclass(frozen=True, slots=True)
 class Span:
     """Lateral-directional moments on the current span b(xi) with the span rules of
-    docs/aero-data.md instead of the Navion constants on b0 (gated: it moves the paper numbers)."""
+    docs/aero-data.md instead of the Navion constants on b0 (gated: it moves the paper numbers).
+
+    Parameters
+    ----------
+    enabled : bool
+        Lateral-directional moments on the current span (moves the paper numbers).
+    """
 
     enabled: bool = False
 
 
 @dataclass(frozen=True, slots=True)
 class Realism:
-    """The ``realism:`` section: a profile name and its effects (each may be overridden)."""
+    """The ``realism:`` section: a profile name and its effects (each may be overridden).
+
+    Parameters
+    ----------
+    profile : {"ideal", "realistic"}
+        The base the other keys override: every effect off, or on with docs/realism.md's values.
+    actuators, engine, sensors, turbulence, gust, mass, span : effect dataclasses
+        Each effect's switch and values.
+    """
 
     profile: Literal["ideal", "realistic"] = "ideal"
     actuators: Actuators = field(default_factory=Actuators)

@@ -132,7 +132,8 @@ def _envelope(unit: str) -> Section:
 
 
 _ATTITUDE, _VELOCITY = _envelope("_deg"), _envelope("")
-_ENVELOPES = Section(_Envelopes, {"attitude": F(Sub(_ATTITUDE)), "velocity": F(Sub(_VELOCITY))})
+_ENVELOPES = Section(_Envelopes, {"attitude": F(Sub(_ATTITUDE), doc="envelope of e1 [deg]"),
+                                  "velocity": F(Sub(_VELOCITY), doc="envelope of e2 [m/s]")})
 _GUIDANCE = Section(AltitudeGuidance, {
     "k_p": F(Number(NON_NEGATIVE)), "k_i": F(Number(NON_NEGATIVE)),
     "theta_e_deg": F(Number(deg=True), "theta_e"), "wn": F(Number(POSITIVE)),
@@ -175,11 +176,13 @@ _ACTUATOR = Section(ActuatorFault, {
     "lambda": F(Number(UNIT_INTERVAL), "lambda_"), "t_loe_s": F(_WHEN, "t_loe"),
     "bias": F(Sub(_BIAS, optional=True)), "t_bias_s": F(_WHEN, "t_bias"),
 })
-_FAULTS = Section(FaultSet, {"elevator": F(Sub(_ACTUATOR)), "throttle": F(Sub(_ACTUATOR))},
+_FAULTS = Section(FaultSet, {"elevator": F(Sub(_ACTUATOR), doc="elevator fault (bias in rad)"),
+                             "throttle": F(Sub(_ACTUATOR), doc="throttle fault (bias in throttle fraction)")},
                   hint="or give case: 1-5, the paper's Table 4")
 _FAULT_CASE = Section(paper_case, {
-    "case": F(Choice(FAULT_CASES, "fault case"), "n"), "t_loe_s": F(_WHEN, "t_loe"),
-    "t_bias_s": F(_WHEN, "t_bias"),
+    "case": F(Choice(FAULT_CASES, "fault case"), "n", doc="the paper's Table 4 fault case"),
+    "t_loe_s": F(_WHEN, "t_loe", doc="loss-of-effectiveness onset; .inf = never [s]"),
+    "t_bias_s": F(_WHEN, "t_bias", doc="bias onset; .inf = never [s]"),
 }, hint="with case: N only t_loe_s and t_bias_s may be given")
 
 
@@ -195,7 +198,8 @@ class Faults(Conv):
 
 _LIMITS = Section(ActuatorLimits, {
     "de_min_deg": F(Number(deg=True), "de_min_rad"), "de_max_deg": F(Number(deg=True), "de_max_rad"),
-    "throttle_min": F(Number(UNIT_INTERVAL)), "throttle_max": F(Number(UNIT_INTERVAL)),
+    "throttle_min": F(Number(UNIT_INTERVAL), doc="throttle lower limit [-]"),
+    "throttle_max": F(Number(UNIT_INTERVAL), doc="throttle upper limit [-]"),
 }, rules=(Rule("de_max_deg", lambda v: v["de_min_deg"] < v["de_max_deg"], "must be > de_min_deg"),
           Rule("throttle_max", lambda v: v["throttle_min"] < v["throttle_max"], "must be > throttle_min")))
 _DISTURBANCE = Section(Disturbance, {
@@ -205,23 +209,28 @@ _DISTURBANCE = Section(Disturbance, {
     "d2_amplitude": F(Number()), "d2_decay_per_s": F(Number(NON_NEGATIVE)), "d2_omega_rad_s": F(Number()),
 })
 _MORPHING = Section(MorphingSchedule, {
-    "kind": F(Choice(_literal(MorphingSchedule, "kind"), "morphing kind")),
+    "kind": F(Choice(_literal(MorphingSchedule, "kind"), "morphing kind"), doc="the schedule's shape"),
     "t_start_s": F(Number(NON_NEGATIVE), "t_start"), "t_end_s": F(Number(NON_NEGATIVE), "t_end"),
     "xi_start": F(Number(UNIT_INTERVAL, optional=True)), "xi_end": F(Number(UNIT_INTERVAL, optional=True)),
 }, rules=(Rule("t_end_s", lambda v: v["kind"] == "hold" or v["t_end_s"] > v["t_start_s"],
                "must be > t_start_s for a ramp"),))
 _MORPHING_FAULT = Section(MorphingFault, {
-    "side": F(Choice(_literal(MorphingFault, "side"), "side")),
-    "kind": F(Choice(_literal(MorphingFault, "kind"), "morphing fault kind")),
+    "side": F(Choice(_literal(MorphingFault, "side"), "side"), doc="the faulty wing half"),
+    "kind": F(Choice(_literal(MorphingFault, "kind"), "morphing fault kind"),
+              doc="stuck at its xi, slow (rate_ratio) or running away (rate_per_s to limit)"),
     "t_onset_s": F(_WHEN, "t_onset"),
     "rate_ratio": F(Number((lambda x: 0.0 < x < 1.0, "must be in (0, 1)"))),
     "rate_per_s": F(Number(POSITIVE)), "limit": F(Number(UNIT_INTERVAL)),
 }, hint="one wing half's morphing actuator: side, kind (stuck | slow | runaway), t_onset_s, "
         "rate_ratio (slow), rate_per_s and limit (runaway)")
 _LATERAL = Section(lateral_law.LateralParams, {
-    "phi_cmd_deg": F(Number(deg=True), "phi_cmd"),
-    **{k: F(Number(NON_NEGATIVE)) for k in ("k_phi", "k_p", "k_i", "k_r", "k_beta", "k_ib")},
-    "da_max_deg": F(Number(POSITIVE, deg=True), "da_max"), "dr_max_deg": F(Number(POSITIVE, deg=True), "dr_max"),
+    "phi_cmd_deg": F(Number(deg=True), "phi_cmd", doc="bank command [deg]"),
+    **{k: F(Number(NON_NEGATIVE), doc=doc) for k, doc in (
+        ("k_phi", "bank-error gain to aileron [rad/rad]"), ("k_p", "roll-rate gain [s]"),
+        ("k_i", "bank-error integral gain [1/s]"), ("k_r", "yaw-damper gain [s]"),
+        ("k_beta", "sideslip gain [rad/rad]"), ("k_ib", "sideslip integral gain [1/s]"))},
+    "da_max_deg": F(Number(POSITIVE, deg=True), "da_max", doc="aileron limit [deg]"),
+    "dr_max_deg": F(Number(POSITIVE, deg=True), "dr_max", doc="rudder limit [deg]"),
 }, hint="none, auto, or the lateral law's gains over its default")
 #: ``lateral:`` when a run gives none: the law when the run is asymmetric, else nothing.
 AUTO = "auto"
@@ -243,14 +252,17 @@ class LateralConv(Conv):
 
 
 _REFERENCES = Section(_References, {
-    "speed": F(Sub(Section(SpeedReference, {
+    "speed": F(doc="speed command V_d(t)", conv=Sub(Section(SpeedReference, {
         "V0": F(Number(POSITIVE)), "dV": F(Number()),
         "t_start_s": F(_WHEN, "t_start"), "t_end_s": F(_WHEN, "t_end")}))),
-    "altitude": F(Sub(Section(AltitudeProfile, {
+    "altitude": F(doc="altitude command h_d(t): hold, climb, hold", conv=Sub(Section(AltitudeProfile, {
         "h0": F(Number((lambda h: h <= MAX_ALTITUDE_M,
-                        f"must be <= {MAX_ALTITUDE_M:.0f} m (the top of the standard-atmosphere table)"))),
-        "t_climb_start_s": F(_WHEN, "t_climb_start"),
-        "t_climb_end_s": F(_WHEN, "t_climb_end"), "climb_rate": F(Number())}))),
+                        f"must be <= {MAX_ALTITUDE_M:.0f} m (the top of the standard-atmosphere table)",
+                        {"maximum": MAX_ALTITUDE_M})),
+                doc="initial altitude command [m]"),
+        "t_climb_start_s": F(_WHEN, "t_climb_start", doc="climb start [s]"),
+        "t_climb_end_s": F(_WHEN, "t_climb_end", doc="climb end [s]"),
+        "climb_rate": F(Number(), doc="climb rate [m/s]")}))),
 })
 
 
@@ -273,7 +285,9 @@ def _whole_steps(v: dict[str, float]) -> bool:
 
 
 _TIME = Section(_Time, {
-    "duration_s": F(Number(POSITIVE)), "dt_plant_s": F(Number(POSITIVE)), "dt_control_s": F(Number(POSITIVE)),
+    "duration_s": F(Number(POSITIVE), doc="run length, a whole number of control steps [s]"),
+    "dt_plant_s": F(Number(POSITIVE), doc="plant integration step [s]"),
+    "dt_control_s": F(Number(POSITIVE), doc="control step, an integer multiple of dt_plant_s [s]"),
 }, rules=(Rule("dt_control_s", _is_multiple, "must be an integer multiple of dt_plant_s"),
           Rule("duration_s", lambda v: v["duration_s"] >= v["dt_control_s"], "must be >= dt_control_s"),
           Rule("duration_s", _whole_steps, "must be a whole number of control steps (dt_control_s)"),
@@ -282,12 +296,15 @@ _TIME = Section(_Time, {
           Rule("dt_plant_s", lambda v: v["duration_s"] / v["dt_plant_s"] <= MAX_PLANT_STEPS,
                f"asks for more than {MAX_PLANT_STEPS:,} plant steps (duration_s / dt_plant_s); "
                "use a larger dt_plant_s")))
-_SPEED_LIMITS = Section(_SpeedLimits, {"V_min": F(Number(POSITIVE)), "V_max": F(Number(POSITIVE))},
+_SPEED_LIMITS = Section(_SpeedLimits, {"V_min": F(Number(POSITIVE), doc="lowest airspeed before the run stops [m/s]"),
+                                       "V_max": F(Number(POSITIVE), doc="highest airspeed before the run stops [m/s]")},
                         rules=(Rule("V_max", lambda v: v["V_min"] < v["V_max"], "must be > V_min"),))
 
-_UNCERTAINTY = Section(_scales, {name: F(Number(POSITIVE), default=1.0) for name in SCALE_NAMES},
+_UNCERTAINTY = Section(_scales, {name: F(Number(POSITIVE), default=1.0, doc=f"factor on the plant's {name} term [-]")
+                                 for name in SCALE_NAMES},
                        hint="multiplicative factors on the plant's aerodynamic terms")
-_INITIAL = Section(_Initial, {"dV": F(Number()), "dh": F(Number())},
+_INITIAL = Section(_Initial, {"dV": F(Number(), doc="initial speed minus the reference's [m/s]"),
+                              "dh": F(Number(), doc="initial altitude minus the reference's [m]")},
                    hint="start offsets from the references' initial speed [m/s] and altitude [m]")
 
 def _servo() -> Section:
@@ -347,26 +364,32 @@ class RealismConv(Conv):
 
 
 _RUN = Section(dict, {
-    "name": F(Text(name=True, reserved=RESERVED_NAMES), default=REQUIRED),
-    "plant": F(Choice(PLANTS, "plant"), default="jsbsim"),
-    "controller": F(Raw(), default=REQUIRED),
-    "preset": F(Raw(), default=None),
-    "gains": F(Raw(), default=None),
-    "envelope": F(Raw(), default=None),
-    "faults": F(Faults(), default=FaultSet()),
-    "limits": F(Sub(_LIMITS), default=ActuatorLimits()),
-    "disturbance": F(Sub(_DISTURBANCE), default=Disturbance()),
-    "morphing": F(Sub(_MORPHING), default=MorphingSchedule()),
-    "morphing_fault": F(Sub(_MORPHING_FAULT, optional=True), default=None),
-    "lateral": F(LateralConv(), default=AUTO),
-    "references": F(Sub(_REFERENCES), default=_References()),
-    "time": F(Sub(_TIME), default=_Time()),
-    "breach_rule": F(Choice(BREACH_RULES, "breach rule"), default=_RS["breach_rule"]),
-    "log_every": F(Integer(AT_LEAST_ONE), default=_RS["log_every"]),
-    "speed_limits": F(Sub(_SPEED_LIMITS), default=_SpeedLimits()),
-    "uncertainty": F(Sub(_UNCERTAINTY), default=()),
-    "initial": F(Sub(_INITIAL), default=_Initial()),
-    "realism": F(RealismConv(), default=realism.Realism()),
+    "name": F(Text(name=True, reserved=RESERVED_NAMES), default=REQUIRED, doc="run name (its output folder)"),
+    "plant": F(Choice(PLANTS, "plant"), default="jsbsim", doc="JSBSim 6-DOF or the paper's reduced model (Eq. 1)"),
+    "controller": F(Raw(), default=REQUIRED, doc="a registered controller, or module:Class / file.py:Class"),
+    "preset": F(Raw(), default=None, doc="the controller's gain preset (default paper-scenario2 where it has "
+                                          "one, else its first) or a preset file (.yaml)"),
+    "gains": F(Raw(), default=None, doc="gains over the preset; keys omitted keep the preset's"),
+    "envelope": F(Raw(), default=None, doc="the +-mu band the run is judged by: an smc_ppc preset name or "
+                                            "{attitude, velocity}; a PPC law's own envelopes by default"),
+    "faults": F(Faults(), default=FaultSet(), doc="actuator faults (Eqs. 7-8): {case: 1-5} (Table 4) or "
+                                                   "{elevator, throttle}; replaced whole, not merged"),
+    "limits": F(Sub(_LIMITS), default=ActuatorLimits(), doc="actuator position limits"),
+    "disturbance": F(Sub(_DISTURBANCE), default=Disturbance(), doc="composite disturbances d1, d2"),
+    "morphing": F(Sub(_MORPHING), default=MorphingSchedule(), doc="the span schedule xi(t)"),
+    "morphing_fault": F(Sub(_MORPHING_FAULT, optional=True), default=None,
+                        doc="one wing half's morphing actuator fault (asymmetric, JSBSim only)"),
+    "lateral": F(LateralConv(), default=AUTO, doc="none, auto (the lateral law when asymmetric) or its gains"),
+    "references": F(Sub(_REFERENCES), default=_References(), doc="speed and altitude commands"),
+    "time": F(Sub(_TIME), default=_Time(), doc="duration and steps"),
+    "breach_rule": F(Choice(BREACH_RULES, "breach rule"), default=_RS["breach_rule"],
+                     doc="a funnel breach stops the run, or is recorded and flown through (saturate)"),
+    "log_every": F(Integer(AT_LEAST_ONE), default=_RS["log_every"], doc="log every N-th control step"),
+    "speed_limits": F(Sub(_SPEED_LIMITS), default=_SpeedLimits(), doc="the run stops outside [V_min, V_max]"),
+    "uncertainty": F(Sub(_UNCERTAINTY), default=(), doc="factors on the plant's aerodynamic terms (1 = nominal)"),
+    "initial": F(Sub(_INITIAL), default=_Initial(), doc="start offsets from the references"),
+    "realism": F(RealismConv(), default=realism.Realism(), doc="plant realism (docs/realism.md): profile "
+                                                               "ideal | realistic and per-effect overrides"),
 })
 
 
@@ -378,13 +401,14 @@ class Info(NamedTuple):
 
 
 #: The ``study:`` / ``campaign:`` header mapping.
-INFO = Sub(Section(Info, {"name": F(Text(name=True)), "description": F(Text())}))
+INFO = Sub(Section(Info, {"name": F(Text(name=True), doc="output folder name: letters, digits, '.', '_', '-'"),
+                          "description": F(Text(), doc="free text")}))
 
 _TOP = Section(dict, {
-    "study": F(INFO, default=REQUIRED),
-    "seed": F(Integer(NON_NEGATIVE), default=0),
-    "defaults": F(Raw(), default=None),
-    "runs": F(Raw(), default=REQUIRED),
+    "study": F(INFO, default=REQUIRED, doc="name (the output folder) and description"),
+    "seed": F(Integer(NON_NEGATIVE), default=0, doc="seed of everything random in the study (realism noise, turbulence)"),
+    "defaults": F(Raw(), default=None, doc="run settings shared by every run (any run key but name)"),
+    "runs": F(Raw(), default=REQUIRED, doc="the runs; each overrides any default (faults and envelope whole)"),
 })
 
 

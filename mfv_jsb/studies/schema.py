@@ -208,8 +208,8 @@ def as_map(value: Any, loc: Loc) -> YamlMap:
     return value
 
 
-#: A range check: (predicate, what it requires).
-Check = tuple[Callable[[float], bool], str]
+#: A range check: (predicate, what it requires[, its JSON Schema bounds when the text rounds them]).
+Check = tuple[Callable[[float], bool], str] | tuple[Callable[[float], bool], str, dict[str, Any]]
 POSITIVE: Check = (lambda x: x > 0.0, "must be > 0")
 NON_NEGATIVE: Check = (lambda x: x >= 0.0, "must be >= 0")
 UNIT_INTERVAL: Check = (lambda x: 0.0 <= x <= 1.0, "must be in [0, 1]")
@@ -233,6 +233,11 @@ class Conv:
 
     def dump(self, value: Any) -> Any:
         return value
+
+    def json(self) -> dict[str, Any]:
+        """The JSON Schema (draft 2020-12) of the values ``read`` accepts, or a looser one
+        (cross-field rules and finiteness are the loader's alone); ``{}``: anything."""
+        return {}
 
 
 @dataclass(frozen=True)
@@ -262,6 +267,10 @@ class Number(Conv):
     def dump(self, value: Any) -> Any:
         return degrees(value) if self.deg and value is not None else value
 
+    def json(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"type": ["number", "null"] if self.optional else "number"}
+        return {**out, **check_json(self.check)}
+
 
 @dataclass(frozen=True)
 class Integer(Conv):
@@ -278,6 +287,9 @@ class Integer(Conv):
             raise Invalid(loc, f"{self.check[1]}, got {value!r}")
         return value
 
+    def json(self) -> dict[str, Any]:
+        return {"type": "integer", "minimum": -MAX_INT, "maximum": MAX_INT, **check_json(self.check)}
+
 
 class Boolean(Conv):
     """``true`` or ``false``."""
@@ -286,6 +298,9 @@ class Boolean(Conv):
         if not isinstance(value, bool):
             raise Invalid(loc, f"expected true or false, got {describe(value)}")
         return value
+
+    def json(self) -> dict[str, Any]:
+        return {"type": "boolean"}
 
 
 @dataclass(frozen=True)
@@ -310,6 +325,14 @@ class Text(Conv):
                                 f"({', '.join(sorted(self.reserved))}); choose another name")
         return value
 
+    def json(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"type": "string"}
+        if self.name:
+            out.update(pattern="^" + NAME.pattern.removesuffix(r"\Z") + "$", maxLength=MAX_NAME)
+        if self.reserved:
+            out["not"] = {"enum": sorted(self.reserved)}
+        return out
+
 
 @dataclass(frozen=True)
 class Choice(Conv):
@@ -326,17 +349,30 @@ class Choice(Conv):
             raise Invalid(loc, f"unknown {self.what} {value!r}{self.where}{suggest(value, self.options)}")
         return value
 
+    def json(self) -> dict[str, Any]:
+        return {"enum": list(self.options)}
+
 
 class Located(NamedTuple):
     value: Any
     loc: Loc
 
 
+@dataclass(frozen=True)
 class Raw(Conv):
-    """The value and its location, checked later (its schema depends on other fields)."""
+    """The value and its location, checked later (its schema depends on other fields);
+    ``shape``: what the later check accepts, for the JSON Schema (a converter, or a function
+    returning a JSON Schema; called when the schema is generated)."""
+
+    shape: Conv | Callable[[], dict[str, Any]] | None = None
 
     def read(self, value: Any, loc: Loc, default: Any) -> Located:
         return Located(value, loc)
+
+    def json(self) -> dict[str, Any]:
+        if self.shape is None:
+            return {}
+        return self.shape.json() if isinstance(self.shape, Conv) else self.shape()
 
 
 REQUIRED = object()
@@ -344,12 +380,15 @@ _FROM_BUILD = object()
 
 
 class F(NamedTuple):
-    """One key of a section: its converter, the attribute it fills, and its default
-    (default: the built class's own default; ``REQUIRED`` when it has none)."""
+    """One key of a section: its converter, the attribute it fills, its default (default: the
+    built class's own default; ``REQUIRED`` when it has none) and a one-line description with
+    its unit (default: the built class's numpydoc entry for the attribute, else the unit the
+    key's suffix names; :mod:`mfv_jsb.studies.json_schema`)."""
 
     conv: Conv
     attr: str | None = None
     default: Any = _FROM_BUILD
+    doc: str = ""
 
 
 class Rule(NamedTuple):
@@ -368,6 +407,136 @@ class Section:
     fields: dict[str, F]
     rules: tuple[Rule, ...] = ()
     hint: str = ""
+
+
+# --------------------------------------------------------------------------- JSON Schema
+
+_BOUND = re.compile(r"must be (>=|>|<=|<) (-?[0-9][0-9,]*(?:\.[0-9]*)?(?:[eE][-+]?[0-9]+)?)(?: |$)")
+_INTERVAL = re.compile(r"must be in ([\[(])(-?[0-9.eE+-]+), (-?[0-9.eE+-]+)([\])])")
+_INT_RANGE = re.compile(r"must be in (-?[0-9][0-9,]*)\.\.(-?[0-9][0-9,]*)")
+_ONE_OF = re.compile(r"must be one of ([-+0-9.eE, ]+)$")
+_KEYWORD = {">=": "minimum", ">": "exclusiveMinimum", "<=": "maximum", "<": "exclusiveMaximum"}
+
+
+def _num(text: str) -> float | int:
+    text = text.replace(",", "")
+    return int(text) if re.fullmatch(r"-?[0-9]+", text) else float(text)
+
+
+def check_json(check: Check | None) -> dict[str, Any]:
+    """The JSON Schema bounds of a range check, read from what it says it requires (the
+    forms ``must be > x`` (>=, <, <=), ``must be in [a, b]`` (any brackets), ``must be in a..b``
+    and ``must be one of a, b``), or its third item when given; ``{}`` when it says something else. ``tests/test_json_schema.py``
+    checks every table's checks against their predicates at the bounds."""
+    if not check:
+        return {}
+    if len(check) > 2:
+        return dict(check[2])
+    text = check[1]
+    if m := _BOUND.match(text):
+        return {_KEYWORD[m[1]]: _num(m[2])}
+    if m := _INTERVAL.match(text):
+        return {"exclusiveMinimum" if m[1] == "(" else "minimum": _num(m[2]),
+                "exclusiveMaximum" if m[4] == ")" else "maximum": _num(m[3])}
+    if m := _INT_RANGE.match(text):
+        return {"minimum": _num(m[1]), "maximum": _num(m[2])}
+    if m := _ONE_OF.match(text):
+        return {"enum": [_num(x.strip()) for x in m[1].split(",")]}
+    return {}
+
+
+#: Units a key's suffix names, longest first (``t_loe_s`` -> s).
+UNIT_SUFFIXES = (("_rad_s", "rad/s"), ("_deg_s", "deg/s"), ("_per_s", "1/s"), ("_dps", "deg/s"),
+                 ("_mps", "m/s"), ("_deg", "deg"), ("_rad", "rad"), ("_kg", "kg"), ("_s", "s"),
+                 ("_m", "m"))
+
+
+def unit_of(key: str) -> str:
+    """The unit ``key``'s suffix names (``duration_s`` -> ``s``), else ``""``."""
+    return next((unit for suffix, unit in UNIT_SUFFIXES if key.endswith(suffix)), "")
+
+
+def numpydoc_params(obj: Any) -> dict[str, str]:
+    """``name -> first sentence`` of the Parameters section of ``obj``'s numpydoc docstring
+    (an ``a, b : float`` line gives both names the same text)."""
+    lines = inspect.cleandoc(getattr(obj, "__doc__", None) or "").splitlines()
+    out: dict[str, str] = {}
+    names: list[str] = []
+    text: list[str] = []
+    inside = False
+    for i, line in enumerate(lines):
+        underline = i + 1 < len(lines) and lines[i + 1].strip() and set(lines[i + 1].strip()) == {"-"}
+        if underline:                          # a section title: Parameters starts, any other ends
+            if inside:
+                break
+            inside = line.strip() == "Parameters"
+            continue
+        if not inside or (line.strip() and set(line.strip()) == {"-"}):
+            continue
+        if line and not line[0].isspace():     # "name : type" or "a, b : type"
+            for n in names:
+                out[n] = _first_sentence(" ".join(text))
+            names, text = [n.strip() for n in line.split(":")[0].split(",")], []
+        elif line.strip():
+            text.append(line.strip())
+    for n in names:
+        out[n] = _first_sentence(" ".join(text))
+    return {k: v for k, v in out.items() if v}
+
+
+def _first_sentence(text: str) -> str:
+    """Up to the first full stop that ends a sentence (not ``Eqs. 23``), without it."""
+    return re.split(r"(?<!Eqs)(?<!Eq)(?<!e\.g)(?<!i\.e)\.\s+(?=[A-Z(])", text.replace("``", ""))[0].rstrip(".")
+
+
+def _json_default(value: Any) -> Any:
+    """``value`` if JSON can hold it (a finite scalar or a list of them), else None."""
+    if isinstance(value, (bool, str, int)) or (isinstance(value, float) and math.isfinite(value)):
+        return value
+    return None
+
+
+def section_json(section: Section, required: bool = True) -> dict[str, Any]:
+    """The JSON Schema of a section: an object of its keys (no others), each with its
+    converter's schema, a description and, where JSON can write it, the default.
+
+    Parameters
+    ----------
+    section
+    required
+        Whether the keys without a default are required (not where they inherit a base
+        object's values, ``Sub(inherit=True)``).
+    """
+    docs = numpydoc_params(section.build) if is_dataclass(section.build) else {}
+    props, needed = {}, []
+    for key, f in section.fields.items():
+        attr = f.attr or key
+        schema = dict(f.conv.json())
+        unit = unit_of(key)
+        doc = f.doc or docs.get(attr) or docs.get(key) or ""
+        if isinstance(f.conv, Number) and f.conv.deg:          # the YAML writes degrees
+            doc = doc.replace("[rad/s]", "[deg/s]").replace("[rad]", "[deg]")
+        if unit and "[" not in doc:
+            doc = f"{doc} [{unit}]".strip()
+        if doc:
+            schema["description"] = doc
+        default = _build_default(section.build, attr) if f.default is _FROM_BUILD else f.default
+        if default is REQUIRED:
+            needed.append(key)
+        elif required:
+            try:
+                value = _json_default(f.conv.dump(default))
+            except (AttributeError, TypeError, ValueError):
+                value = None
+            if value is not None:
+                schema["default"] = value
+        props[key] = schema
+    out: dict[str, Any] = {"type": "object", "properties": props, "additionalProperties": False}
+    if section.hint:
+        out["description"] = section.hint
+    if required and needed:
+        out["required"] = needed
+    return out
 
 
 def _build_default(build: Callable[..., Any], attr: str) -> Any:
@@ -433,6 +602,10 @@ class Sub(Conv):
 
     def dump(self, value: Any) -> Any:
         return None if value is None else dump_section(self.section, value)
+
+    def json(self) -> dict[str, Any]:
+        out = section_json(self.section, required=not self.inherit)
+        return {"anyOf": [out, {"type": "null"}]} if self.optional else out
 
 
 def _check_size(text: str) -> None:

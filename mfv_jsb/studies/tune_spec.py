@@ -41,7 +41,7 @@ from dataclasses import dataclass, field, fields, is_dataclass, replace
 from pathlib import Path
 from typing import Any, Literal, NamedTuple
 
-from mfv_jsb.campaign.spec import Campaign, read_dispersions
+from mfv_jsb.campaign.spec import Campaign, dispersions_json, read_dispersions
 from mfv_jsb.control.registry import registered
 from mfv_jsb.control.ppc import PerformanceEnvelope
 from mfv_jsb.loop.simulate import OK, RunSpec
@@ -180,8 +180,9 @@ def with_gains(params: Any, gains: Mapping[str, float]) -> Any:
 
 _SCALES = ("linear", "log")
 _FINITE = Number()
-_GAIN = Section(dict, {"low": F(_FINITE, default=REQUIRED), "high": F(_FINITE, default=REQUIRED),
-                       "scale": F(Choice(_SCALES, "scale"), default="linear")},
+_GAIN = Section(dict, {"low": F(_FINITE, default=REQUIRED, doc="lower bound of the search"),
+                       "high": F(_FINITE, default=REQUIRED, doc="upper bound of the search"),
+                       "scale": F(Choice(_SCALES, "scale"), default="linear", doc="searched in linear or log scale")},
                 rules=(Rule("high", lambda v: v["high"] > v["low"], "must be > low"),
                        Rule("low", lambda v: v["scale"] != "log" or v["low"] > 0.0,
                             "must be > 0 for scale: log")))
@@ -215,7 +216,19 @@ def _gains(value: Any, loc: Loc, start: Any, where: str) -> tuple[Gain, ...]:
 
 @dataclass(frozen=True)
 class Optimizer:
-    """The search: CMA-ES on the unit cube of the gains, ``population`` candidates a generation."""
+    """The search: CMA-ES on the unit cube of the gains, ``population`` candidates a generation.
+
+    Parameters
+    ----------
+    method : {"cma-es"}
+        The optimizer.
+    population : int
+        Candidates a generation.
+    generations : int
+        Generations in all (``mfv-jsb tune --generations`` overrides).
+    sigma0 : float
+        Initial step size on the gains' unit cube.
+    """
 
     method: Literal["cma-es"] = "cma-es"
     population: int = 12
@@ -234,30 +247,36 @@ _OPTIMIZER = Section(Optimizer, {
     "generations": F(Integer(_upto(LIMITS["generations"]))),
     "sigma0": F(Number((lambda x: 0.0 < x <= 1.0, "must be in (0, 1] (the gains' unit cube)"))),
 }, hint="method, population, generations, sigma0")
-_TRAINING = Section(dict, {"samples": F(Integer(_upto(LIMITS["samples"])), default=REQUIRED),
-                           "seed": F(Integer(NON_NEGATIVE), default=0),
-                           "dispersions": F(Raw(), default=REQUIRED)})
-_VALIDATION = Section(dict, {"samples": F(Integer(_upto(LIMITS["samples"])), default=REQUIRED),
-                             "seed": F(Integer(NON_NEGATIVE), default=REQUIRED),
+_TRAINING = Section(dict, {"samples": F(Integer(_upto(LIMITS["samples"])), default=REQUIRED,
+                                         doc="samples each candidate flies"),
+                           "seed": F(Integer(NON_NEGATIVE), default=0, doc="master seed of the training draws"),
+                           "dispersions": F(Raw(dispersions_json), default=REQUIRED,
+                                            doc="as a campaign's dispersions")})
+_VALIDATION = Section(dict, {"samples": F(Integer(_upto(LIMITS["samples"])), default=REQUIRED,
+                                           doc="held-out samples (reduced plant)"),
+                             "seed": F(Integer(NON_NEGATIVE), default=REQUIRED,
+                                       doc="master seed of the held-out draws (not training.seed)"),
                              "jsbsim_samples": F(Integer((lambda x: 0 <= x <= LIMITS["jsbsim_samples"],
                                                           f"must be in 0..{LIMITS['jsbsim_samples']}")),
-                                                 default=0)},
+                                                 default=0, doc="of them also flown on JSBSim")},
                       rules=(Rule("jsbsim_samples", lambda v: v["jsbsim_samples"] <= v["samples"],
                                   "must be <= samples (the JSBSim subset is the first of them)"),))
-_TOP = Section(dict, {
-    "tune": F(INFO, default=REQUIRED),
-    "controller": F(Choice(tuple(registered()), "controller"), default=REQUIRED),
-    "preset": F(Raw(), default=REQUIRED),
-    "scenario": F(Raw(), default=REQUIRED),
-    "gains": F(Raw(), default=REQUIRED),
-    "objective": F(Raw(), default=REQUIRED),
-    "optimizer": F(Sub(_OPTIMIZER), default=Optimizer()),
-    "seed": F(Integer(NON_NEGATIVE), default=0),
-    "training": F(Raw(), default=REQUIRED),
-    "validation": F(Raw(), default=REQUIRED),
-})
-_OBJECTIVE = Section(dict, {name: F(Number(NON_NEGATIVE), default=0.0) for name in TERMS},
+_OBJECTIVE = Section(dict, {name: F(Number(NON_NEGATIVE), default=0.0, doc=t.doc) for name, t in TERMS.items()},
                      hint="objective terms: " + "; ".join(f"{k}: {t.doc}" for k, t in TERMS.items()))
+_TOP = Section(dict, {
+    "tune": F(INFO, default=REQUIRED, doc="name (the output folder) and description"),
+    "controller": F(Choice(tuple(registered()), "controller"), default=REQUIRED, doc="the controller tuned"),
+    "preset": F(Raw(Text()), default=REQUIRED, doc="the start: a preset name or a preset file (.yaml)"),
+    "scenario": F(Raw(Text()), default=REQUIRED,
+                  doc="scenario file of the training cases, relative to this file; its runs fly the start parameters"),
+    "gains": F(Raw(), default=REQUIRED, doc="dotted gain path -> {low, high, scale}"),
+    "objective": F(Raw(Sub(_OBJECTIVE)), default=REQUIRED, doc="weights of the terms, minimised; >= 0, one > 0"),
+    "optimizer": F(Sub(_OPTIMIZER), default=Optimizer(), doc="the search"),
+    "seed": F(Integer(NON_NEGATIVE), default=0, doc="the optimizer's seed"),
+    "training": F(Raw(Sub(_TRAINING)), default=REQUIRED, doc="training samples: campaign dispersions and seeding"),
+    "validation": F(Raw(Sub(_VALIDATION)), default=REQUIRED,
+                    doc="held-out samples: other draws of the same dispersions"),
+})
 
 
 @dataclass(frozen=True)
