@@ -1,4 +1,4 @@
-"""The ``mfv-jsb`` command: run, validate, list, schema, trim, modes, timestep, bench, campaign, rerun, tune."""
+"""The ``mfv-jsb`` command: run, validate, list, schema, export, trim, modes, timestep, bench, campaign, rerun, tune."""
 
 from __future__ import annotations
 
@@ -172,6 +172,16 @@ def _schema(args: argparse.Namespace) -> int:
         raise ScenarioError(args.kind, "(kind)", f"no {args.kind} file format in this version; "
                             f"schemas: {', '.join(KINDS)}")
     sys.stdout.write(schema_text(args.kind))
+    return 0
+
+
+def _export(args: argparse.Namespace) -> int:
+    from mfv_jsb.results.acmi import export_acmi, read_run
+    read_run(Path(args.run))                       # a JSBSim run folder, before writing anything
+    out = Path(args.out) if args.out else Path(args.run) / "replay.acmi"
+    check_writable(out.parent, "--out")
+    path = export_acmi(Path(args.run), out, args.every)
+    print(f"{path}: Tacview ACMI 2.2, 1 logged row in {args.every} and the last")
     return 0
 
 
@@ -349,6 +359,14 @@ def _parser() -> argparse.ArgumentParser:
     sc.add_argument("kind", choices=("scenario", "campaign", "tune", "frontier"), help="the file kind")
     sc.set_defaults(func=_schema)
 
+    ex = sub.add_parser("export", help="write a JSBSim run as a Tacview ACMI 2.2 file (a 3-D replay)")
+    ex.add_argument("run", metavar="RUN_FOLDER", help="a run's folder (OUT/<study>/<run>) written by mfv-jsb run")
+    ex.add_argument("--acmi", action="store_true", required=True, help="Tacview ACMI 2.2 text (the one format)")
+    ex.add_argument("--out", default=None, metavar="FILE", help="the file (default RUN_FOLDER/replay.acmi)")
+    ex.add_argument("--every", type=positive_int, default=10, metavar="N",
+                    help="keep every N-th logged row, and the last (default 10: 10 frames/s at 0.01 s)")
+    ex.set_defaults(func=_export)
+
     t = sub.add_parser("trim", help="trim the vehicle and print alpha, theta, elevator, throttle as JSON")
     t.add_argument("--plant", choices=("reduced", "jsbsim"), default="reduced",
                    help="the paper's reduced model or JSBSim's own trim (default reduced)")
@@ -429,8 +447,9 @@ def _input_errors() -> tuple[type[Exception], ...]:
     [choice] ``CampaignError`` only once its module is imported (none can be raised before):
     the commands that fly no campaign do not import the campaign code (``run`` saves its import).
     """
-    spec = sys.modules.get("mfv_jsb.campaign.spec")
-    return (ScenarioError, TrimError, OutputError, FolderError) + ((spec.CampaignError,) if spec else ())
+    spec, acmi = sys.modules.get("mfv_jsb.campaign.spec"), sys.modules.get("mfv_jsb.results.acmi")
+    return (ScenarioError, TrimError, OutputError, FolderError) + ((spec.CampaignError,) if spec else ()) \
+        + ((acmi.ExportError,) if acmi else ())
 
 
 def _exit_now(code: int) -> None:

@@ -47,8 +47,10 @@ def test_scenario2_ppc_stays_in_the_guaranteed_band(case2):
 
 
 def test_series_columns_and_no_nan(case2):
-    assert tuple(case2.series) == COLUMNS
-    for c in COLUMNS:
+    # a JSBSim run logs its pose after the contract columns (mfv-jsb export --acmi)
+    pose = ("lat_deg", "lon_deg", "roll_deg", "heading_deg") if case2.spec.plant == "jsbsim" else ()
+    assert tuple(case2.series) == COLUMNS + pose
+    for c in COLUMNS + pose:
         assert np.isfinite(case2.series[c]).all(), c
 
 

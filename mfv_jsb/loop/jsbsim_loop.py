@@ -9,7 +9,9 @@ JSBSim (``mfv-jsb bench``):
 * the shared wind series goes to JSBSim's gust properties from precomputed ft/s values, written
   only at plant steps where it changes (:meth:`~mfv_jsb.plants.jsbsim.JSBSimPlant.wind_writer`);
 * with JSBSim's actuators or engine lag on, the applied positions after each logged step's first
-  frame are collected and written into the log's ``de_deg`` / ``throttle`` rows once, at the end.
+  frame are collected and written into the log's ``de_deg`` / ``throttle`` rows once, at the end;
+* the pose (:data:`mfv_jsb.plants.jsbsim.POSE`: latitude, longitude, bank, heading) of each
+  logged step is collected beside the log and returned as columns of their own.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from mfv_jsb.realism.blocks import has_wind, wind
 
 
 def fly_jsbsim(loop, spec, plant, layout: Layout, A: np.ndarray, p: np.ndarray, s: np.ndarray,
-               log: np.ndarray, n_steps: int, n_sub: int) -> tuple[int, int]:
+               log: np.ndarray, n_steps: int, n_sub: int) -> tuple[int, int, dict[str, np.ndarray]]:
     """Fly ``spec`` on ``plant`` (reset at its trim) from run state ``s``, logging into ``log``.
 
     Parameters
@@ -41,8 +43,9 @@ def fly_jsbsim(loop, spec, plant, layout: Layout, A: np.ndarray, p: np.ndarray, 
 
     Returns
     -------
-    (code, k)
-        The status code (:data:`mfv_jsb.loop.status.CODES`) and the last control step.
+    (code, k, pose)
+        The status code (:data:`mfv_jsb.loop.status.CODES`), the last control step and the pose
+        of every logged row (:data:`mfv_jsb.plants.jsbsim.POSE` name -> values).
     """
     no_acc = np.empty(0)
     # a lateral chain reads the lateral state too and hands the plant the lateral inputs; the
@@ -59,9 +62,12 @@ def fly_jsbsim(loop, spec, plant, layout: Layout, A: np.ndarray, p: np.ndarray, 
     # after the step's first frame (the reduced plant's actuator block logs the same).
     applied = plant.applied if {"actuators", "engine"} & set(spec.realism.effects) else None
     positions, every = [], spec.log_every
+    poses, pose = [], plant.pose
     code, k = 0, 0
     for k in range(n_steps + 1):
         t = k * dtc                    # from the step count, not JSBSim's summed clock
+        if k % every == 0:             # the row this step logs (a stopped step logs none: cut below)
+            poses.append(pose())
         code, *u = step(A, p, s, log, no_acc, k, t, *measure())
         if code or k == n_steps:
             break
@@ -74,8 +80,8 @@ def fly_jsbsim(loop, spec, plant, layout: Layout, A: np.ndarray, p: np.ndarray, 
             if gust is not None:
                 gust(k * n_sub + j)
             advance(*inputs(A, p, s, t + j * dtp, *[u[i] for i in held]))
+    rows = int(s[layout.s("rows")])
     if applied is not None:
-        rows = int(s[layout.s("rows")])
         if rows > len(positions):
             # [choice] the last logged row has no next frame: it holds the positions as they are
             positions.append(applied())
@@ -83,4 +89,6 @@ def fly_jsbsim(loop, spec, plant, layout: Layout, A: np.ndarray, p: np.ndarray, 
             de_pos, thr_pos = zip(*positions[:rows])
             log[layout.column_names.index("de_deg"), :len(de_pos)] = [math.degrees(x) for x in de_pos]
             log[layout.column_names.index("throttle"), :len(thr_pos)] = thr_pos
-    return code, k
+    from mfv_jsb.plants.jsbsim import POSE
+    table = np.array(poses[:rows], dtype=float).reshape(-1, len(POSE))
+    return code, k, {name: table[:, i].copy() for i, name in enumerate(POSE)}

@@ -385,14 +385,16 @@ def run(spec: RunSpec, aero: aero_mod.AeroData | None = None, python: bool = Fal
     n_steps, n_sub = int(p[N_STEPS]), int(p[N_SUB])
     log = np.empty((len(layout.columns), n_steps // spec.log_every + 1))   # a row per column
     A = aero.packed
+    pose: dict[str, np.ndarray] = {}
     if spec.plant == "reduced":                    # the whole loop in the kernel
         code, k = loop.fly_reduced(A, p, s, log, np.empty(0))
     else:
-        code, k = fly_jsbsim(loop, spec, plant, layout, A, p, s, log, n_steps, n_sub)
+        code, k, pose = fly_jsbsim(loop, spec, plant, layout, A, p, s, log, n_steps, n_sub)
     message = stop_message(code, s, spec, aero)
     breaches = {ch: float(s[layout.s(f"event.t_breach_{ch}")]) for ch in ("e1", "e2")}
     status = flown_status(STATUSES[code], breaches.values())
     rows = int(s[layout.s("rows")])
     series = {c: log[i, :rows] for i, c in enumerate(layout.column_names)}
+    series.update(pose)                            # JSBSim: the pose after the chain's columns
     return RunResult(spec, status, message, run_events(spec, code, message, s), series,
                      k, time.perf_counter() - wall0, tr0)

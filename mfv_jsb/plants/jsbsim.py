@@ -36,6 +36,11 @@ _LEVELS = {
 LATERAL_INPUTS = (aerogen.AILERON, aerogen.RUDDER, aerogen.XI_LEFT, aerogen.XI_RIGHT)
 #: What :meth:`JSBSimPlant.measure_lateral` adds: bank, sideslip, body roll and yaw rates.
 LATERAL_OUTPUTS = ("attitude/phi-rad", "aero/beta-rad", "velocities/p-rad_sec", "velocities/r-rad_sec")
+#: The pose a JSBSim run logs after its chain's columns (:meth:`JSBSimPlant.pose`; for a 3-D
+#: replay, ``mfv-jsb export --acmi``): geodetic latitude, geocentric longitude [deg], bank and
+#: true heading [deg]. Pitch and altitude are the contract's ``theta_deg`` and ``h``.
+POSE = {"lat_deg": "position/lat-geod-deg", "lon_deg": "position/long-gc-deg",
+        "roll_deg": "attitude/phi-deg", "heading_deg": "attitude/psi-deg"}
 #: Earth rotation rate JSBSim uses (WGS84), rad/s.
 OMEGA_EARTH = 7.292115e-5
 
@@ -186,6 +191,7 @@ class JSBSimPlant:
             self.props.set(aerogen.ASYMMETRIC_ON, 1.0)
         self._lat_in = tuple(p(n).set_double_value for n in LATERAL_INPUTS)
         self._lat_out = tuple(p(n).get_double_value for n in LATERAL_OUTPUTS)
+        self._pose = tuple(p(n).get_double_value for n in POSE.values())
         # Bound methods, looked up once: the closed loop calls these every step.
         self._set = tuple(n.set_double_value for n in self._in)
         self._get = tuple(n.get_double_value for n in self._out)
@@ -295,6 +301,11 @@ class JSBSimPlant:
         """:meth:`measure` followed by (phi [rad], beta [rad], p [rad/s], r [rad/s])."""
         phi, beta, p, r = self._lat_out
         return (*self.measure(), phi(), beta(), p(), r())
+
+    def pose(self) -> tuple[float, float, float, float]:
+        """(latitude [deg], longitude [deg], bank [deg], true heading [deg]): :data:`POSE`."""
+        lat, lon, phi, psi = self._pose
+        return lat(), lon(), phi(), psi()
 
     def state(self) -> tuple[float, float, float, float, float, float]:
         """(t [s], V [m/s], alpha [rad], theta [rad], q [rad/s], h [m])."""
