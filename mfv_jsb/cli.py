@@ -92,7 +92,8 @@ def _run(args: argparse.Namespace) -> int:
     code, outcomes = 0, []
     for out, study in zip(outs, studies):
         outcome = fly_study(study, out, progress=terminal_progress(), force=args.force,
-                            figures=not args.no_figures, workers=args.workers)
+                            figures=not args.no_figures, workers=args.workers,
+                            titles=args.figure_titles == "full")
         outcomes.append(outcome)
         for r in outcome.results:
             m = outcome.metrics[r.spec.name]
@@ -345,6 +346,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="write the data and summaries without drawing figures (most of a short run's time)")
     r.add_argument("--workers", type=positive_int, default=None,
                    help="processes flying the runs (default: the cores, at most one per run; 1: one after another)")
+    r.add_argument("--figure-titles", choices=("full", "none"), default="full",
+                   help="none: figures without their titles (Fig. N ... (study)), for a paper's own captions")
     r.set_defaults(func=_run)
 
     v = sub.add_parser("validate", help="check a scenario or campaign file without flying it")

@@ -53,14 +53,23 @@ CONTROLLERS: dict[str, ControllerLabel] = {
 }
 
 _CASE = re.compile(r"case[ _-]?(\d+)", re.IGNORECASE)
+_FOLDERS = re.compile(r"[/\\]")
 _SHORT = {LOE: "LOE", BIAS: "bias"}
 
 
 def controller_label(controller: str) -> ControllerLabel:
     """The :class:`ControllerLabel` of a registered controller name; an unknown (plugin)
-    controller is named as registered, its surfaces in "controller units"."""
+    controller is named as registered (one given by import path by its file or module and
+    class: ``/abs/dir/pid.py:PID`` -> ``pid.py:PID``, no folder in a title), its surfaces in
+    "controller units"."""
     return CONTROLLERS.get(controller) or ControllerLabel(
-        controller, "", "s1 [controller units]", "s2 [controller units]")
+        _short(controller), "", "s1 [controller units]", "s2 [controller units]")
+
+
+def _short(controller: str) -> str:
+    """``module:Class`` or ``some/dir/file.py:Class`` without its folders."""
+    module, sep, attr = controller.rpartition(":")
+    return f"{_FOLDERS.split(module)[-1]}:{attr}" if sep else controller
 
 
 def controller_name(controller: str) -> str:

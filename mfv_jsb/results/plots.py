@@ -46,7 +46,7 @@ from mfv_jsb.results.labels import controller_label, fault_onsets, run_name
 
 __all__ = ["DPI", "FIGURES", "NUMBERING", "VECTOR_FORMAT", "FigureFiles", "FigureSpec", "Panel",
            "decimate", "draw_envelope", "draw_faults", "draw_limits", "figure", "figure_files", "figure_name",
-           "markdown_figure", "new_figure", "run_colours", "run_label", "study_figures", "write_figure",
+           "has_surfaces", "identical_runs", "markdown_figure", "new_figure", "run_colours", "run_label", "study_figures", "write_figure",
            "zoom_limit"]
 
 DPI = 130
@@ -376,14 +376,40 @@ def draw_faults(ax: Axes, results, *, labelled: bool = False) -> None:
                         bbox={"boxstyle": "square,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.75})
 
 
+def identical_runs(results: Sequence[RunResult], column: str) -> list[list[int]]:
+    """The runs grouped by their record of ``column``: runs whose times and values are equal
+    (bit for bit, NaN equal to NaN) share a group, in the order of first appearance."""
+    groups: list[list[int]] = []
+    for i, r in enumerate(results):
+        t, y = _series(r, column)
+        for g in groups:
+            t0, y0 = _series(results[g[0]], column)
+            if np.array_equal(t, t0) and np.array_equal(y, y0, equal_nan=True):
+                g.append(i)
+                break
+        else:
+            groups.append([i])
+    return groups
+
+
 def _draw_panel(ax: Axes, panel: Panel, results: Sequence[RunResult], colours, *, bins: int,
                 legend: bool, top: bool, zoom: bool = False, ylabel: str | None = None) -> None:
     handles = [Line2D([], [], color=c, lw=1.6, label=run_label(r))
                for r, c in zip(results, colours)] if legend else []
-    for r, c in zip(results, colours):
-        for column, ls, _ in panel.lines:
-            ax.plot(*decimate(*_series(r, column), bins), ls=ls, lw=1.3 if ls == "-" else 1.0,
-                    color=c, zorder=4)
+    notes = []
+    for column, ls, text in panel.lines:
+        # [choice] runs with the same record are one line (the first run's colour) and a note
+        # naming them: overlapping identical lines would show one colour under several names
+        for group in identical_runs(results, column):
+            ax.plot(*decimate(*_series(results[group[0]], column), bins), ls=ls,
+                    lw=1.3 if ls == "-" else 1.0, color=colours[group[0]], zorder=4)
+            if len(group) > 1:
+                what = f"{text} " if text else ""
+                notes.append(f"{what}one line for {', '.join(run_label(results[i]) for i in group)} (identical)")
+    if notes:
+        ax.annotate("; ".join(notes), xy=(0.01, 0.02), xycoords="axes fraction", ha="left", va="bottom",
+                    fontsize=7, color="0.25", gid="identical", zorder=6,
+                    bbox={"boxstyle": "square,pad=0.2", "fc": "white", "ec": "none", "alpha": 0.8})
     if len(panel.lines) > 1:
         handles += [Line2D([], [], ls=ls, color=_REF, label=text) for _, ls, text in panel.lines]
     if panel.reference:
@@ -399,12 +425,19 @@ def _draw_panel(ax: Axes, panel: Panel, results: Sequence[RunResult], colours, *
         ax.legend(handles=handles, fontsize=7.5, loc="best", framealpha=0.85)
 
 
+def has_surfaces(result: RunResult) -> bool:
+    """Whether a run logged a sliding surface (a finite ``s1`` or ``s2``; NaN when its controller has none)."""
+    return any(np.isfinite(np.asarray(result.series[c], float)).any() for c in ("s1", "s2"))
+
+
 def _surface_groups(results: Sequence[RunResult]) -> list[tuple]:
-    """Runs grouped by their sliding surfaces' definitions and units: [(ControllerLabel,
-    [run index, ...]), ...] in the order of first appearance; an unknown controller is its
-    own group."""
+    """Runs with sliding surfaces grouped by their surfaces' definitions and units:
+    [(ControllerLabel, [run index, ...]), ...] in the order of first appearance; an unknown
+    controller is its own group. A run without surfaces (:func:`has_surfaces`) is in none."""
     groups: dict = {}
     for i, r in enumerate(results):
+        if not has_surfaces(r):
+            continue
         label = controller_label(r.spec.controller)
         key = (label.surfaces, label.s1, label.s2) if label.surfaces else (r.spec.controller,)
         groups.setdefault(key, (label, []))[1].append(i)
@@ -412,7 +445,7 @@ def _surface_groups(results: Sequence[RunResult]) -> list[tuple]:
 
 
 def figure(key: str, results: Sequence[RunResult], *, number: int | None = None,
-           study_name: str | None = None) -> Figure:
+           study_name: str | None = None, title: bool = True) -> Figure:
     """Draw figure ``key`` (one of :data:`FIGURES`) for a study's runs.
 
     Parameters
@@ -426,6 +459,8 @@ def figure(key: str, results: Sequence[RunResult], *, number: int | None = None,
         The paper's figure number, shown in the title.
     study_name : str, optional
         Shown in the title.
+    title : bool
+        Give the figure its title (False: none, for a paper's own caption).
 
     Returns
     -------
@@ -442,6 +477,8 @@ def figure(key: str, results: Sequence[RunResult], *, number: int | None = None,
     colours = run_colours(len(results))
     if spec.layout == "surfaces":
         columns = _surface_groups(results)
+        if not columns:
+            raise ValueError("no run has sliding surfaces to plot")
     elif spec.layout == "zoom":
         columns = [("full", list(range(len(results)))), ("zoom", list(range(len(results))))]
     else:
@@ -463,8 +500,10 @@ def figure(key: str, results: Sequence[RunResult], *, number: int | None = None,
                 ax.set_label(f"{column}:{runs[0].spec.controller}")
                 if i == 0:
                     names = dict.fromkeys(controller_label(r.spec.controller).name for r in runs)
+                    bare = dict.fromkeys(run_label(r) for r in results if not has_surfaces(r))
+                    none = f" (no surfaces: {', '.join(bare)})" if bare and j == len(columns) - 1 else ""
                     ax.set_title(f"{', '.join(names)}: "
-                                 f"{what.surfaces or 'surfaces in the controller’s units'}",
+                                 f"{what.surfaces or 'surfaces in the controller’s units'}{none}",
                                  fontsize=9, loc="left")
             elif spec.layout == "zoom":
                 ax.set_label(f"{column}:{what}")
@@ -475,9 +514,10 @@ def figure(key: str, results: Sequence[RunResult], *, number: int | None = None,
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
         ax.set_xlim(left=0.0)
-    head = f"Fig. {number}: " if number is not None else ""
-    tail = f" ({study_name})" if study_name else ""
-    fig.suptitle(f"{head}{spec.title}{tail}", fontsize=11)
+    if title:
+        head = f"Fig. {number}: " if number is not None else ""
+        tail = f" ({study_name})" if study_name else ""
+        fig.suptitle(f"{head}{spec.title}{tail}", fontsize=11)
     return fig
 
 
@@ -584,6 +624,7 @@ def study_figures(
     *,
     study_name: str | None = None,
     workers: int | None = None,
+    titles: bool = True,
 ) -> list[Path]:
     """Write every figure of :data:`FIGURES` for a study into ``out_dir``, PNG and PDF, and
     :data:`LATERAL_FIGURE` (``lateral.png``) of its lateral runs when it has any.
@@ -603,21 +644,25 @@ def study_figures(
     workers : int, optional
         Processes drawing the figures (:func:`mfv_jsb.results.forked.run_forked`; default one
         per core); the files are the same for any number.
+    titles : bool
+        Give each figure its title (False: ``--figure-titles none``, for publication copies).
 
     Returns
     -------
     list of Path
-        The PNGs written, in the paper's order; each has its vector copy beside it (same
+        The PNGs written, in the paper's order (the sliding surfaces only when a run has any); each has its vector copy beside it (same
         stem, :data:`VECTOR_FORMAT`). Every file is written atomically.
     """
     out_dir = Path(out_dir)
     lateral = [r for r in results if LATERAL_FIGURE.panels[0].lines[0][0] in r.series]
-    drawn = [(spec.key, results) for spec in FIGURES] + ([(LATERAL_FIGURE.key, lateral)] if lateral else [])
+    surfaces = any(has_surfaces(r) for r in results)
+    drawn = [(spec.key, results) for spec in FIGURES if spec.layout != "surfaces" or surfaces] \
+        + ([(LATERAL_FIGURE.key, lateral)] if lateral else [])
     paths = [out_dir / figure_name(key, numbering) for key, _ in drawn]
 
     def job(key: str, runs: Sequence[RunResult], path: Path) -> Callable[[], FigureFiles]:
         number = NUMBERING.get(numbering or "", {}).get(key)
-        return lambda: write_figure(figure(key, runs, number=number, study_name=study_name), path)
+        return lambda: write_figure(figure(key, runs, number=number, study_name=study_name, title=titles), path)
 
     jobs = [job(key, runs, path) for (key, runs), path in zip(drawn, paths)]
     # [choice] the figures with the most axes first (the forked workers take the next job as

@@ -357,6 +357,7 @@ def write_study(
     notes: Sequence[str] = (),
     *,
     figures: Sequence[Path | str] | None = None,
+    titles: bool = True,
 ) -> tuple[Path, Path]:
     """Write ``summary.md`` and ``summary.json`` into ``study_dir`` (and the figures).
 
@@ -370,6 +371,8 @@ def write_study(
         Figure files already written. None (default): draw them now with
         :func:`mfv_jsb.results.plots.study_figures` into ``study_dir/figures``, numbered as
         :func:`study_kind` says. Pass ``()`` for no figures.
+    titles : bool
+        Give the figures drawn here their titles (False: none, for publication copies).
 
     Returns
     -------
@@ -380,7 +383,7 @@ def write_study(
     if figures is None:
         from mfv_jsb.results.plots import study_figures
         figures = study_figures(results, study_dir / "figures", study_kind(results),
-                                study_name=study_name)
+                                study_name=study_name, titles=titles)
     rel = [os.path.relpath(Path(f), study_dir) for f in figures]
     markdown, data = summary(study_name, results, metrics_by_run, paper_rows, notes, figures=rel)
     return (atomic_write_text(study_dir / "summary.md", markdown),

@@ -225,7 +225,8 @@ def _loop_name(run_and_resolved: tuple[RunSpec, dict[str, Any]]) -> str:
 
 def fly_study(study: Study, out_dir: Path,
               progress: Callable[[int, int, RunResult], None] | None = None,
-              force: bool = False, figures: bool = True, workers: int | None = None) -> StudyOutcome:
+              force: bool = False, figures: bool = True, workers: int | None = None,
+              titles: bool = True) -> StudyOutcome:
     """Fly every run of ``study``, write its files under ``out_dir/<study>`` and return them.
 
     The folder is claimed first (:func:`mfv_jsb.results.outdir.claim`: refused if it belongs to
@@ -250,6 +251,8 @@ def fly_study(study: Study, out_dir: Path,
         another here). Each run's files are written by the worker that flew it, the summary and
         figures here once all are in; the files are the same either way
         (:func:`mfv_jsb.results.forked.map_forked`: forked only where that is safe).
+    titles
+        Give the figures their titles (``--figure-titles none``: False, for publication copies).
 
     Raises
     ------
@@ -270,7 +273,8 @@ def fly_study(study: Study, out_dir: Path,
         results_t = tuple(r for r, _ in flown)
         metrics = {r.spec.name: m for r, m in flown}
         report.write_study(study_dir, study.name, results_t, metrics,
-                           notes=comparison_notes(results_t, metrics), figures=None if figures else ())
+                           notes=comparison_notes(results_t, metrics), figures=None if figures else (),
+                           titles=titles)
         write_complete(study_dir, "study", study.name, {
             "source": str(study.source) if study.source else None, "seed": study.seed,
             "runs": {r.spec.name: {"plant": r.spec.plant, "controller": r.spec.controller,
