@@ -20,6 +20,7 @@ from typing import Any, Callable, Mapping
 
 from mfv_jsb.control.interface import Controller
 from mfv_jsb.studies.schema import section_json
+from mfv_jsb.vehicle.paths import write_generated
 
 __all__ = ["KINDS", "MODELINE", "builtin_controllers", "generated_files", "kind_of", "modeline", "schema",
            "schema_text", "shipped_schema", "write"]
@@ -184,12 +185,7 @@ def generated_files(root: Path) -> dict[Path, str]:
 
 def write(root: Path) -> list[Path]:
     """Write the shipped schemas under ``root`` (``python -m mfv_jsb.studies.json_schema``)."""
-    written = []
-    for path, text in generated_files(root).items():
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(text)
-        written.append(path)
-    return written
+    return write_generated(generated_files(root))
 
 
 if __name__ == "__main__":

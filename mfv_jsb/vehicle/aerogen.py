@@ -24,6 +24,7 @@ import numpy as np
 from mfv_jsb.realism.config import PROFILES
 from mfv_jsb.vehicle import units
 from mfv_jsb.vehicle.model import SCALE_NAMES
+from mfv_jsb.vehicle.paths import write_generated
 
 # Provenance labels used in the data sheet.
 NELSON = "Nelson, Flight Stability and Automatic Control, 2nd ed., App. B (Navion)"
@@ -1163,12 +1164,7 @@ def generated_files(root: Path) -> dict[Path, str]:
 
 def write(root: Path) -> list[Path]:
     """Write the aircraft XML, its init file and the data sheet under ``root``."""
-    written = []
-    for path, text in generated_files(root).items():
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(text)
-        written.append(path)
-    return written
+    return write_generated(generated_files(root))
 
 
 if __name__ == "__main__":

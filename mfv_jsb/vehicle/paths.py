@@ -8,6 +8,7 @@ top-level ``aircraft/`` and ``scenarios/``. ``MFV_JSB_ROOT`` overrides both.
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 from pathlib import Path
 
 _PACKAGE_DATA = Path(__file__).resolve().parents[1] / "data"
@@ -52,3 +53,15 @@ def scenarios_dir(root: Path | None = None) -> Path:
 def shipped_scenarios(root: Path | None = None) -> list[Path]:
     """Every shipped scenario and campaign file, sorted by name."""
     return sorted(scenarios_dir(root).glob("*.yaml"))
+
+
+def write_generated(files: Mapping[Path, str]) -> list[Path]:
+    """Write generated files (path -> text) into the checkout, folders created; the written paths.
+
+    The committed copies of generated files (the aircraft XML and its data sheet, the JSON
+    Schemas) are written by this, and a test of each generator fails when they differ.
+    """
+    for path, text in files.items():
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
+    return list(files)
