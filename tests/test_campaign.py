@@ -339,7 +339,8 @@ def test_rerun_reproduces_a_sample(big, tmp_path):
         assert m["rms_e1_deg"] == pytest.approx(float(row["rms_e1_deg"]), rel=1e-12)
         assert m["envelope"]["e2"]["plotted"] == pytest.approx(float(row["frac_plotted_e2"]), abs=1e-12)
         header = (out / arm / "timeseries.csv").read_text().splitlines()[0].split(",")
-        assert header == list(COLUMNS)
+        pose = ["lat_deg", "lon_deg", "roll_deg", "heading_deg"] if plant == "jsbsim" else []
+        assert header == list(COLUMNS) + pose           # a JSBSim run logs its pose after them
     assert (out / "summary.md").exists() and any((out / "figures").iterdir())
     info = json.loads((out / "rerun.json").read_text())
     assert info["matches"] and info["seed"] == int(rows["smc"]["seed"])
