@@ -1,4 +1,4 @@
-"""The ``mfv-jsb`` command: run, validate, list, trim, modes, timestep, bench, campaign, rerun, tune."""
+"""The ``mfv-jsb`` command: run, validate, list, schema, export, trim, modes, timestep, bench, campaign, rerun, tune."""
 
 from __future__ import annotations
 
@@ -94,7 +94,8 @@ def _run(args: argparse.Namespace) -> int:
     code, outcomes = 0, []
     for out, study in zip(outs, studies):
         outcome = fly_study(study, out, progress=terminal_progress(), force=args.force,
-                            figures=not args.no_figures, workers=args.workers)
+                            figures=not args.no_figures, workers=args.workers,
+                            titles=args.figure_titles == "full")
         outcomes.append(outcome)
         for r in outcome.results:
             m = outcome.metrics[r.spec.name]
@@ -165,6 +166,25 @@ def _list(args: argparse.Namespace) -> int:
         print(f"{title}:")
         for p in group:
             print(f"  {p.name}")
+    return 0
+
+
+def _schema(args: argparse.Namespace) -> int:
+    from mfv_jsb.studies.json_schema import KINDS, schema_text
+    if args.kind not in KINDS:
+        raise ScenarioError(args.kind, "(kind)", f"no {args.kind} file format in this version; "
+                            f"schemas: {', '.join(KINDS)}")
+    sys.stdout.write(schema_text(args.kind))
+    return 0
+
+
+def _export(args: argparse.Namespace) -> int:
+    from mfv_jsb.results.acmi import export_acmi, read_run
+    read_run(Path(args.run))                       # a JSBSim run folder, before writing anything
+    out = Path(args.out) if args.out else Path(args.run) / "replay.acmi"
+    check_writable(out.parent, "--out")
+    path = export_acmi(Path(args.run), out, args.every)
+    print(f"{path}: Tacview ACMI 2.2, 1 logged row in {args.every} and the last")
     return 0
 
 
@@ -331,6 +351,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--duration", type=float, default=None, metavar="S",
                    help="cut every run longer than S seconds to S (a quick smoke run; recorded in "
                         "scenario.resolved.yaml; a whole number of control steps)")
+    r.add_argument("--figure-titles", choices=("full", "none"), default="full",
+                   help="none: figures without their titles (Fig. N ... (study)), for a paper's own captions")
     r.set_defaults(func=_run)
 
     v = sub.add_parser("validate", help="check a scenario or campaign file without flying it")
@@ -339,6 +361,19 @@ def _parser() -> argparse.ArgumentParser:
 
     ls = sub.add_parser("list", help="list controllers, their presets and shipped scenarios")
     ls.set_defaults(func=_list)
+
+    sc = sub.add_parser("schema", help="print the JSON Schema (draft 2020-12) of a scenario, campaign or "
+                                       "tuning file, for editors (yaml-language-server)")
+    sc.add_argument("kind", choices=("scenario", "campaign", "tune", "frontier"), help="the file kind")
+    sc.set_defaults(func=_schema)
+
+    ex = sub.add_parser("export", help="write a JSBSim run as a Tacview ACMI 2.2 file (a 3-D replay)")
+    ex.add_argument("run", metavar="RUN_FOLDER", help="a run's folder (OUT/<study>/<run>) written by mfv-jsb run")
+    ex.add_argument("--acmi", action="store_true", required=True, help="Tacview ACMI 2.2 text (the one format)")
+    ex.add_argument("--out", default=None, metavar="FILE", help="the file (default RUN_FOLDER/replay.acmi)")
+    ex.add_argument("--every", type=positive_int, default=10, metavar="N",
+                    help="keep every N-th logged row, and the last (default 10: 10 frames/s at 0.01 s)")
+    ex.set_defaults(func=_export)
 
     t = sub.add_parser("trim", help="trim the vehicle and print alpha, theta, elevator, throttle as JSON")
     t.add_argument("--plant", choices=("reduced", "jsbsim"), default="reduced",
@@ -420,8 +455,9 @@ def _input_errors() -> tuple[type[Exception], ...]:
     [choice] ``CampaignError`` only once its module is imported (none can be raised before):
     the commands that fly no campaign do not import the campaign code (``run`` saves its import).
     """
-    spec = sys.modules.get("mfv_jsb.campaign.spec")
-    return (ScenarioError, TrimError, OutputError, FolderError) + ((spec.CampaignError,) if spec else ())
+    spec, acmi = sys.modules.get("mfv_jsb.campaign.spec"), sys.modules.get("mfv_jsb.results.acmi")
+    return (ScenarioError, TrimError, OutputError, FolderError) + ((spec.CampaignError,) if spec else ()) \
+        + ((acmi.ExportError,) if acmi else ())
 
 
 def _exit_now(code: int) -> None:

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=schemas/scenario.json
 # A classical design beside SMC+PPC: docs/examples/lqr_schedule.py, an LQR with integral action
 # designed with python-control on the reduced model's linearisations and gain-scheduled over xi,
 # under the paper's Scenario 2 faults (Table 4 case 2) and disturbance, on both plants:
