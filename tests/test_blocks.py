@@ -132,7 +132,7 @@ def test_a_scenario_names_a_controller_by_import_path(tmp_path):
     study = load_study(tmp_path / "s.yaml")
     assert study.runs[0].params.kp1 == 4.0 and study.runs[0].search_path == (str(tmp_path),)
     bad = body.replace("myctl:PitchSpeedPID", "myctl:Nope")
-    with pytest.raises(ScenarioError, match="runs\\[0\\].controller.*cannot import"):
+    with pytest.raises(ScenarioError, match="runs\\[0\\].controller.*myctl.py has no .Nope."):
         parse_study(__import__("yaml").safe_load(bad), str(tmp_path / "s.yaml"))
 
 

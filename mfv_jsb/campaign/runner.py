@@ -352,12 +352,34 @@ def _same_sources(campaign: Campaign, d: Path) -> bool:
         return False
 
 
+def controller_sources(campaign: Campaign) -> dict[str, dict[str, Any]]:
+    """Each arm's controller provenance (:func:`mfv_jsb.control.registry.source`)."""
+    from mfv_jsb.control.registry import source
+    return {spec.name: source(spec.controller, spec.search_path) for spec in campaign.study.runs}
+
+
+def _plugin_code(sources: dict[str, dict[str, Any]] | None) -> dict[str, Any] | None:
+    """Arm -> sha256 of the controllers that are not the package's own (whose code goes with
+    ``package_version``, which a resume does not compare)."""
+    if not isinstance(sources, dict):
+        return None
+    return {arm: s.get("sha256") for arm, s in sources.items() if isinstance(s, dict) and s.get("kind") != "package"}
+
+
+#: Manifest keys a folder written before they existed may lack (not compared on resume then).
+LATER_KEYS = ("base_folder", "controllers")
+
+
 def _prepare(campaign: Campaign, d: Path, resume: bool, plant: str | None) -> list[dict[str, str]]:
     """Check or create the campaign folder; the rows already there (after dropping a torn line)."""
     header = columns(campaign)
+    # [choice] the base scenario's folder: its relative names (a controller or preset file)
+    # resolve from there when the stored copy is read (rerun), not from the campaign folder
     manifest = {"campaign": campaign.name, "samples": campaign.samples, "seed": campaign.seed,
                 "plant_override": plant, "arms": list(campaign.arms),
                 "parameters": list(campaign.parameters), "columns": list(header),
+                "base_folder": str(Path(campaign.base).resolve().parent) if campaign.base else None,
+                "controllers": controller_sources(campaign),
                 "package_version": mfv_jsb.__version__}
     results = d / RESULTS
     if results.exists():
@@ -365,11 +387,12 @@ def _prepare(campaign: Campaign, d: Path, resume: bool, plant: str | None) -> li
             raise CampaignError(f"{d} already holds a campaign; pass --resume to complete it, "
                                 "or choose another --out")
         old = read_manifest(d)
-        same = {k: old.get(k) for k in manifest if k != "package_version"} == \
-            {k: v for k, v in manifest.items() if k != "package_version"}
-        if not (same and _same_sources(campaign, d)):
-            raise CampaignError(f"{d} holds a different campaign (file, base scenario, plant or "
-                                "columns changed); choose another --out")
+        keys = [k for k in manifest if k not in ("package_version", "controllers")
+                and (k in old or k not in LATER_KEYS)]
+        if not ({k: old.get(k) for k in keys} == {k: manifest[k] for k in keys} and _same_sources(campaign, d)
+                and _plugin_code(old.get("controllers")) in (None, _plugin_code(manifest["controllers"]))):
+            raise CampaignError(f"{d} holds a different campaign (file, base scenario, controller code, "
+                                "plant or columns changed); choose another --out")
         rows, good = read_results(results, header)
         with open(results, "r+b") as fh:            # drop a torn last line
             fh.truncate(good)
@@ -498,7 +521,8 @@ def load_stored(campaign_dir: Path) -> Campaign:
     """The campaign of a campaign folder, from its stored copies (for ``rerun``)."""
     d = Path(campaign_dir)
     manifest = read_manifest(d)
-    return load_campaign(d / CAMPAIGN_COPY, manifest["plant_override"], base=d / BASE_COPY)
+    return load_campaign(d / CAMPAIGN_COPY, manifest["plant_override"], base=d / BASE_COPY,
+                         folder=manifest.get("base_folder"))
 
 
 # --------------------------------------------------------------------------- one sample again
@@ -571,7 +595,11 @@ def rerun(campaign_dir: Path, sample: int, out_dir: Path | None = None,
     study = Study(f"sample-{sample}", f"{campaign.name}, sample {sample}", campaign.specs(sample, draws), seed)
     outcome = fly_study(study, Path(out_dir) if out_dir else d / "rerun", workers=workers)
     fresh = {r["arm"]: r for r in fly_task(Task(campaign, (sample,)))}
-    mismatches = []
+    mismatches = [f"{arm}.controller: its code changed since the campaign flew (sha256 "
+                  f"{was.get('sha256')}, now {now.get('sha256')})"
+                  for arm, now in controller_sources(campaign).items()
+                  for was in [read_manifest(d).get("controllers", {}).get(arm, now)]
+                  if was.get("sha256") != now.get("sha256") and now.get("kind") != "package"]
     for result in outcome.results:
         arm = result.spec.name
         mismatches += _differences(arm, stored[arm], fresh[arm], _metrics_of_run(result))

@@ -416,7 +416,7 @@ _TOP = Section(dict, {
 
 
 def parse_campaign(data: Any, source: str | Path, plant_override: str | None = None,
-                   base: str | Path | None = None) -> Campaign:
+                   base: str | Path | None = None, folder: str | Path | None = None) -> Campaign:
     """Validate a parsed campaign mapping.
 
     Parameters
@@ -429,6 +429,9 @@ def parse_campaign(data: Any, source: str | Path, plant_override: str | None = N
         Replaces every arm's plant (over the file's own ``plant``).
     base
         The base scenario file to use instead of the file's ``base`` (a campaign's stored copy).
+    folder
+        The folder the base scenario's relative names (controller and preset files) are
+        relative to, instead of ``base``'s own (the original base scenario's, for a stored copy).
 
     Raises
     ------
@@ -451,7 +454,7 @@ def parse_campaign(data: Any, source: str | Path, plant_override: str | None = N
             raise Invalid(base_loc, f"no such scenario file {str(base_path)!r} (relative to the campaign file)")
     except Invalid as exc:
         raise ScenarioError(str(source), exc.loc.path or "(top level)", exc.problem, exc.loc.line) from None
-    study = load_study(base_path, plant_override or top["plant"])
+    study = load_study(base_path, plant_override or top["plant"], folder)
     for name, _ in dispersions:
         owner = PARAMETERS[name].path[0]
         bare = [spec.name for spec in study.runs if owner in _NEEDS and getattr(spec, owner) is None]
@@ -479,7 +482,7 @@ def parse_campaign(data: Any, source: str | Path, plant_override: str | None = N
 
 
 def load_campaign(path: str | Path, plant_override: str | None = None,
-                  base: str | Path | None = None) -> Campaign:
+                  base: str | Path | None = None, folder: str | Path | None = None) -> Campaign:
     """Read and validate a campaign file (see :func:`parse_campaign`).
 
     Raises
@@ -487,7 +490,7 @@ def load_campaign(path: str | Path, plant_override: str | None = None,
     ScenarioError
         Missing file, YAML syntax, or any error of :func:`parse_campaign`.
     """
-    return parse_campaign(read_yaml(path), path, plant_override, base)
+    return parse_campaign(read_yaml(path), path, plant_override, base, folder)
 
 
 def parameter_table() -> list[tuple[str, str, str]]:

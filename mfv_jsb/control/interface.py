@@ -30,9 +30,12 @@ contract columns.
 
 from __future__ import annotations
 
+import inspect
 import math
 from dataclasses import fields as dc_fields, is_dataclass
 from typing import Any, Callable, ClassVar, Mapping, NamedTuple
+
+from mfv_jsb.control.guidance import AltitudeGuidance
 
 #: Signals a controller can read (besides ``prev.X`` of any signal).
 SIGNALS = {
@@ -156,6 +159,50 @@ def check(cls: type) -> type:
     clash = [o for o in cls.outputs if o in SIGNALS or o in ("de", "throttle", "d1", "d2", "mu1", "mu2")]
     if clash:
         problems.append(f"output(s) {clash} would overwrite the loop's own signals")
+    problems += _step_problems(cls) + _preset_problems(cls)
     if problems:
         raise ValueError(f"controller {cls.__qualname__}: {'; '.join(problems)}")
     return cls
+
+
+def _step_problems(cls: type[Controller]) -> list[str]:
+    """The step's (and kernel's) parameters against ``(A, p, o, s, so, *inputs)``."""
+    out = []
+    for what, fn in (("step", cls.step), ("kernel", cls.kernel)):
+        fn = getattr(fn, "py_func", fn)
+        if fn is None:
+            continue
+        try:
+            params = inspect.signature(fn).parameters.values()
+        except (TypeError, ValueError):
+            continue                                   # no signature to check (a builtin)
+        if any(p.kind is p.VAR_POSITIONAL for p in params):
+            continue
+        n = sum(p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD) for p in params)
+        if n != 5 + len(cls.inputs):
+            out.append(f"its {what} takes {n} arguments, but (A, p, o, s, so) and its {len(cls.inputs)} "
+                       f"inputs are {5 + len(cls.inputs)}")
+    return out
+
+
+def _preset_problems(cls: type[Controller]) -> list[str]:
+    """Presets that the loop cannot fly: not ``Params``, no ``guidance``, not packable."""
+    out = []
+    params = getattr(cls, "Params", None)
+    for name, preset in dict(getattr(cls, "presets", None) or {}).items():
+        if isinstance(params, type) and not isinstance(preset, params):
+            out.append(f"preset {name!r} is a {type(preset).__name__}, not its Params {params.__name__}")
+            continue
+        if not isinstance(getattr(preset, "guidance", None), AltitudeGuidance):
+            out.append(f"preset {name!r} has no .guidance (an AltitudeGuidance: the loop flies its "
+                       "altitude command through it)")
+            continue
+        try:
+            values = cls.pack(preset)
+        except Exception as exc:                        # noqa: BLE001 - the plugin's fault, said
+            out.append(f"preset {name!r} does not pack into its fields ({type(exc).__name__}: {exc})")
+            continue
+        if len(values) != len(cls.fields) or not all(math.isfinite(v) for v in values):
+            out.append(f"preset {name!r} packs {len(values)} values for {len(cls.fields)} fields, "
+                       "each must be a finite number")
+    return out

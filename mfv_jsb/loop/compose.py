@@ -40,6 +40,7 @@ from types import ModuleType
 from typing import Callable
 
 from mfv_jsb import jit
+from mfv_jsb.control.plugins import PACKAGE as PLUGINS
 from mfv_jsb.loop.blocks import DEFAULTS, KEPT_STATE, LATERAL_INPUTS, LATERAL_SIGNALS, Layout
 from mfv_jsb.loop.status import CODES
 
@@ -229,7 +230,7 @@ def _source_key(layout: Layout, text: str) -> str:
     digest.update(jit.CACHE_DIR.encode())
     for module, _ in _callables(layout, True).values():
         path = getattr(sys.modules.get(module), "__file__", None)
-        if path and not module.startswith("mfv_jsb."):
+        if path and (not module.startswith("mfv_jsb.") or module.startswith(PLUGINS)):
             digest.update(Path(path).read_bytes())
     return digest.hexdigest()[:20]
 

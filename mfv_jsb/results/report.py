@@ -24,6 +24,7 @@ import numpy as np
 import yaml
 
 import mfv_jsb
+from mfv_jsb.control.registry import source
 from mfv_jsb.mission.faults import BIAS, LOE
 from mfv_jsb.results.breaches import guaranteed_bands, interval_event, outside_intervals
 from mfv_jsb.results.atomic import atomic_write_bytes, atomic_write_text
@@ -117,8 +118,9 @@ def write_run(
         From :func:`mfv_jsb.results.metrics.compute_metrics`.
     resolved_run : mapping
         The fully resolved run description (defaults filled in) for
-        ``scenario.resolved.yaml``. ``package_version``, ``jsbsim_version`` and ``seed``
-        are added unless it already has them.
+        ``scenario.resolved.yaml``. ``controller_source`` (where the controller's code came
+        from and its sha256, :func:`mfv_jsb.control.registry.source`; also in ``metrics.json``),
+        ``package_version``, ``jsbsim_version`` and ``seed`` are added unless it already has them.
     seed : int, optional
         The run's seed, recorded when ``resolved_run`` has none (None = deterministic run).
 
@@ -130,7 +132,10 @@ def write_run(
     import jsbsim  # the version recorded is the one installed, whichever plant flew
 
     run_dir = Path(run_dir)
+    origin = source(result.spec.controller, result.spec.search_path)   # the code that flew, by hash
+    metrics = {**metrics, "controller_source": origin}
     resolved = plain_data(dict(resolved_run), finite=False)
+    resolved.setdefault("controller_source", origin)
     resolved.setdefault("package_version", mfv_jsb.__version__)
     resolved.setdefault("jsbsim_version", jsbsim.__version__)
     resolved.setdefault("seed", seed)

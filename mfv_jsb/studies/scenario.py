@@ -634,7 +634,8 @@ def _study(root: Any, plant_override: str | None, folder: str | None = None) -> 
     return Study(info.name, info.description, tuple(specs), top["seed"])
 
 
-def parse_study(data: Any, source: str = "<data>", plant_override: str | None = None) -> Study:
+def parse_study(data: Any, source: str = "<data>", plant_override: str | None = None,
+                folder: str | Path | None = None) -> Study:
     """Validate an already-parsed study mapping.
 
     Parameters
@@ -646,6 +647,9 @@ def parse_study(data: Any, source: str = "<data>", plant_override: str | None = 
         to its folder.
     plant_override : {"jsbsim", "reduced"} or None
         Replaces every run's plant.
+    folder : path-like or None
+        Where preset files and controller files are relative to, instead of ``source``'s folder
+        (a copy of the file read elsewhere: a campaign folder's ``base.yaml``).
 
     Returns
     -------
@@ -660,7 +664,8 @@ def parse_study(data: Any, source: str = "<data>", plant_override: str | None = 
     try:
         if plant_override is not None:
             Choice(PLANTS, "plant").read(plant_override, Loc("plant override", None), None)
-        folder = str(Path(source).resolve().parent) if Path(source).is_file() else None
+        folder = str(Path(folder).resolve()) if folder is not None else \
+            str(Path(source).resolve().parent) if Path(source).is_file() else None
         study = _study(tree(data, ROOT), plant_override, folder)
     except Invalid as exc:
         raise ScenarioError(source, exc.loc.path or "(top level)", exc.problem, exc.loc.line) from None
@@ -668,7 +673,8 @@ def parse_study(data: Any, source: str = "<data>", plant_override: str | None = 
     return study
 
 
-def load_study(path: str | Path, plant_override: str | None = None) -> Study:
+def load_study(path: str | Path, plant_override: str | None = None,
+               folder: str | Path | None = None) -> Study:
     """Read and validate a study file.
 
     Parameters
@@ -677,6 +683,8 @@ def load_study(path: str | Path, plant_override: str | None = None) -> Study:
         The YAML file.
     plant_override : {"jsbsim", "reduced"} or None
         Replaces every run's plant.
+    folder : path-like or None
+        Relative names' folder instead of the file's (:func:`parse_study`).
 
     Returns
     -------
@@ -690,7 +698,7 @@ def load_study(path: str | Path, plant_override: str | None = None) -> Study:
         one line naming the file, the field and, where the YAML gives one, the line.
     """
     path = Path(path)
-    return replace(parse_study(read_yaml(path), str(path), plant_override), source=path)
+    return replace(parse_study(read_yaml(path), str(path), plant_override, folder), source=path)
 
 
 def _dump_run(spec: RunSpec) -> dict[str, Any]:
