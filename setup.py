@@ -1,4 +1,4 @@
-"""Build step: copy the aircraft and the shipped scenarios into the package as data.
+"""Build step: copy the aircraft, the shipped scenarios and the example controller into the package as data.
 
 [choice] The repository keeps ``aircraft/`` and ``scenarios/`` at the top (JSBSim's folder
 convention: ``jsbsim --root . --aircraft mfv``; aerogen writes ``aircraft/``), so there is one
@@ -15,7 +15,9 @@ from setuptools.command.build_py import build_py
 
 HERE = Path(__file__).resolve().parent
 #: (source folder under the checkout, file pattern): mirrored under mfv_jsb/data/.
-DATA = (("aircraft/mfv", "*.xml"), ("scenarios", "*.yaml"))
+#: docs/examples: the controller file example-own-controller.yaml and campaign-own-controller.yaml
+#: name by path (../docs/examples/pitch_speed_pid.py), so every scenario `mfv-jsb list` shows flies.
+DATA = (("aircraft/mfv", "*.xml"), ("scenarios", "*.yaml"), ("docs/examples", "*.py"))
 
 
 class BuildWithData(build_py):

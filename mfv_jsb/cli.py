@@ -121,17 +121,20 @@ def _timestep(args: argparse.Namespace) -> int:
 
 def _validate(args: argparse.Namespace) -> int:
     from mfv_jsb.studies.scenario import read_yaml
+    from mfv_jsb.studies.study import probe_controllers
     path = _scenario_path(args.file)
     data = read_yaml(path)
     if isinstance(data, dict) and "campaign" in data:
         from mfv_jsb.campaign.spec import load_campaign
         c = load_campaign(path)
+        probe_controllers(c.study)           # a plugin arm's probe step, as a study's
         print(f"{args.file}: ok, campaign {c.name!r}: {c.samples} samples x {len(c.study.runs)} arm(s), "
               f"{len(c.dispersions)} dispersed parameter(s)")
         return 0
     if isinstance(data, dict) and "tune" in data:
         from mfv_jsb.studies.tune_spec import load_tuning
         t = load_tuning(path)
+        probe_controllers(t.training.study)
         print(f"{args.file}: ok, tuning {t.name!r}: {len(t.gains)} gain(s), {t.optimizer.population} candidates x "
               f"{t.training.samples} samples x {len(t.runs)} case(s) a generation")
         return 0

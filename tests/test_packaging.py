@@ -5,6 +5,7 @@ The wheel is built from a copy of the sources (pip, isolated build), unpacked wi
 is not the checkout. The sdist is built and must hold what a wheel is built from.
 """
 
+import json
 import os
 import shutil
 import subprocess
@@ -16,9 +17,11 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-SOURCES = ("pyproject.toml", "setup.py", "MANIFEST.in", "README.md", "mfv_jsb", "aircraft", "scenarios")
+SOURCES = ("pyproject.toml", "setup.py", "MANIFEST.in", "README.md", "mfv_jsb", "aircraft", "scenarios",
+           "docs/examples")
 DATA = sorted([f"aircraft/mfv/{p.name}" for p in (ROOT / "aircraft" / "mfv").glob("*.xml")]
-              + [f"scenarios/{p.name}" for p in (ROOT / "scenarios").glob("*.yaml")])
+              + [f"scenarios/{p.name}" for p in (ROOT / "scenarios").glob("*.yaml")]
+              + [f"docs/examples/{p.name}" for p in (ROOT / "docs" / "examples").glob("*.py")])
 
 
 @pytest.fixture(scope="module")
@@ -76,6 +79,18 @@ def test_installed_package_runs_from_any_folder(built, tmp_path):
     assert all(Path(f).name in listed.stdout for f in DATA if f.startswith("scenarios/"))
     ok = mfv("validate", "campaign-example.yaml")             # a bare name: the packaged file
     assert ok.returncode == 0 and "campaign" in ok.stdout, ok.stderr
+    # every scenario `list` shows validates, the ones naming docs/examples' controller by path too
+    every = subprocess.run([sys.executable, "-c", (
+        "from mfv_jsb.cli import main\nfrom mfv_jsb.vehicle.paths import shipped_scenarios\n"
+        "print([p.name for p in shipped_scenarios() if main(['validate', p.name]) != 0])")],
+        cwd=work, env=env, capture_output=True, text=True, timeout=1200)
+    assert every.returncode == 0 and every.stdout.strip().splitlines()[-1] == "[]", every.stdout + every.stderr
+    flown = mfv("run", "example-own-controller.yaml", "--plant", "reduced", "--no-figures", "--out", "out")
+    assert flown.returncode == 0, flown.stdout + flown.stderr
+    source = json.loads((work / "out" / "example-own-controller" / "pid" / "metrics.json").read_text())
+    assert Path(source["controller_source"]["path"]) == target / "mfv_jsb" / "data" / "docs" / "examples" / \
+        "pitch_speed_pid.py"
+    shutil.rmtree(work / "out")
     env["MFV_JSB_ROOT"] = str(ROOT)                            # the override still wins
     where = subprocess.run([sys.executable, "-c", "import mfv_jsb.vehicle.paths as p; print(p.project_root())"],
                            cwd=work, env=env, capture_output=True, text=True)

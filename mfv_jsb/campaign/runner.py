@@ -130,7 +130,7 @@ def _fly_reduced(campaign: Campaign, jobs: list[tuple[int, RunSpec, dict]]) -> l
             m = {name: v[k].item() for name, v in res.metrics.items()}
             m["t_end_s"], m["steps"] = float(res.final[k, 0]), int(res.steps[k])
             code = STATUSES.index(OK if res.status[k] == BREACHED else res.status[k])
-            message = stop_message(code, S[k], spec, aero)
+            message = stop_message(code, S[k], spec, aero, res.faults.get(k))
             rows.append(_row(campaign, index, spec, draws, str(res.status[k]), message, m))
     return rows
 

@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -26,6 +26,7 @@ from mfv_jsb.loop import simulate as sim
 from mfv_jsb.loop.blocks import KEPT_STATE
 from mfv_jsb.loop.chain import EVENTS
 from mfv_jsb.loop.compose import loop_module
+from mfv_jsb.loop.controller_guard import ControllerFault
 from mfv_jsb.loop.status import flown_status
 from mfv_jsb.loop.metrics_stream import A_E1SQ, A_E2SQ, A_IN_BAND1, A_IN_BAND2, A_IN_MU1, \
     A_IN_MU2, A_N, ACC_FIELDS, init_acc
@@ -64,6 +65,9 @@ class BatchResult:
         ``log_every`` was given.
     wall_s
         Wall time of the batch (packing and trims included).
+    faults
+        Run index -> what its controller's step did wrong, for the runs that ended
+        ``controller_error`` on the Python path (:mod:`mfv_jsb.loop.controller_guard`).
     """
 
     specs: tuple[sim.RunSpec, ...]
@@ -75,6 +79,7 @@ class BatchResult:
     final: np.ndarray
     logs: dict[str, np.ndarray] | None
     wall_s: float
+    faults: Mapping[int, str] = field(default_factory=dict)
 
     @property
     def ok(self) -> np.ndarray:
@@ -176,6 +181,7 @@ def run_packed(specs: Sequence[sim.RunSpec], P: np.ndarray, S, log_every: int = 
     steps = np.zeros(n, dtype=np.int64)
     final = np.empty((n, len(KEPT_STATE)))
     event_times = {name: np.full(n, math.nan) for name in EVENT_TIMES}
+    faults: dict[int, str] = {}
     for layout, idx in groups.items():
         w = layout.param_size
         # A run's state is its named entries and, after them, its blocks' tails (noise and wind
@@ -186,7 +192,12 @@ def run_packed(specs: Sequence[sim.RunSpec], P: np.ndarray, S, log_every: int = 
         Sg = np.ascontiguousarray(_padded([np.asarray(S[i], dtype=float)[:sw] for i in idx]))
         Lg = np.full((len(idx), len(layout.columns), rows), math.nan)
         Ag, Cg, Kg = acc[idx], codes[idx], steps[idx]
-        loop_module(layout).fly_batch(aero.packed, Pg, Sg, Lg, Ag, Cg, Kg)
+        module = loop_module(layout)
+        if module.COMPILED:
+            module.fly_batch(aero.packed, Pg, Sg, Lg, Ag, Cg, Kg)
+        else:
+            faults.update((idx[j], text) for j, text in
+                          _fly_rows(module, layout, aero.packed, Pg, Sg, Lg, Ag, Cg, Kg).items())
         acc[idx], codes[idx], steps[idx] = Ag, Cg, Kg
         for j, i in enumerate(idx):
             n_i = min(sw, len(S[i]))
@@ -202,7 +213,22 @@ def run_packed(specs: Sequence[sim.RunSpec], P: np.ndarray, S, log_every: int = 
             [flown_status(sim.STATUSES[c], (event_times["breach_e1"][i], event_times["breach_e2"][i]))
              for i, c in enumerate(codes)], dtype=object),
         steps=steps, metrics=metrics_of(acc), event_times=event_times, final=final,
-        logs=logs, wall_s=time.perf_counter() - wall0)
+        logs=logs, wall_s=time.perf_counter() - wall0, faults=faults)
+
+
+def _fly_rows(module, layout, A: np.ndarray, P: np.ndarray, S: np.ndarray, L: np.ndarray,
+              acc: np.ndarray, codes: np.ndarray, steps: np.ndarray) -> dict[int, str]:
+    """The Python path's ``fly_batch``, row by row: a row whose controller faults ends
+    ``controller_error`` there (its fault returned by row), the others fly on."""
+    faults = {}
+    t = layout.s("bus.t")
+    for i in range(P.shape[0]):
+        try:
+            codes[i], steps[i] = module.fly_reduced(A, P[i], S[i], L[i], acc[i])
+        except ControllerFault as exc:
+            codes[i], steps[i] = sim.C_CONTROLLER, round(S[i, t] / P[i, sim.DT_CONTROL])
+            faults[i] = str(exc)
+    return faults
 
 
 def run_batch(specs: Sequence[sim.RunSpec], scales: Mapping[str, object] | None = None,

@@ -64,6 +64,11 @@ def resolve(module: str, qualname: str):
     return obj
 
 
+def _plugin(module: str) -> bool:
+    """True for a module that is not the package's own (a controller file or another package)."""
+    return not module.startswith("mfv_jsb.") or module.startswith(PLUGINS)
+
+
 def compiled_available(layout: Layout) -> bool:
     """True when every block with outputs has a compiled kernel (the compiled loop can fly it)."""
     return all(b.kernel is not None for b in layout.blocks if b.outputs)
@@ -92,7 +97,11 @@ def generate(layout: Layout, compiled: bool) -> str:
              "from mfv_jsb.plants.reduced import rk4_kernel, rk4_wind_kernel", "_DEG = 180.0 / math.pi",
              "_NAN = math.nan"]
     for name, (mod, qual) in fns.items():
-        lines.append(f"_k_{name} = resolve({mod!r}, {qual!r})")
+        if not compiled and name == "controller" and _plugin(mod):     # its faults named (controller_guard)
+            lines += ["from mfv_jsb.loop.controller_guard import guarded",
+                      f"_k_{name} = guarded(resolve({mod!r}, {qual!r}), {next(b.outputs for b in L.blocks if b.name == name)!r})"]
+        else:
+            lines.append(f"_k_{name} = resolve({mod!r}, {qual!r})")
     if air:
         lines.append("from mfv_jsb.realism.turbulence import air_relative")
     deco = "@kernel\n" if compiled else ""
@@ -144,6 +153,9 @@ def generate(layout: Layout, compiled: bool) -> str:
     for b in L.blocks:
         if b.outputs and b.rate != "integrator":
             src += call(b, "    ")
+        if b.name == "controller":     # a command that is not finite is the controller's fault
+            src += ["    if not (math.isfinite(de_cmd) and math.isfinite(throttle_cmd)):",
+                    f"        return {CODES['controller_error']}, {zeros}"]
     for e in L.events:
         i = L.s(f"event.t_{e.name}")
         src += [f"    if {e.flag} and math.isnan(s[{i}]):",
@@ -230,7 +242,7 @@ def _source_key(layout: Layout, text: str) -> str:
     digest.update(jit.CACHE_DIR.encode())
     for module, _ in _callables(layout, True).values():
         path = getattr(sys.modules.get(module), "__file__", None)
-        if path and (not module.startswith("mfv_jsb.") or module.startswith(PLUGINS)):
+        if path and _plugin(module):
             digest.update(Path(path).read_bytes())
     return digest.hexdigest()[:20]
 

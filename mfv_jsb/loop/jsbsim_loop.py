@@ -20,6 +20,7 @@ import numpy as np
 
 from mfv_jsb.loop.blocks import Layout
 from mfv_jsb.loop.compose import entry_point
+from mfv_jsb.loop.controller_guard import ControllerFault
 from mfv_jsb.realism.blocks import has_wind, wind
 
 
@@ -59,21 +60,24 @@ def fly_jsbsim(loop, spec, plant, layout: Layout, A: np.ndarray, p: np.ndarray, 
     # after the step's first frame (the reduced plant's actuator block logs the same).
     applied = plant.applied if {"actuators", "engine"} & set(spec.realism.effects) else None
     positions, every = [], spec.log_every
-    code, k = 0, 0
-    for k in range(n_steps + 1):
-        t = k * dtc                    # from the step count, not JSBSim's summed clock
-        code, *u = step(A, p, s, log, no_acc, k, t, *measure())
-        if code or k == n_steps:
-            break
-        if gust is not None:
-            gust(k * n_sub)
-        advance(*u)
-        if applied is not None and k % every == 0:
-            positions.append(applied())
-        for j in subs:
+    code, k, fault = 0, 0, None
+    try:
+        for k in range(n_steps + 1):
+            t = k * dtc                    # from the step count, not JSBSim's summed clock
+            code, *u = step(A, p, s, log, no_acc, k, t, *measure())
+            if code or k == n_steps:
+                break
             if gust is not None:
-                gust(k * n_sub + j)
-            advance(*inputs(A, p, s, t + j * dtp, *[u[i] for i in held]))
+                gust(k * n_sub)
+            advance(*u)
+            if applied is not None and k % every == 0:
+                positions.append(applied())
+            for j in subs:
+                if gust is not None:
+                    gust(k * n_sub + j)
+                advance(*inputs(A, p, s, t + j * dtp, *[u[i] for i in held]))
+    except ControllerFault as exc:     # raised again once the log is complete (simulate.run)
+        fault = exc
     if applied is not None:
         rows = int(s[layout.s("rows")])
         if rows > len(positions):
@@ -83,4 +87,6 @@ def fly_jsbsim(loop, spec, plant, layout: Layout, A: np.ndarray, p: np.ndarray, 
             de_pos, thr_pos = zip(*positions[:rows])
             log[layout.column_names.index("de_deg"), :len(de_pos)] = [math.degrees(x) for x in de_pos]
             log[layout.column_names.index("throttle"), :len(thr_pos)] = thr_pos
+    if fault is not None:
+        raise fault
     return code, k

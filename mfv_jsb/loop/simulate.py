@@ -20,13 +20,13 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Literal, NamedTuple
 
 import numpy as np
 
 from mfv_jsb.control.interface import Controller
-from mfv_jsb.control.registry import resolve
+from mfv_jsb.control.registry import is_plugin, resolve
 from mfv_jsb.control.ppc import PerformanceEnvelope
 from mfv_jsb.loop.blocks import Layout
 from mfv_jsb.loop.chain import COLUMNS as CHAIN_COLUMNS, HEADER, RunContext, layout_for
@@ -34,6 +34,8 @@ from mfv_jsb.loop.compose import loop_module
 from mfv_jsb.loop.jsbsim_loop import fly_jsbsim
 from mfv_jsb.loop.status import (ALPHA_RANGE, BREACHED, CODES, DIVERGED, FUNNEL_BREACH,  # noqa: F401
                                  GROUND, OK, SPEED_RANGE, STATUSES, flown_status)              # re-exported
+from mfv_jsb.loop.status import CONTROLLER_ERROR  # noqa: F401 - re-exported
+from mfv_jsb.loop.controller_guard import ControllerFault
 from mfv_jsb.results.breaches import breach_message
 from mfv_jsb.mission.disturbances import Disturbance
 from mfv_jsb.control.lateral import LateralParams
@@ -47,7 +49,9 @@ from mfv_jsb.vehicle.model import ReducedModel, Trim, TrimError
 from mfv_jsb.realism.blocks import wanted
 from mfv_jsb.realism.config import Realism
 
-C_OK, C_DIVERGED, C_GROUND, C_ALPHA, C_SPEED, C_BREACH = (CODES[s] for s in STATUSES)
+C_OK, C_DIVERGED, C_GROUND, C_ALPHA, C_SPEED, C_BREACH = (
+    CODES[s] for s in (OK, DIVERGED, GROUND, ALPHA_RANGE, SPEED_RANGE, FUNNEL_BREACH))
+C_CONTROLLER = CODES[CONTROLLER_ERROR]
 
 class Event(NamedTuple):
     """Something that happened during a run, at time ``t`` (s)."""
@@ -232,6 +236,20 @@ def start_problem(spec: RunSpec, aero: aero_mod.AeroData | None = None) -> str |
     return None
 
 
+def controller_problem(spec: RunSpec, aero: aero_mod.AeroData | None = None) -> str | None:
+    """What a plugin controller does wrong in a probe step at ``spec``'s trim point, or None.
+
+    The run's first control step on the Python path (a 0 s run: the trim, each block once, no
+    plant step), so the controller's outputs are checked for number, type and finiteness
+    (:mod:`mfv_jsb.loop.controller_guard`) before anything flies. The package's own
+    controllers are not probed.
+    """
+    if not is_plugin(controller_of(spec)):
+        return None
+    result = run(replace(spec, duration_s=0.0), aero, python=True)
+    return result.message if result.status == CONTROLLER_ERROR else None
+
+
 # ----------------------------------------------------------------------------- layout and packing
 #
 # A run is packed once, at its start, into one flat float64 array (the header, then each block's
@@ -324,11 +342,19 @@ def _bus(s: np.ndarray, layout: Layout, name: str) -> float:
     return float(s[layout.s(f"bus.{name}")])
 
 
-def stop_message(code: int, s: np.ndarray, spec: RunSpec, aero: aero_mod.AeroData) -> str:
-    """The message of a run that ended with status code ``code`` in state ``s``."""
+def stop_message(code: int, s: np.ndarray, spec: RunSpec, aero: aero_mod.AeroData,
+                 fault: str | None = None) -> str:
+    """The message of a run that ended with status code ``code`` in state ``s``; ``fault``: what
+    a controller's step did wrong (:class:`~mfv_jsb.loop.controller_guard.ControllerFault`)."""
     layout = layout_of(spec)
     t, V, alpha = (_bus(s, layout, k) for k in ("t", "V", "alpha"))
     deg = 180.0 / math.pi
+    if code == C_CONTROLLER:
+        if fault is None:
+            bad = [f"{o} = {v!r}" for o in ("de_cmd", "throttle_cmd")
+                   if f"bus.{o}" in layout.state_names and not math.isfinite(v := _bus(s, layout, o))]
+            fault = f"command {', '.join(bad) or 'not finite'} (a command must be a finite number)"
+        return f"controller {spec.controller}: {fault} at t = {t:.3f} s"
     if code == C_OK:
         return (f"flew {spec.duration_s:g} s" + breach_message(
             {ch: float(s[layout.s(f"event.t_breach_{ch}")]) for ch in ("e1", "e2")}))
@@ -385,11 +411,15 @@ def run(spec: RunSpec, aero: aero_mod.AeroData | None = None, python: bool = Fal
     n_steps, n_sub = int(p[N_STEPS]), int(p[N_SUB])
     log = np.empty((len(layout.columns), n_steps // spec.log_every + 1))   # a row per column
     A = aero.packed
-    if spec.plant == "reduced":                    # the whole loop in the kernel
-        code, k = loop.fly_reduced(A, p, s, log, np.empty(0))
-    else:
-        code, k = fly_jsbsim(loop, spec, plant, layout, A, p, s, log, n_steps, n_sub)
-    message = stop_message(code, s, spec, aero)
+    fault = None
+    try:
+        if spec.plant == "reduced":                # the whole loop in the kernel
+            code, k = loop.fly_reduced(A, p, s, log, np.empty(0))
+        else:
+            code, k = fly_jsbsim(loop, spec, plant, layout, A, p, s, log, n_steps, n_sub)
+    except ControllerFault as exc:                 # the Python path's plugin step (controller_guard)
+        code, k, fault = C_CONTROLLER, round(_bus(s, layout, "t") / spec.dt_control_s), str(exc)
+    message = stop_message(code, s, spec, aero, fault)
     breaches = {ch: float(s[layout.s(f"event.t_breach_{ch}")]) for ch in ("e1", "e2")}
     status = flown_status(STATUSES[code], breaches.values())
     rows = int(s[layout.s("rows")])

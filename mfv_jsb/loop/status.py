@@ -7,8 +7,11 @@ from collections.abc import Iterable
 
 OK, DIVERGED, GROUND, ALPHA_RANGE, SPEED_RANGE, FUNNEL_BREACH = (
     "ok", "diverged", "ground", "alpha_out_of_range", "speed_out_of_range", "funnel_breach")
+#: A run the controller ended: its step raised, or returned a non-finite, missing or non-number
+#: command (the controller's fault, never the plant's).
+CONTROLLER_ERROR = "controller_error"
 #: Status names by code.
-STATUSES = (OK, DIVERGED, GROUND, ALPHA_RANGE, SPEED_RANGE, FUNNEL_BREACH)
+STATUSES = (OK, DIVERGED, GROUND, ALPHA_RANGE, SPEED_RANGE, FUNNEL_BREACH, CONTROLLER_ERROR)
 #: Code of each status.
 CODES = {name: i for i, name in enumerate(STATUSES)}
 #: Status of a run that flew its whole duration through a funnel breach.

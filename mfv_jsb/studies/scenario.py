@@ -150,9 +150,16 @@ def _gains(cls: type) -> Section:
                          for f in fields(cls)})
 
 
-def _controller(value: Any, loc: Loc, folder: str | None) -> tuple[str, type[Controller], tuple[str, ...]]:
-    """(name, declaration, search path) of a run's ``controller``: a registered name, or an
-    import path ``module:Class`` with the scenario file's folder importable (this runs that code)."""
+def read_controller(value: Any, loc: Loc, folder: str | None) -> tuple[str, type[Controller], tuple[str, ...]]:
+    """(name, declaration, search path) of a ``controller`` field at ``loc``: a registered name,
+    an import path ``module:Class`` or a file ``path.py:Class`` relative to ``folder`` (made
+    absolute), resolved by :func:`mfv_jsb.control.registry.resolve` (this runs that code).
+
+    Raises
+    ------
+    Invalid
+        One line: an unknown name, or why the controller does not resolve.
+    """
     if isinstance(value, str) and ":" in value:
         path = (folder,) if folder else ()
         module, _, attr = value.rpartition(":")
@@ -491,7 +498,7 @@ def _run(node: YamlMap, loc: Loc, folder: str | None = None) -> RunSpec:
     """One run's merged settings -> RunSpec (controller-dependent parts checked here);
     a preset file and a ``file.py:Class`` controller are relative to ``folder``."""
     s = read_section(_RUN, node, loc)
-    controller, cls, search_path = _controller(*s["controller"], folder)
+    controller, cls, search_path = read_controller(*s["controller"], folder)
     presets = cls.presets
     preset, preset_loc = _located(s["preset"], loc.child("preset"))
     if preset is None:   # the paper's preset where the controller has one, else its first

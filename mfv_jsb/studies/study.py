@@ -21,8 +21,8 @@ from mfv_jsb.progress import progress_bar
 from mfv_jsb.studies.scenario import Study, resolved
 from mfv_jsb.studies.schema import ScenarioError
 from mfv_jsb.loop.compose import loop_module
-from mfv_jsb.loop.simulate import (RunResult, RunSpec, controller_of, layout_of, run, start_point,
-                                   start_problem)
+from mfv_jsb.loop.simulate import (RunResult, RunSpec, controller_of, controller_problem, layout_of, run,
+                                   start_point, start_problem)
 
 
 @dataclass(frozen=True)
@@ -143,7 +143,8 @@ def check_start(study: Study) -> None:
     ------
     ScenarioError
         Naming the file, the run and the fields that set its start: no initial trim (say, a
-        speed below stall), or a start that already fails a stop check (speed limits, the ground).
+        speed below stall), or a start that already fails a stop check (speed limits, the ground);
+        then a plugin controller failing its probe step (:func:`probe_controllers`).
     """
     for i, spec in enumerate(study.runs):
         problem = start_problem(spec)
@@ -151,6 +152,24 @@ def check_start(study: Study) -> None:
             fields_ = " / ".join(f"runs[{i}].{f}" for f in _start_fields(spec).split(" / "))
             raise ScenarioError(str(study.source or "<study>"), fields_,
                                 f"run {spec.name!r} cannot start on the {spec.plant} plant: {problem}")
+    probe_controllers(study)
+
+
+def probe_controllers(study: Study) -> None:
+    """Refuse a study whose plugin controller fails its probe step at the trim point
+    (:func:`mfv_jsb.loop.simulate.controller_problem`), before anything is flown or written.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the file, the run's ``controller`` and what its step did (raised, returned the
+        wrong number or kind of values, or a command that is not finite).
+    """
+    for i, spec in enumerate(study.runs):
+        problem = controller_problem(spec)
+        if problem:
+            raise ScenarioError(str(study.source or "<study>"), f"runs[{i}].controller",
+                                f"run {spec.name!r}, probe step at the trim point: {problem}")
 
 
 #: What a study writes into its folder, besides one folder per run (cleared when it starts again).

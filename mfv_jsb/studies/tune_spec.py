@@ -42,10 +42,9 @@ from pathlib import Path
 from typing import Any, Literal, NamedTuple
 
 from mfv_jsb.campaign.spec import Campaign, read_dispersions
-from mfv_jsb.control.registry import registered
 from mfv_jsb.control.ppc import PerformanceEnvelope
 from mfv_jsb.loop.simulate import OK, RunSpec
-from mfv_jsb.studies.scenario import INFO, Study, load_study, preset_params
+from mfv_jsb.studies.scenario import INFO, Study, load_study, preset_params, read_controller
 from mfv_jsb.studies.schema import (NON_NEGATIVE, REQUIRED, ROOT, Choice, F, Integer, Invalid, Loc,
                                     Number, Raw, Rule, ScenarioError, Section, Sub, Text, as_map,
                                     read_section, read_yaml, suggest, tree)
@@ -246,7 +245,7 @@ _VALIDATION = Section(dict, {"samples": F(Integer(_upto(LIMITS["samples"])), def
                                   "must be <= samples (the JSBSim subset is the first of them)"),))
 _TOP = Section(dict, {
     "tune": F(INFO, default=REQUIRED),
-    "controller": F(Choice(tuple(registered()), "controller"), default=REQUIRED),
+    "controller": F(Raw(), default=REQUIRED),    # any the registry resolves (scenario.read_controller)
     "preset": F(Raw(), default=REQUIRED),
     "scenario": F(Raw(), default=REQUIRED),
     "gains": F(Raw(), default=REQUIRED),
@@ -341,7 +340,7 @@ def parse_tuning(data: Any, source: str | Path) -> Tuning:
         if data is None:
             raise Invalid(ROOT, "the file is empty; expected a mapping with keys " + ", ".join(_TOP.fields))
         top = read_section(_TOP, tree(data, ROOT), ROOT)
-        controller = top["controller"]
+        controller = read_controller(*top["controller"], str(folder.resolve()))[0]
         preset_value, preset_loc = top["preset"]
         start = preset_params(controller, preset_value, preset_loc, folder, "the tuning file")
         preset = str(preset_value)
