@@ -225,6 +225,8 @@ def test_a_broken_controller_is_one_line_naming_it(tmp_path, capsys, case):
     ("missing.py:X", "no such file"),
     ("ctl.py:Nope", "has no 'Nope'"),
     ("no_such_module_anywhere:X", "cannot import it"),
+    ("a\x00b.py:X", "is not a usable path (embedded null byte)"),
+    ("my-ctl.py:X", "is not a Python module name"),
 ])
 def test_a_controller_that_does_not_resolve_is_one_line(tmp_path, capsys, name, message):
     _pid(tmp_path)

@@ -107,13 +107,17 @@ def load_file(path: Path) -> ModuleType:
         Not a ``.py`` file, a stem that is no module name, or any failure of its import (the
         file and line where it failed).
     """
-    path = Path(path).resolve()
+    try:
+        path = Path(path).resolve()
+        found = path.is_file()
+    except (OSError, ValueError) as exc:               # a NUL byte, a name too long, a loop
+        raise PluginError(f"{str(path)[:200]!r} is not a usable path ({exc})") from None
     if path.suffix != ".py":
         raise PluginError(f"{path} is not a Python file (.py)")
-    if not path.is_file():
-        raise PluginError(f"no such file {path}")
     if not path.stem.isidentifier() or keyword.iskeyword(path.stem):
         raise PluginError(f"{path}: {path.stem!r} is not a Python module name (letters, digits, _)")
+    if not found:
+        raise PluginError(f"no such file {path}")
     name = module_name(path)
     if name in sys.modules:
         return sys.modules[name]

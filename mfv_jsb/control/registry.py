@@ -108,6 +108,13 @@ def _installed(module: str) -> bool:
         return False
 
 
+def _exists(path: Path) -> bool:
+    try:
+        return path.is_file()
+    except (OSError, ValueError):                      # a NUL byte, a name too long
+        return False
+
+
 def _from_file(path: Path, attr: str, label: str) -> type[Controller]:
     try:
         module = plugins.load_file(path)
@@ -145,7 +152,7 @@ def _resolve(name: str, search_path: tuple[str, ...]) -> type[Controller]:
     if _is_file(module):
         return _from_file(folder / module, attr, name)
     beside = folder / (module.replace(".", "/") + ".py")
-    if not _installed(module) and search_path and beside.is_file():
+    if not _installed(module) and search_path and _exists(beside):
         return _from_file(beside, attr, name)      # [choice] a module beside the scenario, by path
     return _load(name)
 

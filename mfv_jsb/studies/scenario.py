@@ -164,7 +164,10 @@ def read_controller(value: Any, loc: Loc, folder: str | None) -> tuple[str, type
         path = (folder,) if folder else ()
         module, _, attr = value.rpartition(":")
         if module.endswith(".py"):   # [choice] made absolute, so a resolved copy finds it too
-            value = f"{Path(folder or '.', module).resolve()}:{attr}"
+            try:
+                value = f"{Path(folder or '.', module).resolve()}:{attr}"
+            except (OSError, ValueError):   # not a usable path: the registry says why
+                pass
         try:
             return value, resolve(value, path), path
         except KeyError as exc:
