@@ -144,6 +144,7 @@ def test_rerun_of_the_shipped_own_controller_campaign(tmp_path, capsys):
 
 
 def test_resume_refuses_a_plugin_whose_code_changed(tmp_path, capsys):
+    """The manifest keeps the plugin's sha256: --resume refuses changed code, rerun says so."""
     ctl = _pid(tmp_path)
     base = _study(tmp_path, "ctl.py:PitchSpeedPID", duration=1.0)
     camp = tmp_path / "c.yaml"
@@ -154,6 +155,8 @@ def test_resume_refuses_a_plugin_whose_code_changed(tmp_path, capsys):
     ctl.write_text(ctl.read_text() + "\n# changed\n")
     code, _, err = _cli(capsys, "campaign", str(camp), "--out", out, "--resume", "--workers", "1")
     assert code == 2 and "controller code" in err and len(err.strip().splitlines()) == 1, err
+    code, text, _ = _cli(capsys, "rerun", str(tmp_path / "out" / "c"), "0", "--workers", "1")
+    assert code == 1 and "r0.controller: its code changed since the campaign flew" in text, text
 
 
 def test_tune_takes_a_controller_named_by_file(tmp_path):

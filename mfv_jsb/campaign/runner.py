@@ -595,11 +595,10 @@ def rerun(campaign_dir: Path, sample: int, out_dir: Path | None = None,
     study = Study(f"sample-{sample}", f"{campaign.name}, sample {sample}", campaign.specs(sample, draws), seed)
     outcome = fly_study(study, Path(out_dir) if out_dir else d / "rerun", workers=workers)
     fresh = {r["arm"]: r for r in fly_task(Task(campaign, (sample,)))}
-    mismatches = [f"{arm}.controller: its code changed since the campaign flew (sha256 "
-                  f"{was.get('sha256')}, now {now.get('sha256')})"
-                  for arm, now in controller_sources(campaign).items()
-                  for was in [read_manifest(d).get("controllers", {}).get(arm, now)]
-                  if was.get("sha256") != now.get("sha256") and now.get("kind") != "package"]
+    flew = _plugin_code(read_manifest(d).get("controllers")) or {}
+    mismatches = [f"{arm}.controller: its code changed since the campaign flew (sha256 {flew[arm]}, "
+                  f"now {sha})" for arm, sha in (_plugin_code(controller_sources(campaign)) or {}).items()
+                  if arm in flew and flew[arm] != sha]
     for result in outcome.results:
         arm = result.spec.name
         mismatches += _differences(arm, stored[arm], fresh[arm], _metrics_of_run(result))

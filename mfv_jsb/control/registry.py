@@ -136,17 +136,18 @@ def resolve(name: str, search_path: Sequence[str] = ()) -> type[Controller]:
         file, its import failed at file and line, not a controller, a declaration that does
         not hold).
     """
-    return _resolve(name, tuple(search_path))
-
-
-@lru_cache(maxsize=256)
-def _resolve(name: str, search_path: tuple[str, ...]) -> type[Controller]:
     known = registered()
     if name in known:
         return known[name]
     if ":" not in name:
         raise KeyError(f"unknown controller {name!r}; valid: {', '.join(sorted(known))} "
                        "or module:Class or file.py:Class")
+    return _resolve(name, tuple(search_path))
+
+
+@lru_cache(maxsize=256)
+def _resolve(name: str, search_path: tuple[str, ...]) -> type[Controller]:
+    """:func:`resolve` of an import path or file (once per name and folder: it is asked per run)."""
     module, _, attr = name.rpartition(":")
     folder = Path(search_path[0] if search_path else ".")
     if _is_file(module):

@@ -98,8 +98,9 @@ def generate(layout: Layout, compiled: bool) -> str:
              "_NAN = math.nan"]
     for name, (mod, qual) in fns.items():
         if not compiled and name == "controller" and _plugin(mod):     # its faults named (controller_guard)
+            outputs = next(b.outputs for b in L.blocks if b.name == name)
             lines += ["from mfv_jsb.loop.controller_guard import guarded",
-                      f"_k_{name} = guarded(resolve({mod!r}, {qual!r}), {next(b.outputs for b in L.blocks if b.name == name)!r})"]
+                      f"_k_{name} = guarded(resolve({mod!r}, {qual!r}), {outputs!r})"]
         else:
             lines.append(f"_k_{name} = resolve({mod!r}, {qual!r})")
     if air:
