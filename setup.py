@@ -1,4 +1,5 @@
-"""Build step: copy the aircraft, the shipped scenarios and their JSON Schemas into the package as data.
+"""Build step: copy the aircraft, the shipped scenarios, their JSON Schemas and the example
+controllers into the package as data.
 
 [choice] The repository keeps ``aircraft/`` and ``scenarios/`` at the top (JSBSim's folder
 convention: ``jsbsim --root . --aircraft mfv``; aerogen writes ``aircraft/``), so there is one
@@ -15,7 +16,10 @@ from setuptools.command.build_py import build_py
 
 HERE = Path(__file__).resolve().parent
 #: (source folder under the checkout, file pattern): mirrored under mfv_jsb/data/.
-DATA = (("aircraft/mfv", "*.xml"), ("scenarios", "*.yaml"), ("scenarios/schemas", "*.json"))
+#: docs/examples: the controller file example-own-controller.yaml and campaign-own-controller.yaml
+#: name by path (../docs/examples/pitch_speed_pid.py), so every scenario `mfv-jsb list` shows flies.
+DATA = (("aircraft/mfv", "*.xml"), ("scenarios", "*.yaml"), ("scenarios/schemas", "*.json"),
+        ("docs/examples", "*.py"))
 
 
 class BuildWithData(build_py):

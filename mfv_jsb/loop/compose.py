@@ -40,6 +40,7 @@ from types import ModuleType
 from typing import Callable
 
 from mfv_jsb import jit
+from mfv_jsb.control.plugins import PACKAGE as PLUGINS
 from mfv_jsb.loop.blocks import DEFAULTS, KEPT_STATE, LATERAL_INPUTS, LATERAL_SIGNALS, Layout
 from mfv_jsb.loop.status import CODES
 
@@ -61,6 +62,11 @@ def resolve(module: str, qualname: str):
     for part in qualname.split("."):
         obj = getattr(obj, part)
     return obj
+
+
+def _plugin(module: str) -> bool:
+    """True for a module that is not the package's own (a controller file or another package)."""
+    return not module.startswith("mfv_jsb.") or module.startswith(PLUGINS)
 
 
 def compiled_available(layout: Layout) -> bool:
@@ -91,7 +97,12 @@ def generate(layout: Layout, compiled: bool) -> str:
              "from mfv_jsb.plants.reduced import rk4_kernel, rk4_wind_kernel", "_DEG = 180.0 / math.pi",
              "_NAN = math.nan"]
     for name, (mod, qual) in fns.items():
-        lines.append(f"_k_{name} = resolve({mod!r}, {qual!r})")
+        if not compiled and name == "controller" and _plugin(mod):     # its faults named (controller_guard)
+            outputs = next(b.outputs for b in L.blocks if b.name == name)
+            lines += ["from mfv_jsb.loop.controller_guard import guarded",
+                      f"_k_{name} = guarded(resolve({mod!r}, {qual!r}), {outputs!r})"]
+        else:
+            lines.append(f"_k_{name} = resolve({mod!r}, {qual!r})")
     if air:
         lines.append("from mfv_jsb.realism.turbulence import air_relative")
     deco = "@kernel\n" if compiled else ""
@@ -143,6 +154,9 @@ def generate(layout: Layout, compiled: bool) -> str:
     for b in L.blocks:
         if b.outputs and b.rate != "integrator":
             src += call(b, "    ")
+        if b.name == "controller":     # a command that is not finite is the controller's fault
+            src += ["    if not (math.isfinite(de_cmd) and math.isfinite(throttle_cmd)):",
+                    f"        return {CODES['controller_error']}, {zeros}"]
     for e in L.events:
         i = L.s(f"event.t_{e.name}")
         src += [f"    if {e.flag} and math.isnan(s[{i}]):",
@@ -229,7 +243,7 @@ def _source_key(layout: Layout, text: str) -> str:
     digest.update(jit.CACHE_DIR.encode())
     for module, _ in _callables(layout, True).values():
         path = getattr(sys.modules.get(module), "__file__", None)
-        if path and not module.startswith("mfv_jsb."):
+        if path and _plugin(module):
             digest.update(Path(path).read_bytes())
     return digest.hexdigest()[:20]
 

@@ -22,6 +22,7 @@ import numpy as np
 
 from mfv_jsb.loop.blocks import Layout
 from mfv_jsb.loop.compose import entry_point
+from mfv_jsb.loop.controller_guard import ControllerFault
 from mfv_jsb.realism.blocks import has_wind, wind
 
 
@@ -63,23 +64,26 @@ def fly_jsbsim(loop, spec, plant, layout: Layout, A: np.ndarray, p: np.ndarray, 
     applied = plant.applied if {"actuators", "engine"} & set(spec.realism.effects) else None
     positions, every = [], spec.log_every
     poses, pose = [], plant.pose
-    code, k = 0, 0
-    for k in range(n_steps + 1):
-        t = k * dtc                    # from the step count, not JSBSim's summed clock
-        if k % every == 0:             # the row this step logs (a stopped step logs none: cut below)
-            poses.append(pose())
-        code, *u = step(A, p, s, log, no_acc, k, t, *measure())
-        if code or k == n_steps:
-            break
-        if gust is not None:
-            gust(k * n_sub)
-        advance(*u)
-        if applied is not None and k % every == 0:
-            positions.append(applied())
-        for j in subs:
+    code, k, fault = 0, 0, None
+    try:
+        for k in range(n_steps + 1):
+            t = k * dtc                    # from the step count, not JSBSim's summed clock
+            if k % every == 0:             # the row this step logs (a stopped step logs none: cut below)
+                poses.append(pose())
+            code, *u = step(A, p, s, log, no_acc, k, t, *measure())
+            if code or k == n_steps:
+                break
             if gust is not None:
-                gust(k * n_sub + j)
-            advance(*inputs(A, p, s, t + j * dtp, *[u[i] for i in held]))
+                gust(k * n_sub)
+            advance(*u)
+            if applied is not None and k % every == 0:
+                positions.append(applied())
+            for j in subs:
+                if gust is not None:
+                    gust(k * n_sub + j)
+                advance(*inputs(A, p, s, t + j * dtp, *[u[i] for i in held]))
+    except ControllerFault as exc:     # raised again once the log is complete (simulate.run)
+        fault = exc
     rows = int(s[layout.s("rows")])
     if applied is not None:
         if rows > len(positions):
@@ -91,4 +95,7 @@ def fly_jsbsim(loop, spec, plant, layout: Layout, A: np.ndarray, p: np.ndarray, 
             log[layout.column_names.index("throttle"), :len(thr_pos)] = thr_pos
     from mfv_jsb.plants.jsbsim import POSE
     table = np.array(poses[:rows], dtype=float).reshape(-1, len(POSE))
+    if fault is not None:
+        fault.pose = {name: table[:, i].copy() for i, name in enumerate(POSE)}
+        raise fault
     return code, k, {name: table[:, i].copy() for i, name in enumerate(POSE)}

@@ -152,14 +152,24 @@ def _gains(cls: type) -> Section:
                          for f in fields(cls)})
 
 
-def _controller(value: Any, loc: Loc, folder: str | None) -> tuple[str, type[Controller], tuple[str, ...]]:
-    """(name, declaration, search path) of a run's ``controller``: a registered name, or an
-    import path ``module:Class`` with the scenario file's folder importable (this runs that code)."""
+def read_controller(value: Any, loc: Loc, folder: str | None) -> tuple[str, type[Controller], tuple[str, ...]]:
+    """(name, declaration, search path) of a ``controller`` field at ``loc``: a registered name,
+    an import path ``module:Class`` or a file ``path.py:Class`` relative to ``folder`` (made
+    absolute), resolved by :func:`mfv_jsb.control.registry.resolve` (this runs that code).
+
+    Raises
+    ------
+    Invalid
+        One line: an unknown name, or why the controller does not resolve.
+    """
     if isinstance(value, str) and ":" in value:
         path = (folder,) if folder else ()
         module, _, attr = value.rpartition(":")
         if module.endswith(".py"):   # [choice] made absolute, so a resolved copy finds it too
-            value = f"{Path(folder or '.', module).resolve()}:{attr}"
+            try:
+                value = f"{Path(folder or '.', module).resolve()}:{attr}"
+            except (OSError, ValueError):   # not a usable path: the registry says why
+                pass
         try:
             return value, resolve(value, path), path
         except KeyError as exc:
@@ -531,7 +541,7 @@ def _run(node: YamlMap, loc: Loc, folder: str | None = None) -> RunSpec:
     """One run's merged settings -> RunSpec (controller-dependent parts checked here);
     a preset file and a ``file.py:Class`` controller are relative to ``folder``."""
     s = read_section(_RUN, node, loc)
-    controller, cls, search_path = _controller(*s["controller"], folder)
+    controller, cls, search_path = read_controller(*s["controller"], folder)
     presets = cls.presets
     preset, preset_loc = _located(s["preset"], loc.child("preset"))
     if preset is None:   # the paper's preset where the controller has one, else its first
@@ -681,7 +691,8 @@ def _study(root: Any, plant_override: str | None, folder: str | None = None) -> 
     return Study(info.name, info.description, tuple(specs), top["seed"])
 
 
-def parse_study(data: Any, source: str = "<data>", plant_override: str | None = None) -> Study:
+def parse_study(data: Any, source: str = "<data>", plant_override: str | None = None,
+                folder: str | Path | None = None) -> Study:
     """Validate an already-parsed study mapping.
 
     Parameters
@@ -693,6 +704,9 @@ def parse_study(data: Any, source: str = "<data>", plant_override: str | None = 
         to its folder.
     plant_override : {"jsbsim", "reduced"} or None
         Replaces every run's plant.
+    folder : path-like or None
+        Where preset files and controller files are relative to, instead of ``source``'s folder
+        (a copy of the file read elsewhere: a campaign folder's ``base.yaml``).
 
     Returns
     -------
@@ -707,7 +721,8 @@ def parse_study(data: Any, source: str = "<data>", plant_override: str | None = 
     try:
         if plant_override is not None:
             Choice(PLANTS, "plant").read(plant_override, Loc("plant override", None), None)
-        folder = str(Path(source).resolve().parent) if Path(source).is_file() else None
+        folder = str(Path(folder).resolve()) if folder is not None else \
+            str(Path(source).resolve().parent) if Path(source).is_file() else None
         study = _study(tree(data, ROOT), plant_override, folder)
     except Invalid as exc:
         raise ScenarioError(source, exc.loc.path or "(top level)", exc.problem, exc.loc.line) from None
@@ -715,7 +730,8 @@ def parse_study(data: Any, source: str = "<data>", plant_override: str | None = 
     return study
 
 
-def load_study(path: str | Path, plant_override: str | None = None) -> Study:
+def load_study(path: str | Path, plant_override: str | None = None,
+               folder: str | Path | None = None) -> Study:
     """Read and validate a study file.
 
     Parameters
@@ -724,6 +740,8 @@ def load_study(path: str | Path, plant_override: str | None = None) -> Study:
         The YAML file.
     plant_override : {"jsbsim", "reduced"} or None
         Replaces every run's plant.
+    folder : path-like or None
+        Relative names' folder instead of the file's (:func:`parse_study`).
 
     Returns
     -------
@@ -737,7 +755,7 @@ def load_study(path: str | Path, plant_override: str | None = None) -> Study:
         one line naming the file, the field and, where the YAML gives one, the line.
     """
     path = Path(path)
-    return replace(parse_study(read_yaml(path), str(path), plant_override), source=path)
+    return replace(parse_study(read_yaml(path), str(path), plant_override, folder), source=path)
 
 
 def with_duration(study: Study, seconds: float, option: str = "--duration") -> Study:

@@ -48,7 +48,7 @@ from mfv_jsb.campaign.spec import Campaign, dispersions_json, read_dispersions
 from mfv_jsb.checks import Range
 from mfv_jsb.control.ppc import PerformanceEnvelope
 from mfv_jsb.loop.simulate import OK, RunSpec
-from mfv_jsb.studies.scenario import INFO, Study, _controller, load_study, plant_steps, preset_params
+from mfv_jsb.studies.scenario import INFO, Study, load_study, plant_steps, preset_params, read_controller
 from mfv_jsb.studies.schema import (NON_NEGATIVE, REQUIRED, ROOT, Choice, F, Integer, Invalid, Loc,
                                     Number, Raw, Rule, ScenarioError, Section, Sub, Text, as_map,
                                     read_section, read_yaml, suggest, tree)
@@ -282,7 +282,7 @@ _OBJECTIVE = Section(dict, {name: F(Number(NON_NEGATIVE), default=0.0, doc=t.doc
                      hint="objective terms: " + "; ".join(f"{k}: {t.doc}" for k, t in TERMS.items()))
 _TOP = Section(dict, {
     "tune": F(INFO, default=REQUIRED, doc="name (the output folder) and description"),
-    "controller": F(Raw(Text()), default=REQUIRED,       # resolved as a scenario's (scenario._controller)
+    "controller": F(Raw(Text()), default=REQUIRED,       # any the registry resolves (scenario.read_controller)
                     doc="the controller tuned: a registered name, module:Class or file.py:Class"),
     "preset": F(Raw(Text()), default=REQUIRED, doc="the start: a preset name or a preset file (.yaml)"),
     "scenario": F(Raw(Text()), default=REQUIRED,
@@ -382,7 +382,7 @@ def parse_tuning(data: Any, source: str | Path) -> Tuning:
         if data is None:
             raise Invalid(ROOT, "the file is empty; expected a mapping with keys " + ", ".join(_TOP.fields))
         top = read_section(_TOP, tree(data, ROOT), ROOT)
-        controller, _, search_path = _controller(*top["controller"], str(folder))
+        controller, _, search_path = read_controller(*top["controller"], str(folder.resolve()))
         preset_value, preset_loc = top["preset"]
         start = preset_params(controller, preset_value, preset_loc, folder, "the tuning file")
         preset = str(preset_value)
