@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import errno
 import json
 import logging
 import math
@@ -15,6 +16,7 @@ import mfv_jsb
 from mfv_jsb.checks import positive_int
 from mfv_jsb.results.outdir import FolderError, check_folder
 from mfv_jsb.vehicle.model import TrimError
+from mfv_jsb.vehicle.paths import RootError, project_root
 from mfv_jsb.studies.scenario import ScenarioError
 
 #: The main job's embedded default: the paper's controller comparison (Scenario 2) on JSBSim.
@@ -91,8 +93,13 @@ def _run(args: argparse.Namespace) -> int:
         check_folder(out / study.name, "study", args.force)
     code, outcomes = 0, []
     for out, study in zip(outs, studies):
-        outcome = fly_study(study, out, progress=terminal_progress(), force=args.force,
-                            figures=not args.no_figures, workers=args.workers)
+        try:
+            outcome = fly_study(study, out, progress=terminal_progress(), force=args.force,
+                                figures=not args.no_figures, workers=args.workers)
+        except KeyboardInterrupt:          # the workers are killed and reaped by then (map_forked)
+            print(f"mfv-jsb run: interrupted; {out / study.name} is incomplete (no complete.json): "
+                  "run the study again", file=sys.stderr)
+            return 130
         outcomes.append(outcome)
         for r in outcome.results:
             m = outcome.metrics[r.spec.name]
@@ -242,6 +249,7 @@ def _tune(args: argparse.Namespace) -> int:
     from mfv_jsb.studies.tune_spec import load_tuning
 
     tuning = load_tuning(_scenario_path(args.file))
+    check_writable(Path(args.out) / tuning.name)
     bar = progress_bar()
     progress = None if bar is None else (lambda done, total, best: bar(done, total, f"generations, best J {best:.6g}"))
     try:
@@ -264,6 +272,37 @@ def _tune(args: argparse.Namespace) -> int:
 
 #: Largest time-step divisor ``mfv-jsb timestep`` takes (the plant-step caps bound it further).
 MAX_FACTOR = 1000
+#: Most local worker processes per core ``--workers`` takes. [choice] Past a few per core a
+#: process only adds memory and start-up (``campaign --workers 100000`` forked until the machine
+#: stalled); a cluster is ``--scheduler``'s.
+MAX_WORKERS_PER_CORE = 4
+
+
+def max_workers() -> int:
+    """The largest ``--workers``: :data:`MAX_WORKERS_PER_CORE` per core this process may run on."""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:          # not Linux
+        cores = os.cpu_count() or 1
+    return MAX_WORKERS_PER_CORE * max(1, cores)
+
+
+def _workers(text: str) -> int:
+    most = max_workers()
+    try:
+        return positive_int(text, most)
+    except argparse.ArgumentTypeError as exc:
+        raise argparse.ArgumentTypeError(f"{exc} ({MAX_WORKERS_PER_CORE} per core here; "
+                                         "for more, a cluster: --scheduler)") from None
+
+
+def _folder(text: str) -> str:
+    """An argparse type: an output folder's name (not empty: that would be the current folder)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("expected a folder, got an empty name (use . for the current folder)")
+    if "\0" in text:
+        raise argparse.ArgumentTypeError("a folder name cannot hold a NUL character")
+    return text
 
 
 def _factor(text: str) -> int:
@@ -319,12 +358,12 @@ def _parser() -> argparse.ArgumentParser:
                    help=f"scenario YAML (default: the shipped {DEFAULT_SCENARIO})")
     r.add_argument("--plant", choices=("jsbsim", "reduced", "both"), default=None,
                    help="override every run's plant (both: fly each run on both plants)")
-    r.add_argument("--out", default="runs", help="output folder (default runs/)")
+    r.add_argument("--out", type=_folder, default="runs", help="output folder (default runs/)")
     r.add_argument("--force", action="store_true",
                    help="replace the files of an OUT/<study> folder that is not marked as a study's")
     r.add_argument("--no-figures", action="store_true",
                    help="write the data and summaries without drawing figures (most of a short run's time)")
-    r.add_argument("--workers", type=positive_int, default=None,
+    r.add_argument("--workers", type=_workers, default=None,
                    help="processes flying the runs (default: the cores, at most one per run; 1: one after another)")
     r.set_defaults(func=_run)
 
@@ -350,7 +389,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="span deformations in [0, 1] to trim and linearise at (default 0 0.25 0.5 0.75 1)")
     m.add_argument("--V", type=_SPEED, default=50.0, help="airspeed, m/s (default 50)")
     m.add_argument("--h", type=_altitude, default=3000.0, help="altitude, m (default 3000)")
-    m.add_argument("--out", default="runs/modes", help="output folder (default runs/modes)")
+    m.add_argument("--out", type=_folder, default="runs/modes", help="output folder (default runs/modes)")
     m.set_defaults(func=_modes)
 
     ts = sub.add_parser("timestep", help="fly a scenario at dt, dt/2, dt/4 on both plants; "
@@ -359,7 +398,7 @@ def _parser() -> argparse.ArgumentParser:
                     help=f"scenario YAML (default: the shipped {DEFAULT_SCENARIO})")
     ts.add_argument("--factors", type=_factor, nargs="+", default=[1, 2, 4],
                     help=f"divisors of dt_plant_s and dt_control_s, 1 to {MAX_FACTOR} (default 1 2 4)")
-    ts.add_argument("--out", default="runs", help="output folder (default runs/; files in OUT/timestep/<study>/)")
+    ts.add_argument("--out", type=_folder, default="runs", help="output folder (default runs/; files in OUT/timestep/<study>/)")
     ts.set_defaults(func=_timestep)
 
     c = sub.add_parser("campaign", help="fly a Monte Carlo campaign: dispersed faults and uncertainty, "
@@ -367,11 +406,11 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("file", help="campaign YAML (scenarios/campaign-*.yaml)")
     c.add_argument("--plant", choices=("reduced", "jsbsim"), default=None,
                    help="override every arm's plant (default: the campaign's, else the base scenario's)")
-    c.add_argument("--workers", type=positive_int, default=None,
+    c.add_argument("--workers", type=_workers, default=None,
                    help="local worker processes (default: the cores)")
     c.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="a Dask distributed scheduler, e.g. tcp://host:8786 (pip install 'mfv-jsb[cluster]')")
-    c.add_argument("--out", default="runs", help="output folder (default runs/; files in OUT/<campaign>/)")
+    c.add_argument("--out", type=_folder, default="runs", help="output folder (default runs/; files in OUT/<campaign>/)")
     c.add_argument("--resume", action="store_true",
                    help="complete an interrupted campaign without redoing finished samples")
     c.add_argument("--max-samples", type=positive_int, default=None, metavar="N",
@@ -382,20 +421,20 @@ def _parser() -> argparse.ArgumentParser:
                                       "(time series, metrics, figures) and compare with its rows")
     rr.add_argument("dir", help="the campaign folder (OUT/<campaign>)")
     rr.add_argument("sample", type=int, help="sample index (0 to samples - 1)")
-    rr.add_argument("--out", default=None, help="output folder (default DIR/rerun; files in OUT/sample-N/)")
-    rr.add_argument("--workers", type=positive_int, default=None,
+    rr.add_argument("--out", type=_folder, default=None, help="output folder (default DIR/rerun; files in OUT/sample-N/)")
+    rr.add_argument("--workers", type=_workers, default=None,
                     help="processes flying the sample's arms (default: the cores, at most one per arm; 1: in order)")
     rr.set_defaults(func=_rerun)
 
     tu = sub.add_parser("tune", help="tune a controller's gains on the batched reduced model over dispersed "
                                      "training samples; validate on held-out samples and JSBSim")
     tu.add_argument("file", help="tuning YAML (scenarios/tune-*.yaml)")
-    tu.add_argument("--out", default="runs", help="output folder (default runs/; files in OUT/<name>/)")
+    tu.add_argument("--out", type=_folder, default="runs", help="output folder (default runs/; files in OUT/<name>/)")
     tu.add_argument("--generations", type=positive_int, default=None, metavar="N",
                     help="generations to complete in all (default: the file's optimizer.generations)")
     tu.add_argument("--resume", action="store_true",
                     help="continue a tuning in OUT/<name>/ from its last completed generation")
-    tu.add_argument("--workers", type=positive_int, default=None,
+    tu.add_argument("--workers", type=_workers, default=None,
                     help="local worker processes (default: the cores; 1: this process)")
     tu.add_argument("--scheduler", default=None, metavar="ADDRESS",
                     help="a Dask distributed scheduler, e.g. tcp://host:8786 (pip install 'mfv-jsb[cluster]')")
@@ -416,7 +455,7 @@ def _input_errors() -> tuple[type[Exception], ...]:
     the commands that fly no campaign do not import the campaign code (``run`` saves its import).
     """
     spec = sys.modules.get("mfv_jsb.campaign.spec")
-    return (ScenarioError, TrimError, OutputError, FolderError) + ((spec.CampaignError,) if spec else ())
+    return (ScenarioError, TrimError, OutputError, FolderError, RootError) + ((spec.CampaignError,) if spec else ())
 
 
 def _exit_now(code: int) -> None:
@@ -436,6 +475,10 @@ def _exit_now(code: int) -> None:
     os._exit(code)
 
 
+#: The errors of a write that found no room (exit code 1: the command ended early, its folder incomplete).
+FULL_DISK = (errno.ENOSPC, errno.EDQUOT)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit code (0 done, 1 a run ended early or breached, 2 bad input).
 
@@ -446,6 +489,8 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
     try:
+        if os.environ.get("MFV_JSB_ROOT"):
+            project_root()               # a bad override is bad input, before anything is read
         code = args.func(args)
         if sys.stdout is not None:       # a closed pipe shows here, not at interpreter exit
             sys.stdout.flush()
@@ -455,6 +500,13 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:              # the reader left (`mfv-jsb list | head`): stop quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         code = 0
+    except OSError as exc:
+        if exc.errno not in FULL_DISK:
+            raise
+        where = exc.filename or getattr(args, "out", None) or "the output folder"
+        print(f"mfv-jsb {args.command}: cannot write {where}: {exc.strerror or exc}; the results are "
+              "incomplete (no complete.json): free space and run again", file=sys.stderr)
+        code = 1
     if argv is None:
         _exit_now(code)
     return code

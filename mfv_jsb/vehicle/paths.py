@@ -14,6 +14,10 @@ _PACKAGE_DATA = Path(__file__).resolve().parents[1] / "data"
 _CHECKOUT = Path(__file__).resolve().parents[2]
 
 
+class RootError(FileNotFoundError):
+    """No aircraft where ``MFV_JSB_ROOT`` (or the installation) says (one line; exit code 2)."""
+
+
 def _has_aircraft(root: Path) -> bool:
     return (root / "aircraft" / "mfv" / "mfv.xml").is_file()
 
@@ -26,15 +30,18 @@ def project_root() -> Path:
 
     Raises
     ------
-    FileNotFoundError
-        If no aircraft file is found there.
+    RootError
+        If no aircraft file is found there (a ``FileNotFoundError``).
     """
     env = os.environ.get("MFV_JSB_ROOT")
     candidates = (Path(env),) if env else (_PACKAGE_DATA, _CHECKOUT)
     for root in candidates:
         if _has_aircraft(root):
             return root
-    raise FileNotFoundError(
+    if env:
+        raise RootError(f"MFV_JSB_ROOT={env!r}: no aircraft/mfv/mfv.xml there; point it at a folder "
+                        "holding aircraft/ (and scenarios/), or unset it")
+    raise RootError(
         f"aircraft/mfv/mfv.xml not found under {' or '.join(map(str, candidates))}; "
         "reinstall the package (pip install .) or set MFV_JSB_ROOT to a folder holding aircraft/")
 
