@@ -1,4 +1,4 @@
-"""Property-based fuzzing of the scenario and campaign schemas (hypothesis).
+"""Property-based fuzzing of the scenario, campaign and tuning schemas (hypothesis).
 
 The contract for every input, however malformed: the API raises nothing but ``ScenarioError``
 (one line); the command exits 0 (a valid file) or 2 with exactly one stderr line and no
@@ -25,8 +25,10 @@ from hypothesis import HealthCheck, given, settings, strategies as st  # noqa: E
 
 from mfv_jsb.campaign.spec import PARAMETERS, parse_campaign  # noqa: E402
 from mfv_jsb.cli import main  # noqa: E402
-from mfv_jsb.studies.scenario import _FAULT_CASE, _RUN, ScenarioError, parse_study  # noqa: E402
+from mfv_jsb.studies.scenario import (_FAULT_CASE, _LATERAL, _MORPHING_FAULT, _REALISM, _RUN,  # noqa: E402
+                                      LateralConv, RealismConv, ScenarioError, parse_study)
 from mfv_jsb.studies.schema import Integer, Number, Section, Sub  # noqa: E402
+from mfv_jsb.studies import tune_spec  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 FUZZ = settings(max_examples=60, deadline=None, derandomize=True, database=None,
@@ -49,9 +51,10 @@ leaf = st.one_of(
                      "saturate", "ramp", "hold", "paper", "", "summary.md", "figures", "a" * 300]),
     st.text(max_size=20),
 )
-#: Numbers at and beyond the edges of what the models hold.
+#: Numbers at and beyond the edges of what the models hold (and of the documented ranges).
 numbers = st.one_of(
-    st.sampled_from([0, -1, 1e-12, 1e-9, 1e12, 10**400, -10**400, 2**63, 2**64, 1e308, 1000000000]),
+    st.sampled_from([0, -1, 1e-12, 1e-9, 1e12, 10**400, -10**400, 2**63, 2**64, 1e308, 1000000000,
+                     1e300, -1e300, 1e-300, 1e6, 1e9, 0.5, 1.0, 10, 90, -90, 1000]),
     st.floats(allow_nan=True, allow_infinity=True), st.integers(min_value=-10**5, max_value=10**7))
 value = st.recursive(leaf, lambda inner: st.one_of(
     st.lists(inner, max_size=4),
@@ -64,6 +67,10 @@ def from_section(section: Section) -> st.SearchStrategy:
     def field(conv) -> st.SearchStrategy:
         if isinstance(conv, Sub):
             return st.one_of(from_section(conv.section), leaf)
+        if isinstance(conv, RealismConv):            # issue 21, item 5: every realism value's range
+            return st.one_of(from_section(_REALISM), from_section(_REALISM), leaf)
+        if isinstance(conv, LateralConv):
+            return st.one_of(from_section(_LATERAL), st.sampled_from(["none", "auto"]), leaf)
         if isinstance(conv, (Number, Integer)):
             return st.one_of(numbers, numbers, leaf)
         return st.one_of(leaf, value)
@@ -73,6 +80,12 @@ def from_section(section: Section) -> st.SearchStrategy:
 
 
 run = st.one_of(from_section(_RUN), from_section(_RUN), st.fixed_dictionaries({"faults": from_section(_FAULT_CASE)}),
+                st.fixed_dictionaries({"realism": st.one_of(from_section(_REALISM), st.fixed_dictionaries(
+                    {"profile": st.just("realistic")}, optional={k: from_section(f.conv.section)
+                                                                 for k, f in _REALISM.fields.items()
+                                                                 if isinstance(f.conv, Sub)}))}),
+                st.fixed_dictionaries({"morphing_fault": from_section(_MORPHING_FAULT),
+                                       "lateral": st.one_of(from_section(_LATERAL), leaf)}),
                 st.dictionaries(st.sampled_from(RUN_KEYS + ["nmae"]), value, max_size=6)).map(
     lambda d: {"controller": "smc_ppc", "plant": "reduced", **d})
 runs = st.lists(run, min_size=1, max_size=3).map(      # distinct names unless a run sets its own
@@ -174,3 +187,59 @@ def test_mutated_shipped_files_keep_the_contract(text, edits):
         i = int(where * len(text))
         text = text[:i] + insert + text[i + cut:]
     _check_contract(text)
+
+
+# ----------------------------------------------------------------------------- tuning files
+
+CASES = ("study: {name: cases}\ndefaults: {plant: reduced, controller: smc_ppc, preset: strict,\n"
+         "  time: {duration_s: 2}, breach_rule: saturate}\nruns:\n  - {name: case2, faults: {case: 2}}\n")
+gain = st.one_of(st.fixed_dictionaries({}, optional={"low": st.one_of(numbers, leaf), "high": st.one_of(numbers, leaf),
+                                                     "scale": st.sampled_from(["log", "linear", "lin", 1])}), value)
+#: A valid tuning of CASES; each example replaces a few of its fields with fuzzed ones.
+VALID_TUNING = {"tune": {"name": "fuzz"}, "controller": "smc_ppc", "preset": "strict", "scenario": "cases.yaml",
+                "gains": {"k2": {"low": 1.0, "high": 50.0, "scale": "log"}}, "objective": {"rms_e2": 1},
+                "optimizer": {"population": 4, "generations": 2}, "seed": 3,
+                "training": {"samples": 2, "seed": 1, "dispersions": {"disturbance.scale": 1.0}},
+                "validation": {"samples": 2, "seed": 2}}
+TUNING_FUZZ = {
+    "tune": value, "controller": leaf, "preset": leaf, "scenario": leaf, "seed": value,
+    "gains": st.one_of(st.dictionaries(st.sampled_from(["k2", "c2", "guidance.k_p", "attitude.mu0", "kk"]),
+                                       gain, min_size=1, max_size=3), value),
+    "objective": st.one_of(from_section(tune_spec._OBJECTIVE), value),
+    "optimizer": st.one_of(from_section(tune_spec._OPTIMIZER), value),
+    "training": st.one_of(st.fixed_dictionaries({"samples": st.one_of(st.integers(-2, 10**6), leaf),
+                                                 "dispersions": st.just({"disturbance.scale": 1.0})},
+                                                optional={"seed": value}), value),
+    "validation": st.one_of(from_section(tune_spec._VALIDATION), value)}
+tuning = st.lists(st.sampled_from(sorted(TUNING_FUZZ)), max_size=2, unique=True).flatmap(
+    lambda odd: st.fixed_dictionaries({k: TUNING_FUZZ[k] if k in odd else st.just(v)
+                                       for k, v in VALID_TUNING.items()}))
+
+
+@API
+@given(tuning)
+def test_fuzzed_tunings_raise_only_scenario_errors(data):
+    with tempfile.TemporaryDirectory() as tmp:
+        (Path(tmp) / "cases.yaml").write_text(CASES)
+        try:
+            tune_spec.parse_tuning(yaml.safe_load(_text(data)), Path(tmp) / "t.yaml")
+        except ScenarioError as exc:
+            assert "\n" not in str(exc)
+
+
+@FUZZ
+@given(tuning)
+def test_fuzzed_tunings_keep_the_command_contract(data):
+    with tempfile.TemporaryDirectory() as tmp:
+        d = Path(tmp)
+        (d / "cases.yaml").write_text(CASES)
+        path = d / "t.yaml"
+        path.write_text(_text(data), encoding="utf-8")
+        before = sorted(d.rglob("*"))
+        code, err = _cli("validate", str(path))
+        assert code in (0, 2), (code, err)
+        if code == 2:
+            assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+            code, err = _cli("tune", str(path), "--out", str(d / "out"))
+            assert code == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+        assert sorted(d.rglob("*")) == before
