@@ -146,3 +146,18 @@ def test_run_with_an_absurd_delay_is_one_line_exit_2_and_writes_nothing(tmp_path
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
     assert "realism.sensors.q.delay_s: must be in [0, 1] s" in proc.stderr and "Traceback" not in proc.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_every_documented_range_is_in_docs_realism_md():
+    """docs/realism.md section 11 lists each range exactly as the tables hold it."""
+    from pathlib import Path
+    from mfv_jsb.studies.scenario import _LIMITS, _REALISM
+    from mfv_jsb.studies.schema import documented_ranges
+    from mfv_jsb.studies.tune_spec import BOUND_RANGE, LOG_LOW
+    doc = (Path(__file__).resolve().parent.parent / "docs" / "realism.md").read_text()
+    rows = documented_ranges(_REALISM, "realism") + documented_ranges(_LIMITS, "limits")
+    assert len(rows) == 12 + 1 + 25 + 2 + 3 + 1 + 2            # servos, engine, sensors, turbulence, gust, mass, limits
+    for key, span, deg in rows:
+        assert f"| `{key}` | {span.text(deg)} | {span.reason} |" in doc, key
+    for span in (BOUND_RANGE, LOG_LOW):
+        assert span.text() in doc and span.reason in doc

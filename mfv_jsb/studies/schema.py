@@ -445,6 +445,20 @@ class Sub(Conv):
         return None if value is None else dump_section(self.section, value)
 
 
+def documented_ranges(section: Section, prefix: str = "") -> list[tuple[str, Range, bool]]:
+    """Every number of ``section`` (nested sections too) checked by a documented :class:`Range`:
+    (dotted YAML key, range in SI units, written in degrees), in the table's order (docs/realism.md,
+    a JSON Schema's ``minimum`` / ``maximum``)."""
+    out = []
+    for key, f in section.fields.items():
+        here = f"{prefix}.{key}" if prefix else key
+        if isinstance(f.conv, Sub):
+            out += documented_ranges(f.conv.section, here)
+        elif isinstance(f.conv, Number) and isinstance(f.conv.check, Range):
+            out.append((here, f.conv.check, f.conv.deg))
+    return out
+
+
 def _check_size(text: str) -> None:
     """Refuse, from the event stream and before building anything, a file nested deeper than
     :data:`MAX_DEPTH` or holding more than :data:`MAX_VALUES` values with its aliases expanded
