@@ -122,13 +122,18 @@ def _cli(*args: str) -> tuple[int, str]:
     return code, err.getvalue()
 
 
-def _check_contract(text: str, name: str = "fuzz.yaml", base: bool = False) -> None:
+def _check_contract(text: str, name: str = "fuzz.yaml", base: bool = False, command: str | None = None,
+                    beside: tuple[str, str] | None = None) -> None:
+    """validate: 0, or 2 in one line; then ``command`` (run, campaign with ``base``) refused alike;
+    nothing written. ``beside``: (name, text) of the file the fuzzed one refers to."""
     with tempfile.TemporaryDirectory() as tmp:
         d = Path(tmp)
         path = d / name
         path.write_text(text, encoding="utf-8")
         if base:
-            (d / "base.yaml").write_text(BASE)
+            beside = ("base.yaml", BASE)
+        if beside:
+            (d / beside[0]).write_text(beside[1])
         before = sorted(d.rglob("*"))
         code, err = _cli("validate", str(path))
         assert code in (0, 2), (code, err)
@@ -136,7 +141,7 @@ def _check_contract(text: str, name: str = "fuzz.yaml", base: bool = False) -> N
             lines = err.strip().splitlines()
             assert len(lines) == 1 and "Traceback" not in err, err
             assert lines[0].startswith(f"mfv-jsb validate: {d}") or "base.yaml" in lines[0], lines[0]
-            command = "campaign" if base else "run"
+            command = command or ("campaign" if base else "run")
             code, err = _cli(command, str(path), "--out", str(d / "out"))
             assert code == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
         assert sorted(d.rglob("*")) == before          # validate and a refused run write nothing
@@ -230,16 +235,4 @@ def test_fuzzed_tunings_raise_only_scenario_errors(data):
 @FUZZ
 @given(tuning)
 def test_fuzzed_tunings_keep_the_command_contract(data):
-    with tempfile.TemporaryDirectory() as tmp:
-        d = Path(tmp)
-        (d / "cases.yaml").write_text(CASES)
-        path = d / "t.yaml"
-        path.write_text(_text(data), encoding="utf-8")
-        before = sorted(d.rglob("*"))
-        code, err = _cli("validate", str(path))
-        assert code in (0, 2), (code, err)
-        if code == 2:
-            assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
-            code, err = _cli("tune", str(path), "--out", str(d / "out"))
-            assert code == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
-        assert sorted(d.rglob("*")) == before
+    _check_contract(_text(data), "t.yaml", command="tune", beside=("cases.yaml", CASES))

@@ -17,6 +17,7 @@ import pytest
 from mfv_jsb.cli import main, max_workers
 from mfv_jsb.results import atomic
 from mfv_jsb.results.outdir import COMPLETE
+from test_trust import _alive, _children          # /proc readers (tests/ is on sys.path)
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -97,26 +98,6 @@ def test_a_really_full_disk_on_the_command_line(tmp_path):
 
 
 # ----------------------------------------------------------------------------- interrupts
-
-def _children(pid: int) -> list[int]:
-    kids = []
-    for p in Path("/proc").iterdir():
-        if p.name.isdigit():
-            try:
-                stat = (p / "stat").read_text()
-            except OSError:
-                continue
-            if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
-                kids.append(int(p.name))
-    return kids
-
-
-def _alive(pid: int) -> bool:
-    try:
-        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] not in ("Z", "X")
-    except OSError:
-        return False
-
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 @pytest.mark.parametrize("group", [False, True], ids=["parent", "process group"])
