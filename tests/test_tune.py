@@ -366,3 +366,14 @@ def test_a_controller_named_by_a_file_path_is_tuned(tmp_path):
     assert out.state.generation == 1 and set(out.state.best["gains"]) == {"kp2", "guidance.k_p"}
     controller, params = load_preset_file(out.tune_dir / "tuned.yaml")
     assert controller == tuning.controller and gain_of(params, "kp2") == out.state.best["gains"]["kp2"]
+
+
+def test_resume_into_a_new_folder_starts_the_tuning(tmp_path):
+    """--resume where nothing was flown yet starts afresh (its own marker and lock are not a tuning)."""
+    from mfv_jsb.studies.tune import _load_state
+    tuning = load_tuning(write(tmp_path))
+    with claim(tmp_path / "out" / "small", "tune", "small") as d:
+        assert _load_state(tuning, d, resume=True) is None
+        (d / "other.txt").write_text("x")
+        with pytest.raises(TuneError, match="has no state.json to resume from"):
+            _load_state(tuning, d, resume=True)

@@ -53,7 +53,7 @@ from mfv_jsb.campaign.runner import CampaignError, Task, fly_task, make_executor
 from mfv_jsb.campaign.spec import Campaign
 from mfv_jsb.campaign.summary import wilson
 from mfv_jsb.loop.simulate import RunSpec
-from mfv_jsb.results.outdir import claim, write_complete
+from mfv_jsb.results.outdir import LOCK, MARKER, claim, write_complete
 from mfv_jsb.results.plots import markdown_figure, new_figure, write_figure
 from mfv_jsb.results.report import atomic_write_text, markdown_table, to_json
 from mfv_jsb.control.registry import resolve
@@ -340,7 +340,7 @@ def _load_state(tuning: Tuning, d: Path, resume: bool) -> State | None:
         raise TuneError(f"{d} holds a tuning state of an earlier version ({LEGACY_STATE}, a pickle: never "
                         "read, it could run code); start the tuning again in another --out")
     if not (d / STATE).exists():
-        if resume and d.exists() and any(d.iterdir()):
+        if resume and d.exists() and {p.name for p in d.iterdir()} - {MARKER, LOCK}:
             raise TuneError(f"{d} has no {STATE} to resume from; choose another --out")
         return None
     if not resume:
