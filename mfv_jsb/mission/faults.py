@@ -27,7 +27,7 @@ from typing import Literal, NamedTuple
 
 import numpy as np
 
-from mfv_jsb.checks import Range, require_choice, require_finite, require_range
+from mfv_jsb.checks import Range, require_choice, require_finite
 from mfv_jsb.jit import block, kernel
 
 __all__ = [
@@ -180,7 +180,9 @@ class FaultSet:
                 raise ValueError(f"FaultSet.{name} must be an ActuatorFault")
 
 
-#: A control surface's deflection limits (here and the realism servos'): docs/realism.md, Ranges.
+#: A control surface's deflection limits (a scenario's ``limits`` and the realism servos'):
+#: docs/realism.md, section 11. [choice] Checked where a file is read; the dataclass takes any
+#: finite limits (the kernels' tests use +-10 rad as "no clipping").
 SURFACE_RANGE = Range(math.radians(-90.0), math.radians(90.0),
                       "a deflection beyond 90 deg is no longer a surface deflection", "rad")
 
@@ -195,8 +197,6 @@ class ActuatorLimits:
     throttle_max: float = 1.0
 
     def __post_init__(self) -> None:
-        require_range(self, "de_min_rad", SURFACE_RANGE)
-        require_range(self, "de_max_rad", SURFACE_RANGE)
         for lo, hi in (("de_min_rad", "de_max_rad"), ("throttle_min", "throttle_max")):
             require_finite(self, lo, hi)
             if not getattr(self, lo) < getattr(self, hi):
