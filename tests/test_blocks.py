@@ -55,7 +55,9 @@ def test_layout_is_derived_from_the_blocks():
     assert {"controller.kp1", "controller.ki2", "plant.k_CL", "guidance.k_p"} <= set(layout.param_names)
     assert {"controller.int_e1", "controller.int_e2", "guidance.integral"} <= set(layout.state_names)
     assert layout.column_names[:len(COLUMNS)] == COLUMNS
-    assert layout.column_names[len(COLUMNS):] == ("int_e1", "int_e2")
+    # the controller's own outputs, then the judged breach flags (a controller without flags
+    # of its own has no *_est columns)
+    assert layout.column_names[len(COLUMNS):] == ("int_e1", "int_e2", "breached1", "breached2")
     assert len(set(layout.param_names)) == len(layout.param_names)
 
 

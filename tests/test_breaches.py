@@ -161,3 +161,103 @@ def test_campaign_rows_and_compliance_count_breached(tmp_path):
     assert s["arms"]["paper"]["compliance"]["guaranteed"]["both"]["k"] == 2
     assert not s["failures"] and len(s["breached"]) == 2
     assert "Runs flown through a funnel breach (status `breached`, not compliant) (2)" in render(s, [])
+
+
+# ----------------------------------------------------------------------------- judged on the truth
+# (issue 21, item 1): the status, the breach rule, events, metrics and notes judge the TRUE errors
+
+#: The issue's case: smc_ppc_ftc strict on the reduced plant, sensors on with only a 0.3 m/s
+#: airspeed bias (> mu2_inf = 0.084 m/s); every other channel and stage perfect.
+_PERFECT = "{noise_std%s: 0, bias%s: 0, time_constant_s: 0, delay_s: 0, quantum%s: 0}"
+BIAS_ONLY = f"""\
+study: {{name: bias}}
+defaults:
+  plant: reduced
+  controller: smc_ppc_ftc
+  preset: strict
+  faults: {{case: 1}}
+  time: {{duration_s: 10.0, dt_plant_s: 0.01, dt_control_s: 0.01}}
+  breach_rule: RULE
+  realism:
+    sensors:
+      enabled: true
+      V: {{noise_std: 0, bias: 0.3, time_constant_s: 0, delay_s: 0, quantum: 0}}
+      alpha: {_PERFECT % (("_deg",) * 3)}
+      theta: {_PERFECT % (("_deg",) * 3)}
+      q: {_PERFECT % (("_dps",) * 3)}
+      h: {_PERFECT % (("",) * 3)}
+runs:
+  - name: biased
+"""
+
+
+def _bias_only(tmp_path, rule):
+    from mfv_jsb.studies.scenario import load_study
+    f = tmp_path / f"bias-{rule}.yaml"
+    f.write_text(BIAS_ONLY.replace("RULE", rule))
+    return f, load_study(f).runs[0]
+
+
+@pytest.mark.parametrize("rule", ["stop", "saturate"])
+def test_a_sensor_bias_alone_is_judged_on_the_true_error(tmp_path, rule):
+    """The controller holds its MEASURED e2 inside the funnel (its own flags never fire), while
+    the true e2 sits 0.3 m/s off, about 3.6 mu2_inf: on main the run was ``ok``. Measured: the
+    true e2 leaves the band at 1.64 s (mu2 falls below 0.3 m/s); the controller's flag stays
+    down throughout."""
+    _, spec = _bias_only(tmp_path, rule)
+    r = run(spec)
+    assert r.status == ("funnel_breach" if rule == "stop" else BREACHED)
+    assert "e2" in r.message and not r.ok
+    s = r.series
+    assert not s["breached2_est"].any()                 # the controller never saw it
+    assert s["breached2"].any() and not s["breached1"].any()
+    t_breach = s["t"][np.argmax(s["breached2"] != 0)]
+    assert 1.0 < t_breach < 3.0                          # measured 1.64 s
+    # the judged flag is the true e2 against the band, the measured e2 is the true + 0.3 m/s
+    np.testing.assert_allclose(s["e2_meas"] - s["e2"], 0.3, atol=1e-9)
+    inside = np.abs(s["e2"]) < s["mu2"] * (1 - 1e-6)
+    np.testing.assert_array_equal(s["breached2"] != 0, ~inside)
+    if rule == "stop":
+        assert s["t"][-1] == pytest.approx(t_breach)
+    else:
+        assert s["t"][-1] == pytest.approx(10.0)
+
+
+def test_cli_bias_only_stop_exits_1_and_says_where_the_controller_disagreed(tmp_path):
+    f, _ = _bias_only(tmp_path, "stop")
+    proc = mfv("run", str(f), "--out", str(tmp_path / "out"), "--no-figures")
+    assert proc.returncode == 1, proc.stdout + proc.stderr
+    assert "bias/biased [reduced]: funnel_breach" in proc.stdout
+    d = tmp_path / "out" / "bias"
+    m = json.loads((d / "biased" / "metrics.json").read_text())
+    assert m["status"] == "funnel_breach"
+    assert m["breach_estimate"]["e2"]["missed"] > 0 and m["breach_estimate"]["e1"]["disagree"] == 0
+    events = json.loads((d / "biased" / "events.json").read_text())
+    assert [e["kind"] for e in events if e["kind"] in ("funnel_breach", "stop")] == ["funnel_breach", "stop"]
+    est = [e for e in events if e["kind"] == "estimate"]
+    assert est and all(e["channel"] == "e2" and e["band"] == "estimate_missed" for e in est)
+    header = (d / "biased" / "timeseries.csv").read_text().splitlines()[0].split(",")
+    assert {"breached1_est", "breached2_est", "breached1", "breached2", "e1_meas_deg", "e2_meas"} <= set(header)
+    summary = (d / "summary.md").read_text()
+    assert "the controller's own flag said inside while the true e2 was outside" in summary
+
+
+def test_judged_flag_is_the_transform_flag():
+    """The judge's band is the one the PPC transform reports on (guaranteed band, breach margin),
+    so on the ideal plant a PPC law's own flags are the judged ones bit for bit."""
+    from mfv_jsb.control.ppc import BREACH_MARGIN, breached_kernel, transform_kernel
+    for e in (0.0, 0.5, 0.999, 1.0 - BREACH_MARGIN, 1.0, -1.9, -2.0, 3.0, math.nan):
+        assert breached_kernel(e, 1.0, 2.0, 1.0) == transform_kernel(e, 0.0, 1.0, 0.0, 0.0, 2.0, 1.0)[5]
+    assert not breached_kernel(-1.9, 1.0, 2.0, 1.0) and breached_kernel(1.0, 1.0, 2.0, 1.0)
+
+
+def test_a_baseline_is_judged_too():
+    """SMC has no funnel and reports no breach; judged by the strict envelope in fault case 2 it
+    leaves it (its errors, not its flags, decide), on the ideal plant."""
+    strict = preset("smc_ppc", "strict")
+    spec = RunSpec(name="smc", plant="reduced", controller="smc", params=preset("smc", "paper-scenario2"),
+                   envelopes=(strict.attitude, strict.velocity), faults=paper_case(2), duration_s=60.0,
+                   breach_rule="saturate")
+    r = run(spec)
+    assert not r.series["breached1_est"].any() and not r.series["breached2_est"].any()
+    assert r.status == BREACHED and r.series["breached1"].any()    # measured: e1 leaves first

@@ -45,8 +45,11 @@ def test_the_ideal_profile_adds_no_block():
     assert on == ("sensors", "actuators", "wind")
     assert wanted(profile("realistic"), "jsbsim") == ("sensors",)      # JSBSim's FCS and gust properties
     names = layout_for(cls, on).column_names
-    assert names[:len(sim.COLUMNS)] == sim.COLUMNS and names[-5:] == (
-        "V_meas", "alpha_meas_deg", "theta_meas_deg", "q_meas_dps", "h_meas")
+    sensed = ("V_meas", "alpha_meas_deg", "theta_meas_deg", "q_meas_dps", "h_meas")
+    at = names.index("V_meas")
+    assert names[:len(sim.COLUMNS)] == sim.COLUMNS and names[at:at + 5] == sensed
+    # then what the controller read in place of the judged errors, and the judged flags last
+    assert names[at + 5:] == ("e1_meas_deg", "e2_meas", "breached1", "breached2")
 
 
 @pytest.mark.parametrize("plant", PLANTS)

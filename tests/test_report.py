@@ -146,7 +146,8 @@ def test_write_run(tmp_path, scenario2):
 
     with open(run_dir / "timeseries.csv", newline="") as fh:
         rows = list(csv.reader(fh))
-    assert tuple(rows[0]) == COLUMNS
+    assert tuple(rows[0][:len(COLUMNS)]) == COLUMNS     # the contract columns first
+    assert tuple(rows[0]) == tuple(result.series)
     assert len(rows) - 1 == len(result.series["t"]) == round(DURATION_S / result.spec.dt_control_s) + 1
     table = np.loadtxt(run_dir / "timeseries.csv", delimiter=",", skiprows=1)
     np.testing.assert_allclose(table[:, COLUMNS.index("e1_deg")], result.series["e1_deg"], rtol=1e-8)

@@ -47,9 +47,13 @@ def test_scenario2_ppc_stays_in_the_guaranteed_band(case2):
 
 
 def test_series_columns_and_no_nan(case2):
-    assert tuple(case2.series) == COLUMNS
-    for c in COLUMNS:
+    flags = ("breached1_est", "breached2_est", "breached1", "breached2")
+    assert tuple(case2.series) == COLUMNS + flags     # new columns after the contract columns
+    for c in COLUMNS + flags:
         assert np.isfinite(case2.series[c]).all(), c
+    # on the ideal plant a PPC law's own flags are the judged ones, at every step
+    for ch in "12":
+        np.testing.assert_array_equal(case2.series[f"breached{ch}_est"], case2.series[f"breached{ch}"])
 
 
 def test_faults_switch_at_their_times_and_limits_hold(case2):

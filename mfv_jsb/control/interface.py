@@ -21,7 +21,8 @@ subsystems f1 g1 f2 g2 at the measured state (paper Eqs. 10-13), the actuator li
 signal of the previous step as ``prev.X`` (``prev.de`` / ``prev.throttle``: the inputs applied
 after faults and limits; ``prev.de_cmd``: its own last command). Outputs beyond the commands:
 ``s1 s2 eps1 eps2`` (logged in the contract columns; NaN when a controller has none),
-``breached1 breached2`` (funnel-breach flags; the breach rule acts on them), ``h_hedge`` (m,
+``breached1 breached2`` (the controller's own funnel-breach flags: logged as ``breached1_est``,
+``breached2_est``, never judged; the run is judged on the true errors, :mod:`mfv_jsb.loop.chain`), ``h_hedge`` (m,
 subtracted from the altitude command the guidance flies at the next step: its Eq. 16 and its
 integral see ``h_d - h_hedge``), ``theta_hedge`` (rad, subtracted from the guidance's pitch
 command at the next step), and any other name, which is logged as a column of its own after the

@@ -172,13 +172,28 @@ def transform_mu(
                                           float(mu_ddot), float(delta_lo), float(delta_hi)))
 
 
+@kernel(inline=True)
+def breach_bounds(mu: float, delta_lo: float, delta_hi: float) -> tuple[float, float]:
+    """(lo, hi): the guaranteed band ``(-delta_lo mu, delta_hi mu)`` shrunk by
+    :data:`BREACH_MARGIN`; an error e is breached unless ``lo < e < hi``."""
+    return -(1.0 - BREACH_MARGIN) * delta_lo * mu, (1.0 - BREACH_MARGIN) * delta_hi * mu
+
+
+@kernel(inline=True)
+def breached_kernel(e: float, mu: float, delta_lo: float, delta_hi: float) -> bool:
+    """True when ``e`` is at, beyond or within :data:`BREACH_MARGIN` of a bound of the
+    guaranteed band, or NaN: the flag :func:`transform_kernel` reports, and the one a run is
+    judged by (on the true error, :mod:`mfv_jsb.loop.chain`)."""
+    lo, hi = breach_bounds(mu, delta_lo, delta_hi)
+    return not (lo < e < hi)  # a NaN e also lands here and is reported as breached
+
+
 @kernel
 def transform_kernel(e: float, e_dot: float, mu: float, mu_dot: float, mu_ddot: float,
                      delta_lo: float, delta_hi: float):
     """:func:`transform_mu` as a tuple (eps, eps', M1, M2, M3, breached, e)."""
-    hi = (1.0 - BREACH_MARGIN) * delta_hi * mu
-    lo = -(1.0 - BREACH_MARGIN) * delta_lo * mu
-    breached = not (lo < e < hi)  # a NaN e also lands here and is reported as breached
+    lo, hi = breach_bounds(mu, delta_lo, delta_hi)
+    breached = breached_kernel(e, mu, delta_lo, delta_hi)
     if breached:
         e = hi if e >= hi else lo  # [choice] clamp, see BREACH_MARGIN
     a = delta_lo * mu + e  # A (> 0)

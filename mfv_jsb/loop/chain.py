@@ -2,7 +2,7 @@
 
     morphing* -> [sides*] -> stall -> references -> guidance -> design model -> tracking
       -> limits -> controller -> [lateral] -> disturbance* -> faults -> [actuators*]
-      -> envelopes                                                            (* plant rate)
+      -> envelopes -> judge                                                   (* plant rate)
 
 Each block wraps its module's kernel in the block signature (:mod:`mfv_jsb.loop.blocks`); the
 plant follows (its parameters are the ``plant`` block; JSBSim or the RK4 of Eq. 1). The
@@ -10,6 +10,12 @@ realism effects (sensors first, actuators after the faults, the wind) are insert
 :func:`mfv_jsb.realism.blocks.with_realism` only when a run asks for them (:func:`layout_for`);
 so are the lateral blocks (:func:`with_lateral`: each half's deformation, the lateral law),
 which make the chain lateral (JSBSim only, :attr:`mfv_jsb.loop.blocks.Layout.lateral`).
+
+A run is judged on the truth: the ``judge`` block writes ``breached1`` / ``breached2`` from the
+true errors e1, e2 (the ``truth`` tracking block's when sensors are on) against the run's
+envelopes, at every control step; the breach rule, the breach events and the status read them.
+The controller's own flags are its outputs ``breached1_est`` / ``breached2_est`` (renamed here,
+:data:`ESTIMATES`), logged beside them and read by nothing else.
 """
 
 from __future__ import annotations
@@ -23,7 +29,7 @@ from mfv_jsb.control import lateral as lateral_mod
 from mfv_jsb.control.lateral import lateral_kernel
 from mfv_jsb.control.guidance import guidance_kernel, initial_guidance_state
 from mfv_jsb.control.interface import KNOWN_OUTPUTS, Controller
-from mfv_jsb.control.ppc import ENVELOPE_FIELDS, KAPPA, MU0, MU_INF, mu_derivs_kernel
+from mfv_jsb.control.ppc import ENVELOPE_FIELDS, KAPPA, MU0, MU_INF, breached_kernel, mu_derivs_kernel
 from mfv_jsb.jit import kernel
 from mfv_jsb.loop.blocks import Block, Column, Layout, OnceEvent
 from mfv_jsb.mission import disturbances as disturbances_mod
@@ -74,6 +80,13 @@ EVENTS = (
     OnceEvent("breach_e1", "breached1", "funnel_breach", lambda v: "e1 reached its prescribed bound"),
     OnceEvent("breach_e2", "breached2", "funnel_breach", lambda v: "e2 reached its prescribed bound"),
 )
+
+
+#: A controller's own breach flags, renamed: they are logged, never judged (module docstring).
+ESTIMATES = {"breached1": "breached1_est", "breached2": "breached2_est"}
+_DEG = 180.0 / math.pi
+#: The judge block's fields: each channel's band factors (of the run's envelopes).
+JUDGE_FIELDS = ("e1.delta_lo", "e1.delta_hi", "e2.delta_lo", "e2.delta_hi")
 
 
 @kernel(inline=True)
@@ -143,6 +156,26 @@ def envelope_step(A, p, o, s, so, t):
     return (mu_derivs_kernel(p[o + MU0], p[o + MU_INF], p[o + KAPPA], t)[0],)
 
 
+@kernel(inline=True)
+def judge_step(A, p, o, s, so, e1, e2, mu1, mu2):
+    """(breached1, breached2): the true errors against the run's guaranteed bands (Eqs. 17-19;
+    e1 in degrees, as the attitude envelope), the flag :func:`mfv_jsb.control.ppc.transform`
+    reports, so a PPC law's own flag on the ideal profile is this one, bit for bit."""
+    return (breached_kernel(_DEG * e1, mu1, p[o], p[o + 1]),
+            breached_kernel(e2, mu2, p[o + 2], p[o + 3]))
+
+
+def _judge_pack(run: RunContext) -> tuple[float, ...]:
+    env1, env2 = run.spec.envelopes
+    return env1.delta_lo, env1.delta_hi, env2.delta_lo, env2.delta_hi
+
+
+#: Judged and estimated flags, logged after the contract columns.
+JUDGE_COLUMNS = (Column("breached1", "breached1"), Column("breached2", "breached2"))
+JUDGE = Block("judge", JUDGE_FIELDS, ("e1", "e2", "mu1", "mu2"), ("breached1", "breached2"),
+              kernel=judge_step, pack=_judge_pack, columns=JUDGE_COLUMNS)
+
+
 @kernel
 def sides_step(A, p, o, s, so, t, xi):
     """(xi_left, xi_right): each half's deformation under its morphing fault."""
@@ -204,8 +237,12 @@ def _guidance_init(run: RunContext, trim) -> tuple[float, ...]:
 def controller_block(cls: type[Controller]) -> Block:
     """A controller declaration as the loop's ``controller`` block."""
     extra = tuple(Column(o, o) for o in cls.outputs if o not in KNOWN_OUTPUTS)
+    extra += tuple(Column(ESTIMATES[o], ESTIMATES[o]) for o in cls.outputs if o in ESTIMATES)
     where = cls.__module__, cls.__qualname__
-    return Block("controller", cls.fields, cls.inputs, cls.outputs, cls.state, cls.kernel,
+    # its own breach flags are estimates (never judged); reading them back, it gets its own
+    est = {**ESTIMATES, **{f"prev.{k}": f"prev.{v}" for k, v in ESTIMATES.items()}}
+    return Block("controller", cls.fields, tuple(est.get(i, i) for i in cls.inputs),
+                 tuple(ESTIMATES.get(o, o) for o in cls.outputs), cls.state, cls.kernel,
                  cls.step, lambda run: cls.pack(run.spec.params),
                  lambda run, trim: cls.initial_state(run.spec.params, trim), columns=extra,
                  refs=((where[0], f"{where[1]}.kernel"), (where[0], f"{where[1]}.step")))
@@ -245,6 +282,7 @@ def chain(controller: Block) -> tuple[Block, ...]:
               pack=lambda run: run.spec.envelopes[0].pack()),
         Block("env2", ENVELOPE_FIELDS, ("t",), ("mu2",), kernel=envelope_step,
               pack=lambda run: run.spec.envelopes[1].pack()),
+        JUDGE,
         Block("plant", MODEL_FIELDS, pack=lambda run: run.plant_model.params),
     )
 

@@ -3,9 +3,10 @@ when a run asks for them, so an ideal run's chain, generated loop and numbers ar
 
 * ``sensors`` (control rate, first): the true (V, alpha, theta, q, h) through
   :func:`mfv_jsb.realism.sensor.sensor_step`, one seeded unit-noise row per control step; every
-  later block reads the measured values, except the stall event and a second ``truth`` tracking
-  block, whose e1 / e1' / e2 (true state) are logged and judge the run. The controller reads
-  the measured errors ``e1_meas``, ``e1_dot_meas``, ``e2_meas``.
+  later block reads the measured values (also as ``prev.X``), except the stall event, a second
+  ``truth`` tracking block, whose e1 / e1' / e2 (true state) are logged, and the ``judge``
+  (:mod:`mfv_jsb.loop.chain`), which judges the run on them. The controller reads the measured
+  errors ``e1_meas``, ``e1_dot_meas``, ``e2_meas`` (logged as ``e1_meas_deg``, ``e2_meas``).
 * ``actuators`` (plant rate, reduced plant only: JSBSim runs the same dynamics in its own FCS):
   the faulted, limited commands (``de_f``, ``throttle_f``) through
   :func:`mfv_jsb.realism.actuator.actuator_step` at every plant step; the plant and the log get
@@ -42,6 +43,8 @@ MEASURED_ERRORS = {name: f"{name}_meas" for name in ("e1", "e1_dot", "e2")}
 SENSOR_COLUMNS = (Column("V_meas", "V_meas"), Column("alpha_meas_deg", "alpha_meas", True),
                   Column("theta_meas_deg", "theta_meas", True), Column("q_meas_dps", "q_meas", True),
                   Column("h_meas", "h_meas"))
+#: Logged measured errors (what the controller reads instead of the judged e1, e2).
+ERROR_COLUMNS = (Column("e1_meas_deg", "e1_meas", True), Column("e2_meas", "e2_meas"))
 _NF = len(sensor.FIELDS)
 _CH = len(SENSOR_CHANNELS)
 #: Sensor block fields: the five channels' parameter blocks, their state offsets in the tail,
@@ -150,6 +153,8 @@ ACTUATORS = Block("actuators", ACTUATOR_FIELDS, ("de_f", "throttle_f"), ("de", "
 
 
 def _renamed(b: Block, names: dict[str, str]) -> Block:
+    """``b`` reading the measured signals, at this step and the last (``prev.X``)."""
+    names = {**names, **{f"prev.{k}": f"prev.{v}" for k, v in names.items()}}
     return dataclasses.replace(b, inputs=tuple(names.get(i, i) for i in b.inputs))
 
 
@@ -166,13 +171,14 @@ def with_realism(blocks: tuple[Block, ...], effects: tuple[str, ...]) -> tuple[B
             out.append(WIND)
         if b.name == "tracking" and reads:
             out.append(dataclasses.replace(_renamed(b, MEASURED), name="tracking_meas",
-                                           outputs=tuple(MEASURED_ERRORS.values())))
+                                           outputs=tuple(MEASURED_ERRORS.values()),
+                                           columns=ERROR_COLUMNS))
             out.append(dataclasses.replace(b, name="truth"))
         elif b.name == "faults" and "actuators" in effects:
             out.append(dataclasses.replace(b, outputs=("de_f", "throttle_f") + b.outputs[2:]))
             out.append(ACTUATORS)
-        elif b.name == "stall":
-            out.append(b)                      # a physical event: the true alpha
+        elif b.name in ("stall", "judge"):
+            out.append(b)                      # a physical event, the verdict: the truth
         else:
             out.append(_renamed(b, reads))
     return tuple(out)

@@ -5,9 +5,13 @@ through a breach (``breach_rule: saturate``) ends ``breached``: :func:`flown_sta
 place that maps the closed loop's outcome to that status, for single runs
 (:func:`mfv_jsb.loop.simulate.run`) and batches (:mod:`mfv_jsb.loop.batch`) alike.
 
-[choice] ``breached`` follows the controller's own funnel flag (the one ``breach_rule: stop``
-stops on), so it is the status the stop rule would have ended the run with; the baselines
-(SMC, SMC-RL) have no funnel and cannot be ``breached``. Every run's excursions outside the
+A breach is judged on the truth: the loop's ``judge`` block (:mod:`mfv_jsb.loop.chain`) flags
+``breached1`` / ``breached2`` when the TRUE error is at or beyond the run's guaranteed band
+(:func:`mfv_jsb.control.ppc.breached_kernel`), whatever the controller reports and for every
+controller (the baselines SMC and SMC-RL too, against the envelope they are judged by); the stop
+rule and ``breached`` both follow it. The controller's own flags (``breached1_est``,
+``breached2_est``, computed on what it measures or estimates) are logged beside them;
+:func:`estimate_intervals` lists where the two disagree. Every run's excursions outside the
 bands it is judged against are listed apart (:func:`outside_intervals`), from its logged series.
 """
 
@@ -99,12 +103,52 @@ def plotted_bands() -> dict[str, tuple[float, float]]:
     return {"e1": (1.0, 1.0), "e2": (1.0, 1.0)}
 
 
+#: Kinds of disagreement between the controller's flag and the judged one (Interval.band).
+MISSED, FALSE_ALARM = "estimate_missed", "estimate_false_alarm"
+_DISAGREE = {MISSED: "the controller's own flag said inside while the true {ch} was outside its "
+                     "guaranteed band",
+             FALSE_ALARM: "the controller's own flag said breached while the true {ch} was inside"}
+
+
+def estimate_intervals(series: Mapping[str, np.ndarray]) -> list[Interval]:
+    """Where a controller's own breach flags disagree with the judged ones, by channel then time.
+
+    Parameters
+    ----------
+    series
+        The run's logged series: ``t``, the errors, the judged flags ``breached1`` /
+        ``breached2`` and the controller's ``breached1_est`` / ``breached2_est`` (a run of a
+        controller without flags of its own has none: no interval).
+
+    Returns
+    -------
+    list of Interval
+        ``band`` :data:`MISSED` (judged breached, the controller said inside) or
+        :data:`FALSE_ALARM` (the reverse); ``worst`` the true error of largest magnitude.
+    """
+    t = np.asarray(series["t"], dtype=float)
+    out = []
+    for k, (ch, e_col, _, _) in enumerate(CHANNELS, start=1):
+        if f"breached{k}_est" not in series or f"breached{k}" not in series:
+            continue
+        e = np.asarray(series[e_col], dtype=float)
+        judged = np.asarray(series[f"breached{k}"]) != 0
+        est = np.asarray(series[f"breached{k}_est"]) != 0
+        for band, mask in ((MISSED, judged & ~est), (FALSE_ALARM, est & ~judged)):
+            for i, j in _runs(mask):
+                w = i + int(np.argmax(np.abs(e[i:j])))
+                out.append(Interval(ch, band, float(t[i]), float(t[min(j, len(t) - 1)]), float(e[w])))
+    return out
+
+
 def interval_event(iv: Interval) -> dict[str, object]:
-    """An ``events.json`` entry of an interval (kind ``outside_band``)."""
+    """An ``events.json`` entry of an interval (kind ``outside_band``, or ``estimate`` for a
+    disagreement of the controller's own flag, :func:`estimate_intervals`)."""
     unit = {ch: u for ch, _, _, u in CHANNELS}[iv.channel]
-    return {"t": iv.start, "kind": "outside_band",
-            "detail": (f"{iv.channel} outside the {iv.band} band from {iv.start:.2f} s to "
-                       f"{iv.end:.2f} s, worst {iv.worst:.4g} {unit}"),
+    what = (_DISAGREE[iv.band].format(ch=iv.channel) if iv.band in _DISAGREE
+            else f"{iv.channel} outside the {iv.band} band")
+    return {"t": iv.start, "kind": "estimate" if iv.band in _DISAGREE else "outside_band",
+            "detail": f"{what} from {iv.start:.2f} s to {iv.end:.2f} s, worst {iv.worst:.4g} {unit}",
             "channel": iv.channel, "band": iv.band, "start": iv.start, "end": iv.end,
             "worst": iv.worst}
 
@@ -138,8 +182,17 @@ def band_notes(name: str, status: str, series: Mapping[str, np.ndarray],
             notes.append(f"Run {name}: {ch} outside {what} for {total:.3g} s of {flown:.3g} s "
                          f"({len(mine)} interval(s), first from {mine[0].start:.2f} s; worst "
                          f"{worst.worst:.3g} {unit} at {worst.start:.2f}-{worst.end:.2f} s).")
+    ivs = estimate_intervals(series)
+    for ch, _, _, _ in CHANNELS:
+        for band in (MISSED, FALSE_ALARM):
+            mine = [iv for iv in ivs if iv.channel == ch and iv.band == band]
+            if mine:
+                total = sum(iv.duration for iv in mine)
+                notes.append(f"Run {name}: {_DISAGREE[band].format(ch=ch)} for {total:.3g} s "
+                             f"({len(mine)} interval(s), first from {mine[0].start:.2f} s); the "
+                             "run is judged on the true error.")
     return notes
 
 
-__all__ = ["BREACHED", "CHANNELS", "FLEW", "Interval", "band_notes", "breach_message",
-           "flown_status", "guaranteed_bands", "interval_event", "outside_intervals", "plotted_bands"]
+__all__ = ["BREACHED", "CHANNELS", "FALSE_ALARM", "FLEW", "Interval", "MISSED", "band_notes",
+           "breach_message", "estimate_intervals", "flown_status", "guaranteed_bands", "interval_event", "outside_intervals", "plotted_bands"]

@@ -42,6 +42,7 @@ __all__ = [
     "SCENARIO2_ROWS",
     "compute_metrics",
     "envelope_fractions",
+    "estimate_metrics",
     "paper_comparison",
     "recovery_after",
 ]
@@ -213,7 +214,8 @@ def compute_metrics(
         throttle_min, throttle_max, alpha_min_deg, alpha_max_deg, q_min_dps, q_max_dps,
         max_abs_h_err, max_abs_h_err_after_70s, recovery (one dict per event: t, actuator,
         kind, description, recovery_s, peak_abs_e1_deg, peak_abs_e2), steps, wall_s; a
-        lateral run adds :func:`lateral_metrics`.
+        lateral run adds :func:`lateral_metrics`, a run whose controller reports breach flags
+        :func:`estimate_metrics`.
     """
     col = {name: _column(series, name) for name in _REQUIRED}
     t = col["t"]
@@ -275,9 +277,26 @@ def compute_metrics(
         "q_range_near_60s_dps": _window_range(t, col["q_dps"], *NEAR_60S),
         "recovery": recovery,
         **lateral_metrics(series),
+        **estimate_metrics(series),
         "steps": int(t.size - 1 if steps is None else steps),
         "wall_s": float(wall_s),
     }
+
+
+def estimate_metrics(series: Mapping[str, Any]) -> dict:
+    """``breach_estimate``: per channel, the fraction of logged steps where the controller's own
+    breach flag (``breachedK_est``) disagreed with the judged one (``breachedK``, on the true
+    error), and the fraction where it missed a judged breach; empty for a run without both
+    (its metrics keep the keys they had)."""
+    out = {}
+    for k, ch in ((1, "e1"), (2, "e2")):
+        if f"breached{k}_est" in series and f"breached{k}" in series:
+            judged = _column(series, f"breached{k}") != 0
+            est = _column(series, f"breached{k}_est") != 0
+            n = max(judged.size, 1)
+            out[ch] = {"disagree": float(np.count_nonzero(judged != est)) / n,
+                       "missed": float(np.count_nonzero(judged & ~est)) / n}
+    return {"breach_estimate": out} if out else {}
 
 
 #: The lateral columns a lateral run logs (:data:`mfv_jsb.loop.chain.LATERAL_COLUMNS`), read here.

@@ -25,7 +25,8 @@ import yaml
 
 import mfv_jsb
 from mfv_jsb.mission.faults import BIAS, LOE
-from mfv_jsb.results.breaches import guaranteed_bands, interval_event, outside_intervals
+from mfv_jsb.results.breaches import (estimate_intervals, guaranteed_bands, interval_event,
+                                     outside_intervals)
 from mfv_jsb.results.atomic import atomic_write_bytes, atomic_write_text
 from mfv_jsb.results.metrics import paper_comparison
 from mfv_jsb.loop.simulate import COLUMNS, RunResult
@@ -136,7 +137,8 @@ def write_run(
     resolved.setdefault("seed", seed)
     events = [{"t": float(e.t), "kind": e.kind, "detail": e.detail} for e in result.events]
     events += [interval_event(iv) for iv in
-               outside_intervals(result.series, guaranteed_bands(result.spec))]
+               outside_intervals(result.series, guaranteed_bands(result.spec))
+               + estimate_intervals(result.series)]
     events.sort(key=lambda e: e["t"])           # stable: at equal times the run's events first
     files = {
         "timeseries.csv": _timeseries_csv(result.series),
