@@ -154,6 +154,8 @@ defaults:
     #   actuators: {elevator: {time_constant_s: 0.05, rate_limit_deg_s: 60, min_deg: -20, max_deg: 20}}
     #   engine: {time_constant_s: 0.5}
     #   sensors: {q: {noise_std_dps: 0.03, bias_dps: 0.05, time_constant_s: 0, delay_s: 0.01, quantum_dps: 0.0076}}
+    #     channels V, alpha (_deg), theta (_deg), q (_dps), h, and the actuator positions the
+    #     controller reads as prev.de (de: _deg) and prev.throttle (throttle)
     #   turbulence: {model: dryden, probability_of_exceedance: 0.01, wind20_mps: 7.7, scale: 1.0}
     #   mass: {panel_mass_kg: 30}
     #   span: {enabled: true}

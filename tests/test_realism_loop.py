@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from mfv_jsb.control.interface import Controller
 from mfv_jsb.control.registry import resolve
 from mfv_jsb.loop import simulate as sim
 from mfv_jsb.loop.chain import layout_for
@@ -48,8 +49,10 @@ def test_the_ideal_profile_adds_no_block():
     sensed = ("V_meas", "alpha_meas_deg", "theta_meas_deg", "q_meas_dps", "h_meas")
     at = names.index("V_meas")
     assert names[:len(sim.COLUMNS)] == sim.COLUMNS and names[at:at + 5] == sensed
-    # then what the controller read in place of the judged errors, and the judged flags last
-    assert names[at + 5:] == ("e1_meas_deg", "e2_meas", "breached1", "breached2")
+    # then the measured actuator positions, what the controller read in place of the judged
+    # errors, and the judged flags last
+    assert names[at + 5:] == ("de_meas_deg", "throttle_meas", "e1_meas_deg", "e2_meas",
+                              "breached1", "breached2")
 
 
 @pytest.mark.parametrize("plant", PLANTS)
@@ -160,3 +163,57 @@ def test_a_vertical_gust_moves_both_plants_alike():
         swing[plant] = np.ptp(r.series["alpha_deg"])
     assert swing["jsbsim"] > 2.0                         # ~atan(3 / 50) = 3.4 deg at the peak
     assert abs(swing["jsbsim"] - swing["reduced"]) < 0.05 * swing["jsbsim"]
+
+
+# ----------------------------------------------------------------------------- issue 21, item 7
+# the applied actuator positions reach a controller only through the position sensors
+
+def _ftc_spec(plant: str, sensors, duration: float = 2.0, seed: int = 3) -> sim.RunSpec:
+    base = load_study(ROOT / "scenarios" / "strict-ftc.yaml").runs[4]            # case 5
+    return dataclasses.replace(base, plant=plant, realism=_only(sensors=sensors), duration_s=duration,
+                               seed=seed)
+
+
+def test_a_controller_reads_the_positions_only_measured():
+    """With sensors on, prev.de / prev.throttle become the position sensors' outputs, and every
+    prev.X of a measured signal its measured value; the ideal chain keeps prev.de as it was."""
+    cls = resolve("smc_ppc_ftc")
+    ideal = next(b for b in layout_for(cls).blocks if b.name == "controller")
+    assert ("prev.de", "prev.throttle") == ideal.inputs[13:15]
+    on = layout_for(cls, ("sensors",))
+    ctrl = next(b for b in on.blocks if b.name == "controller")
+    assert ctrl.inputs[13:15] == ("de_meas", "throttle_meas")
+    assert not any(i in ("prev.de", "prev.throttle", "V", "q", "e1", "e2") for i in ctrl.inputs)
+    pos = next(b for b in on.blocks if b.name == "positions")
+    assert pos.inputs == ("t", "dt", "prev.de", "prev.throttle")
+
+    class Reader(Controller):
+        name = "reader"
+        inputs = ("prev.V", "prev.e2", "prev.de", "prev.throttle")
+        outputs = ("de_cmd", "throttle_cmd")
+        step = staticmethod(lambda A, p, o, s, so, *x: (0.0, 0.5))
+    read = next(b for b in layout_for(Reader, ("sensors",)).blocks if b.name == "controller")
+    assert read.inputs == ("prev.V_meas", "prev.e2_meas", "de_meas", "throttle_meas")
+
+
+@pytest.mark.parametrize("plant", PLANTS)
+def test_the_position_sensors_measure_the_last_applied_inputs(plant):
+    """de_meas[k] = de[k-1] + noise_std * the seed's position noise (stream 3) + bias, lag,
+    delay and quantization off; perfect sensors give the applied input exactly (the old signal)."""
+    state = {ch: Sensor() for ch in ("V", "alpha", "theta", "q", "h")}
+    de, thr = Sensor(noise_std=math.radians(0.05), bias=math.radians(0.1)), Sensor(noise_std=0.005, bias=0.005)
+    noisy = dataclasses.replace(profile("realistic").sensors, **state, de=de, throttle=thr)
+    r = sim.run(_ftc_spec(plant, noisy, duration=15.0))   # the climb's throttle limit at ~12 s
+    s = r.series
+    white = sensor.noise_series(3, len(s["t"]), 2, sensor.POSITION_STREAM)
+    np.testing.assert_allclose(np.radians(s["de_meas_deg"][1:]),
+                               np.radians(s["de_deg"][:-1]) + de.noise_std * white[1:, 0] + de.bias,
+                               rtol=0, atol=1e-12)
+    np.testing.assert_allclose(s["throttle_meas"][1:],
+                               s["throttle"][:-1] + thr.noise_std * white[1:, 1] + thr.bias, rtol=0, atol=1e-12)
+    exact = sim.run(_ftc_spec(plant, dataclasses.replace(noisy, de=Sensor(), throttle=Sensor()), duration=15.0))
+    e = exact.series
+    np.testing.assert_array_equal(e["throttle_meas"][1:], e["throttle"][:-1])
+    np.testing.assert_array_equal(e["de_meas_deg"][1:], e["de_deg"][:-1])
+    # the controller read them: its hedge (F9, u - v) acts at the throttle limit in the climb
+    assert np.max(np.abs(s["throttle_cmd"] - e["throttle_cmd"])) > 1e-4

@@ -42,7 +42,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from mfv_jsb.mission.faults import Bias
-from mfv_jsb.realism.config import SENSOR_CHANNELS
+from mfv_jsb.realism.config import POSITION_CHANNELS, SENSOR_CHANNELS
 from mfv_jsb.vehicle.model import SCALE_NAMES
 from mfv_jsb.studies.scenario import INFO, PLANTS, Study, load_study, plant_steps
 from mfv_jsb.studies.schema import (AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, REQUIRED, ROOT, UNIT_INTERVAL,
@@ -272,7 +272,7 @@ def _with(obj: Any, path: tuple[str, ...], value: float) -> Any:
         return replace(obj, plant_scales=tuple({**obj.scales, rest[0]: value}.items()))
     if name == NOISE_SCALE:      # obj is a Sensors: every channel's noise times the factor
         return replace(obj, **{c: replace(getattr(obj, c), noise_std=getattr(obj, c).noise_std * value)
-                               for c in SENSOR_CHANNELS})
+                               for c in SENSOR_CHANNELS + POSITION_CHANNELS})
     if not rest:
         return replace(obj, **{name: value})
     child = getattr(obj, name)

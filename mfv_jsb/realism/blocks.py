@@ -31,7 +31,7 @@ from mfv_jsb.loop.blocks import Block, Column
 from mfv_jsb.mission.references import altitude_at, speed_at
 from mfv_jsb.realism import actuator, sensor
 from mfv_jsb.realism.actuator import actuator_start, actuator_step
-from mfv_jsb.realism.config import SENSOR_CHANNELS, Realism
+from mfv_jsb.realism.config import POSITION_CHANNELS, SENSOR_CHANNELS, Realism
 from mfv_jsb.realism.plant import reduced_actuators, wind_series
 from mfv_jsb.realism.sensor import sensor_step
 
@@ -45,13 +45,25 @@ SENSOR_COLUMNS = (Column("V_meas", "V_meas"), Column("alpha_meas_deg", "alpha_me
                   Column("h_meas", "h_meas"))
 #: Logged measured errors (what the controller reads instead of the judged e1, e2).
 ERROR_COLUMNS = (Column("e1_meas_deg", "e1_meas", True), Column("e2_meas", "e2_meas"))
+#: The applied actuator positions the position sensors measure (the last step's ``de``,
+#: ``throttle``), and what every block that read them reads instead.
+POSITIONS = {f"prev.{c}": f"{c}_meas" for c in POSITION_CHANNELS}
+POSITION_COLUMNS = (Column("de_meas_deg", "de_meas", True), Column("throttle_meas", "throttle_meas"))
 _NF = len(sensor.FIELDS)
 _CH = len(SENSOR_CHANNELS)
-#: Sensor block fields: the five channels' parameter blocks, their state offsets in the tail,
-#: the noise series' offset in the tail, the tail's start in the run state.
-SENSOR_FIELDS = (tuple(f"{c}.{f}" for c in SENSOR_CHANNELS for f in sensor.FIELDS)
-                 + tuple(f"{c}.at" for c in SENSOR_CHANNELS) + ("noise_at", "tail"))
+_PCH = len(POSITION_CHANNELS)
+
+
+def _bank_fields(channels: tuple[str, ...]) -> tuple[str, ...]:
+    """A sensor bank's fields: the channels' parameter blocks, their state offsets in the tail,
+    the noise series' offset in the tail, the tail's start in the run state."""
+    return (tuple(f"{c}.{f}" for c in channels for f in sensor.FIELDS)
+            + tuple(f"{c}.at" for c in channels) + ("noise_at", "tail"))
+
+
+SENSOR_FIELDS = _bank_fields(SENSOR_CHANNELS)
 _AT, _NOISE_AT, _TAIL = _NF * _CH, _NF * _CH + _CH, _NF * _CH + _CH + 1
+_P_AT, _P_NOISE_AT, _P_TAIL = _NF * _PCH, _NF * _PCH + _PCH, _NF * _PCH + _PCH + 1
 ACTUATOR_FIELDS = (tuple(f"elevator.{f}" for f in actuator.FIELDS)
                    + tuple(f"throttle.{f}" for f in actuator.FIELDS))
 ACTUATOR_STATE = (tuple(f"elevator.{x}" for x in actuator.STATE)
@@ -99,6 +111,17 @@ def sensors_step(A, p, o, s, so, t, dt, V, alpha, theta, q, h):
 
 
 @kernel
+def positions_step(A, p, o, s, so, t, dt, de, throttle):
+    """The measured elevator [rad] and throttle positions at control step round(t / dt), of the
+    positions applied over the last step."""
+    tail = int(p[o + _P_TAIL])
+    w = tail + int(p[o + _P_NOISE_AT]) + _PCH * int(t / dt + 0.5)
+    at = o + _P_AT
+    return (sensor_step(p, o, s, tail + int(p[at]), de, s[w]),
+            sensor_step(p, o + _NF, s, tail + int(p[at + 1]), throttle, s[w + 1]))
+
+
+@kernel
 def wind_step(A, p, o, s, so, t):
     """(w_north, w_down) [m/s] of the shared series at plant step round(t / dt)."""
     i = int(p[o + 1]) + 3 * int(t / p[o] + 0.5)
@@ -115,19 +138,25 @@ def _n_steps(spec) -> int:
     return round(spec.duration_s / spec.dt_control_s)
 
 
-def _sensor_parts(spec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    return sensor.layout(spec.realism.sensors, spec.dt_control_s)
+def _bank(channels: tuple[str, ...], stream: int):
+    """(pack, tail) of a sensor bank measuring ``channels`` with noise from ``stream``."""
+    def parts(spec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return sensor.layout(spec.realism.sensors, spec.dt_control_s, channels)
+
+    def pack(run) -> tuple[float, ...]:
+        p, s0, offsets = parts(run.spec)
+        return (*p, *offsets, float(s0.size), 0.0)      # tail: filled by the packing
+
+    def tail(run) -> np.ndarray:
+        """Fresh channel states, then one unit-noise row per control step (the run's seed)."""
+        _, s0, _ = parts(run.spec)
+        noise = sensor.noise_series(run.spec.seed, _n_steps(run.spec) + 1, len(channels), stream)
+        return np.concatenate([s0, noise.ravel()])
+    return pack, tail
 
 
-def _sensor_pack(run) -> tuple[float, ...]:
-    p, s0, offsets = _sensor_parts(run.spec)
-    return (*p, *offsets, float(s0.size), 0.0)      # tail: filled by the packing
-
-
-def _sensor_tail(run) -> np.ndarray:
-    """Fresh channel states, then one unit-noise row per control step (the run's seed)."""
-    _, s0, _ = _sensor_parts(run.spec)
-    return np.concatenate([s0, sensor.noise_series(run.spec.seed, _n_steps(run.spec) + 1).ravel()])
+_sensor_pack, _sensor_tail = _bank(SENSOR_CHANNELS, sensor.NOISE_STREAM)
+_position_pack, _position_tail = _bank(POSITION_CHANNELS, sensor.POSITION_STREAM)
 
 
 def _actuator_params(run) -> np.ndarray:
@@ -144,6 +173,9 @@ def _actuator_init(run, trim) -> tuple[float, ...]:
 
 SENSORS = Block("sensors", SENSOR_FIELDS, ("t", "dt", *SENSOR_CHANNELS), tuple(MEASURED.values()),
                 kernel=sensors_step, pack=_sensor_pack, tail=_sensor_tail, columns=SENSOR_COLUMNS)
+POSITION_SENSORS = Block("positions", _bank_fields(POSITION_CHANNELS), ("t", "dt", *POSITIONS),
+                         tuple(POSITIONS.values()), kernel=positions_step, pack=_position_pack,
+                         tail=_position_tail, columns=POSITION_COLUMNS)
 WIND = Block("wind", ("dt", "tail"), ("t",), ("wind_n", "wind_d"), kernel=wind_step,
              pack=lambda run: (run.spec.dt_plant_s, 0.0), tail=lambda run: wind(run.spec).ravel(),
              rate="integrator")
@@ -165,7 +197,7 @@ def with_realism(blocks: tuple[Block, ...], effects: tuple[str, ...]) -> tuple[B
     out: list[Block] = []
     reads = {**MEASURED, **MEASURED_ERRORS} if "sensors" in effects else {}
     if reads:
-        out.append(SENSORS)
+        out += [SENSORS, POSITION_SENSORS]
     for b in blocks:
         if b.name == "plant" and "wind" in effects:
             out.append(WIND)
@@ -179,8 +211,13 @@ def with_realism(blocks: tuple[Block, ...], effects: tuple[str, ...]) -> tuple[B
             out.append(ACTUATORS)
         elif b.name in ("stall", "judge"):
             out.append(b)                      # a physical event, the verdict: the truth
+        elif reads:
+            # [choice] the applied positions reach a block (the controller) only measured:
+            # prev.de / prev.throttle become the position sensors' de_meas / throttle_meas
+            b = _renamed(b, reads)
+            out.append(dataclasses.replace(b, inputs=tuple(POSITIONS.get(i, i) for i in b.inputs)))
         else:
-            out.append(_renamed(b, reads))
+            out.append(b)
     return tuple(out)
 
 
@@ -195,4 +232,4 @@ def effects_by_plant(realism: Realism) -> dict[str, tuple[str, ...]]:
 
 
 __all__ = ["wanted", "has_wind", "wind", "WIND", "with_realism", "effects_by_plant", "SENSORS", "ACTUATORS", "MEASURED",
-           "SENSOR_COLUMNS"]
+           "SENSOR_COLUMNS", "POSITION_SENSORS", "POSITIONS", "POSITION_COLUMNS"]

@@ -16,7 +16,7 @@ from typing import Literal
 from mfv_jsb.checks import require_finite, require_non_negative, require_positive
 
 __all__ = ["Servo", "Actuators", "Engine", "Sensor", "Sensors", "Turbulence", "Gust", "Mass",
-           "Span", "Realism", "PROFILES", "profile", "SENSOR_CHANNELS", "POE_LEVELS"]
+           "Span", "Realism", "PROFILES", "profile", "SENSOR_CHANNELS", "POSITION_CHANNELS", "POE_LEVELS"]
 
 _rad = math.radians
 
@@ -78,11 +78,14 @@ class Sensor:
 
 #: Measured channels, in the order of the sensor kernels' state and the ``*_meas`` columns.
 SENSOR_CHANNELS = ("V", "alpha", "theta", "q", "h")
+#: Measured actuator positions (what a controller's ``prev.de`` / ``prev.throttle`` become).
+POSITION_CHANNELS = ("de", "throttle")
 
 
 @dataclass(frozen=True, slots=True)
 class Sensors:
-    """What the controller reads: airspeed, angle of attack, pitch, pitch rate, altitude."""
+    """What the controller reads: airspeed, angle of attack, pitch, pitch rate, altitude, and
+    the applied elevator and throttle positions (docs/realism.md section 3)."""
 
     enabled: bool = False
     V: Sensor = Sensor(0.2, 0.5, 0.05, 0.02, 0.02)
@@ -90,6 +93,12 @@ class Sensors:
     theta: Sensor = Sensor(_rad(0.05), _rad(0.2), 0.0, 0.01, _rad(0.01))
     q: Sensor = Sensor(_rad(0.03), _rad(0.05), 0.0, 0.01, _rad(500.0 / 65536))
     h: Sensor = Sensor(0.3, 1.0, 0.1, 0.02, 0.1)
+    # [choice] servo feedback potentiometer read by a 12-bit ADC over the +-20 deg travel
+    # (40/4096 deg), anti-alias lag 0.01 s, one 100 Hz frame late; noise, zero-calibration
+    # bias: assumptions of that class (docs/realism.md section 3)
+    de: Sensor = Sensor(_rad(0.05), _rad(0.1), 0.01, 0.01, _rad(40.0 / 4096))
+    # [choice] throttle servo / lever position, 10-bit read-back (1/1024), the same lag and frame
+    throttle: Sensor = Sensor(0.005, 0.005, 0.01, 0.01, 1.0 / 1024)
 
 
 #: MIL-F-8785C Fig. 7 probability-of-exceedance curves (the index JSBSim's ``severity`` takes).

@@ -33,6 +33,8 @@ NOISE, BIAS, LAG, NDELAY, QUANTUM, DT = range(6)
 INIT, LAG_IN, LAG_OUT, HEAD, BUF = range(5)
 #: Stream number of the sensor noise under the run seed (turbulence uses another).
 NOISE_STREAM = 1
+#: Stream of the actuator-position sensors' noise (its own: the state sensors' draws stay).
+POSITION_STREAM = 3
 
 
 def delay_steps(sensor: Sensor, dt: float) -> int:
@@ -51,8 +53,10 @@ def state_size(sensor: Sensor, dt: float) -> int:
     return BUF + delay_steps(sensor, dt)
 
 
-def layout(sensors: Sensors, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Parameters, fresh state and state offsets of the five channels (:data:`SENSOR_CHANNELS`);
+def layout(sensors: Sensors, dt: float, channels: tuple[str, ...] = SENSOR_CHANNELS
+           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Parameters, fresh state and state offsets of ``channels`` (default the five state
+    channels, :data:`SENSOR_CHANNELS`; or :data:`~mfv_jsb.realism.config.POSITION_CHANNELS`);
     perfect sensors (output = input exactly) when ``sensors.enabled`` is false.
 
     Returns
@@ -64,16 +68,17 @@ def layout(sensors: Sensors, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndar
     offsets : ndarray of int64
         Where each channel's state starts in ``s``.
     """
-    chans = [getattr(sensors, name) if sensors.enabled else Sensor() for name in SENSOR_CHANNELS]
+    chans = [getattr(sensors, name) if sensors.enabled else Sensor() for name in channels]
     p = np.array([v for c in chans for v in params(c, dt)])
     sizes = [state_size(c, dt) for c in chans]
     offsets = np.cumsum([0] + sizes[:-1]).astype(np.int64)
     return p, np.zeros(sum(sizes)), offsets
 
 
-def noise_series(seed: int, n_steps: int, n_channels: int = len(SENSOR_CHANNELS)) -> np.ndarray:
-    """Unit white noise, ``(n_steps, n_channels)``, from the run seed (its own stream)."""
-    rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([seed, NOISE_STREAM])))
+def noise_series(seed: int, n_steps: int, n_channels: int = len(SENSOR_CHANNELS),
+                 stream: int = NOISE_STREAM) -> np.ndarray:
+    """Unit white noise, ``(n_steps, n_channels)``, from the run seed (its own ``stream``)."""
+    rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([seed, stream])))
     return rng.standard_normal((n_steps, n_channels))
 
 

@@ -317,7 +317,8 @@ _REALISM = Section(realism.Realism, {
     "sensors": F(Sub(Section(realism.Sensors, {
         "enabled": _ON, "V": F(Sub(_sensor(""), inherit=True)), "alpha": F(Sub(_sensor("_deg"), inherit=True)),
         "theta": F(Sub(_sensor("_deg"), inherit=True)), "q": F(Sub(_sensor("_dps"), inherit=True)),
-        "h": F(Sub(_sensor(""), inherit=True))}), inherit=True)),
+        "h": F(Sub(_sensor(""), inherit=True)), "de": F(Sub(_sensor("_deg"), inherit=True)),
+        "throttle": F(Sub(_sensor(""), inherit=True))}), inherit=True)),
     "turbulence": F(Sub(Section(realism.Turbulence, {
         "enabled": _ON, "model": F(Choice(_literal(realism.Turbulence, "model"), "turbulence model")),
         "probability_of_exceedance": F(Number((lambda x: x in realism.POE_LEVELS, "must be one of "
