@@ -11,10 +11,11 @@
 #   mfv-jsb run scenarios/strict-ftc-realistic.yaml
 #
 # Measured (docs/ftc.md section 6): with strict-realistic the true e1 stays inside +-mu1 at
-# every step in every case (max 0.57-0.74 mu1); the true e2 does not (inside +-mu2 6-7 % of the
-# time, max 4.5-4.8 m/s): the airspeed sensor's bias (0.5 m/s) and the turbulence's airspeed
+# every step in every case (max 0.51-0.73 mu1); the true e2 does not (inside +-mu2 6-7 % of the
+# time, max 5.1-5.2 m/s): the airspeed sensor's bias (0.5 m/s) and the turbulence's airspeed
 # fluctuations (sigma_u 1.84 m/s) are 6x and 22x mu2_inf. The ideal preset leaves the alpha
-# tables at 3.2 s.
+# tables at 2.3 s. The controller reads the applied elevator and throttle through the
+# actuator-position sensors (docs/realism.md section 3).
 study:
   name: strict-ftc-realistic
   description: smc_ppc_ftc (strict funnel) under the Table 4 fault cases 1-5, JSBSim, realism profile realistic

@@ -17,6 +17,8 @@ to the end through a funnel breach, ``breach_rule: saturate``) count as not comp
 channel that breached (and on ``both``). The interval is Wilson's score
 interval at 95 % (z = 1.96), which stays inside [0, 1] and is sound for rates near 0 or 1.
 Percentiles are over the rows that flew their whole duration (``ok`` and ``breached``).
+Statuses and fractions are of the TRUE errors (the loop's ``judge`` block and the logged
+``truth`` errors), never of what a controller measures or reports.
 """
 
 from __future__ import annotations
