@@ -170,6 +170,11 @@ defaults:
     profile: ideal               # ideal (default: every effect off, the paper's plant) |
                                  # realistic (every effect on); the run smc_ppc_realistic below
                                  # spells out every effect key over it
+    # Any effect below overrides the profile key by key, e.g. the realistic profile without gusts:
+    #   profile: realistic
+    #   gust: {enabled: false}
+    # sensors: channels V, alpha (_deg), theta (_deg), q (_dps), h, and the applied actuator
+    # positions the controller reads as prev.de (de: _deg) and prev.throttle (throttle)
 
 runs:                            # (required) a non-empty list; names unique
   - name: smc_ppc                # (required) letters, digits, . _ - : the run's output folder;
@@ -226,6 +231,8 @@ runs:                            # (required) a non-empty list; names unique
         theta: {noise_std_deg: 0.05, bias_deg: 0.2, time_constant_s: 0.0, delay_s: 0.01, quantum_deg: 0.01}
         q: {noise_std_dps: 0.03, bias_dps: 0.05, time_constant_s: 0.0, delay_s: 0.01, quantum_dps: 0.00762939453125}
         h: {noise_std: 0.3, bias: 1.0, time_constant_s: 0.1, delay_s: 0.02, quantum: 0.1}      # m, s
+        de: {noise_std_deg: 0.05, bias_deg: 0.1, time_constant_s: 0.01, delay_s: 0.01, quantum_deg: 0.009765625}   # prev.de
+        throttle: {noise_std: 0.005, bias: 0.005, time_constant_s: 0.01, delay_s: 0.01, quantum: 0.0009765625}   # prev.throttle
       turbulence:
         enabled: true
         model: dryden            # dryden (seeded, both plants) | jsbsim_milspec (JSBSim only)

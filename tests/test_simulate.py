@@ -47,11 +47,15 @@ def test_scenario2_ppc_stays_in_the_guaranteed_band(case2):
 
 
 def test_series_columns_and_no_nan(case2):
-    # a JSBSim run logs its pose after the contract columns (mfv-jsb export --acmi)
+    # after the contract columns: the controller's flags, the judged flags; on JSBSim the pose
+    flags = ("breached1_est", "breached2_est", "breached1", "breached2")
     pose = ("lat_deg", "lon_deg", "roll_deg", "heading_deg") if case2.spec.plant == "jsbsim" else ()
-    assert tuple(case2.series) == COLUMNS + pose
-    for c in COLUMNS + pose:
+    assert tuple(case2.series) == COLUMNS + flags + pose
+    for c in COLUMNS + flags + pose:
         assert np.isfinite(case2.series[c]).all(), c
+    # on the ideal plant a PPC law's own flags are the judged ones, at every step
+    for ch in "12":
+        np.testing.assert_array_equal(case2.series[f"breached{ch}_est"], case2.series[f"breached{ch}"])
 
 
 def test_faults_switch_at_their_times_and_limits_hold(case2):

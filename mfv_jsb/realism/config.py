@@ -17,8 +17,8 @@ from mfv_jsb.checks import Range, require_range
 from mfv_jsb.mission.faults import SURFACE_RANGE
 
 __all__ = ["Servo", "Actuators", "Engine", "Sensor", "Sensors", "Turbulence", "Gust", "Mass",
-           "Span", "Realism", "PROFILES", "profile", "SENSOR_CHANNELS", "POE_LEVELS", "RANGES",
-           "SENSOR_RANGES"]
+           "Span", "Realism", "PROFILES", "profile", "SENSOR_CHANNELS", "POSITION_CHANNELS", "POE_LEVELS",
+           "RANGES", "SENSOR_RANGES"]
 
 _rad = math.radians
 
@@ -46,6 +46,8 @@ SENSOR_RANGES: dict[str, dict[str, Range]] = {
     "theta": _channel(_rad(10.0), _rad(10.0), _rad(5.0), "rad", "the largest pitch command of a mission"),
     "q": _channel(_rad(20.0), _rad(10.0), _rad(10.0), "rad/s", "the pitch rates of the paper's manoeuvres"),
     "h": _channel(100.0, 100.0, 50.0, "m", "the height of the paper's climb"),
+    "de": _channel(_rad(10.0), _rad(10.0), _rad(5.0), "rad", "half the elevator's travel"),
+    "throttle": _channel(0.2, 0.2, 0.1, "", "a fifth of the throttle's range"),
 }
 #: The ranges of every other realism value, by dataclass and field.
 RANGES: dict[str, dict[str, Range]] = {
@@ -173,11 +175,14 @@ class Sensor:
 
 #: Measured channels, in the order of the sensor kernels' state and the ``*_meas`` columns.
 SENSOR_CHANNELS = ("V", "alpha", "theta", "q", "h")
+#: Measured actuator positions (what a controller's ``prev.de`` / ``prev.throttle`` become).
+POSITION_CHANNELS = ("de", "throttle")
 
 
 @dataclass(frozen=True, slots=True)
 class Sensors:
-    """What the controller reads: airspeed, angle of attack, pitch, pitch rate, altitude.
+    """What the controller reads: airspeed, angle of attack, pitch, pitch rate, altitude, and
+    the applied elevator and throttle positions (docs/realism.md section 3).
 
     Parameters
     ----------
@@ -193,6 +198,10 @@ class Sensors:
         Pitch-rate channel (written in deg/s).
     h : Sensor
         Altitude channel [m].
+    de : Sensor
+        Applied elevator position, read as ``prev.de`` (written in deg).
+    throttle : Sensor
+        Applied throttle position, read as ``prev.throttle`` [-].
     """
 
     enabled: bool = False
@@ -201,6 +210,12 @@ class Sensors:
     theta: Sensor = Sensor(_rad(0.05), _rad(0.2), 0.0, 0.01, _rad(0.01))
     q: Sensor = Sensor(_rad(0.03), _rad(0.05), 0.0, 0.01, _rad(500.0 / 65536))
     h: Sensor = Sensor(0.3, 1.0, 0.1, 0.02, 0.1)
+    # [choice] servo feedback potentiometer read by a 12-bit ADC over the +-20 deg travel
+    # (40/4096 deg), anti-alias lag 0.01 s, one 100 Hz frame late; noise, zero-calibration
+    # bias: assumptions of that class (docs/realism.md section 3)
+    de: Sensor = Sensor(_rad(0.05), _rad(0.1), 0.01, 0.01, _rad(40.0 / 4096))
+    # [choice] throttle servo / lever position, 10-bit read-back (1/1024), the same lag and frame
+    throttle: Sensor = Sensor(0.005, 0.005, 0.01, 0.01, 1.0 / 1024)
 
     def __post_init__(self) -> None:
         for channel, table in SENSOR_RANGES.items():

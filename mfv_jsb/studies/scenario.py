@@ -332,7 +332,7 @@ def _servo() -> Section:
 
 
 #: The YAML unit suffix of each sensor channel: angles and rates are written in degrees.
-_SENSOR_UNITS = {"V": "", "alpha": "_deg", "theta": "_deg", "q": "_dps", "h": ""}
+_SENSOR_UNITS = {"V": "", "alpha": "_deg", "theta": "_deg", "q": "_dps", "h": "", "de": "_deg", "throttle": ""}
 
 
 def _sensor(channel: str) -> Section:
@@ -355,7 +355,7 @@ _REALISM = Section(realism.Realism, {
                                              "time_constant_s": F(Number(_R["Engine"]["time_constant_s"]))}),
                     inherit=True)),
     "sensors": F(Sub(Section(realism.Sensors, {
-        "enabled": _ON, **{c: F(Sub(_sensor(c), inherit=True)) for c in realism.SENSOR_CHANNELS}}),
+        "enabled": _ON, **{c: F(Sub(_sensor(c), inherit=True)) for c in realism.SENSOR_CHANNELS + realism.POSITION_CHANNELS}}),
         inherit=True)),
     "turbulence": F(Sub(Section(realism.Turbulence, {
         "enabled": _ON, "model": F(Choice(_literal(realism.Turbulence, "model"), "turbulence model")),
