@@ -1,4 +1,4 @@
-"""The ``mfv-jsb`` command: run, validate, list, trim, modes, timestep, bench, campaign, rerun, tune."""
+"""The ``mfv-jsb`` command: run, validate, warm, list, trim, modes, timestep, bench, campaign, rerun, tune."""
 
 from __future__ import annotations
 
@@ -81,6 +81,7 @@ def _run(args: argparse.Namespace) -> int:
     plants = ("jsbsim", "reduced") if args.plant == "both" else (args.plant,)
     studies = [_load(args, p) for p in plants]      # validate everything before writing
     outs = [Path(args.out) / plant if args.plant == "both" else Path(args.out) for plant in plants]
+    _enter_tier(args, [r for study in studies for r in study.runs])
     for study, out in zip(studies, outs):
         check_start(study)
     root = Path(args.out)
@@ -105,6 +106,44 @@ def _run(args: argparse.Namespace) -> int:
         from mfv_jsb.studies.compare import compare_main
         compare_main(*outcomes, Path(args.out), figures=not args.no_figures)
     return code
+
+
+def _enter_tier(args: argparse.Namespace, specs) -> None:
+    """Fly ``specs`` on the tier :func:`mfv_jsb.loop.tier.choose` picks; with ``-v`` say which."""
+    from mfv_jsb.loop import tier
+    choice = tier.choose(specs)
+    tier.enter(choice)
+    if getattr(args, "verbose", False):
+        print(choice.describe(), file=sys.stderr)
+
+
+def _warm(args: argparse.Namespace) -> int:
+    """Compile the loops of each FILE's runs, or without FILE every shipped study's (both plants)."""
+    import time
+    from mfv_jsb.loop.tier import warm
+    from mfv_jsb.progress import progress_bar
+    from mfv_jsb.studies.scenario import load_study, read_yaml
+    from mfv_jsb.vehicle.paths import shipped_scenarios
+    specs = []
+    for path in [_scenario_path(f) for f in args.file]:
+        specs += load_study(path).runs                      # bad input: one line, exit 2
+    for path in [] if args.file else shipped_scenarios():
+        if any(k in (read_yaml(path) or {}) for k in ("campaign", "tune")):
+            continue
+        for plant in ("jsbsim", "reduced"):
+            try:
+                specs += load_study(path, plant).runs
+            except ScenarioError:                # a lateral study does not fly on the reduced plant
+                pass
+    bar = progress_bar()
+    t0 = time.perf_counter()
+    n = warm(specs, (lambda i, n, label: bar(i, n, label)) if bar else
+             (lambda i, n, label: print(f"warm: {i + 1}/{n} {label}", file=sys.stderr, flush=True)))
+    if bar:
+        bar(n, n, "done")
+    from mfv_jsb import jit
+    print(f"warm: {n} loops compiled or found in {time.perf_counter() - t0:.1f} s ({jit.CACHE_DIR or 'no cache'})")
+    return 0
 
 
 def _timestep(args: argparse.Namespace) -> int:
@@ -331,6 +370,11 @@ def _parser() -> argparse.ArgumentParser:
     v = sub.add_parser("validate", help="check a scenario or campaign file without flying it")
     v.add_argument("file", help="scenario or campaign YAML (a path, or the name of a shipped one)")
     v.set_defaults(func=_validate)
+
+    w = sub.add_parser("warm", help="compile the loops of each FILE (default: of every shipped study, "
+                                    "both plants) ahead, so that no run waits for the compiler")
+    w.add_argument("file", nargs="*", default=[], help="scenario YAMLs whose loops to compile (default: the shipped)")
+    w.set_defaults(func=_warm)
 
     ls = sub.add_parser("list", help="list controllers, their presets and shipped scenarios")
     ls.set_defaults(func=_list)

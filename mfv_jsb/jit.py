@@ -17,6 +17,16 @@ named after a hash of every module that defines kernels; any edit to one of them
 ``NUMBA_CACHE_DIR`` (if set) or ``~/.cache/mfv_jsb`` holds it; ``MFV_JSB_CACHE_DIR`` overrides.
 The generated loops (:mod:`mfv_jsb.loop.compose`) are written to its ``composed/`` folder.
 Caches of other sources untouched for a week are removed.
+
+Two tiers [choice] (:mod:`mfv_jsb.loop.tier` decides which a command flies on): every kernel is
+registered with its plain function, and :func:`use_python` rebinds every loaded module's (and
+class's) reference to a kernel to its plain function, or back, so that a command can fly on the
+Python path without compiling anything after the kernel modules were imported. It is the one
+process-wide switch of the package, like ``MFV_JSB_NO_JIT`` but chosen at run time.
+
+A damaged cache entry (an index or data file numba cannot read) is removed and the kernel is
+compiled again, with one line on stderr per process; a cache folder that cannot be written
+compiles without a cache, with one line on stderr.
 """
 
 from __future__ import annotations
@@ -24,6 +34,8 @@ from __future__ import annotations
 import hashlib
 import os
 import shutil
+import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -54,6 +66,106 @@ def _prune(cache_dir: str, max_age_s: float = 7 * 86400.0) -> None:
             pass
 
 
+#: id of a registered kernel (compiled dispatcher) -> its plain function, and the reverse.
+_TO_PYTHON: dict[int, object] = {}
+_TO_COMPILED: dict[int, object] = {}
+_STATE = {"python": False, "warned": set()}
+
+
+def python_tier() -> bool:
+    """True while :func:`use_python` has put this process on the Python path."""
+    return bool(_STATE["python"]) or not ENABLED
+
+
+def warn_once(key: str, message: str) -> None:
+    """``message`` on stderr, once per process and ``key`` (a cache problem, say)."""
+    if key not in _STATE["warned"]:
+        _STATE["warned"].add(key)
+        print(f"mfv-jsb: {message}", file=sys.stderr, flush=True)
+
+
+def _rebind(table: dict[int, object]) -> int:
+    """Replace every module global and class attribute found in ``table`` (by id); how many."""
+    n = 0
+    for mod in list(sys.modules.values()):
+        d = getattr(mod, "__dict__", None)
+        if not isinstance(d, dict):
+            continue
+        for name, value in list(d.items()):
+            new = table.get(id(value))
+            if new is not None:
+                d[name], n = new, n + 1
+            elif isinstance(value, type) and value.__module__ == getattr(mod, "__name__", None):
+                for attr, av in list(vars(value).items()):
+                    inner = av.__func__ if isinstance(av, staticmethod) else av
+                    new = table.get(id(inner))
+                    if new is not None:
+                        setattr(value, attr, staticmethod(new) if inner is not av else new)
+                        n += 1
+    return n
+
+
+def use_python(on: bool = True) -> None:
+    """Put this process on the Python path (``on``) or back on the compiled kernels.
+
+    Every reference a loaded module or its classes hold to a kernel is rebound to the kernel's
+    plain function (which, its globals being its module's, then calls plain functions too);
+    kernels of modules imported later are created in the current tier. Nothing is compiled on
+    the Python path. Forked workers inherit the tier.
+    """
+    if not ENABLED or bool(on) == _STATE["python"]:
+        return
+    _STATE["python"] = bool(on)
+    _rebind(_TO_PYTHON if on else _TO_COMPILED)
+
+
+def python_function(fn):
+    """The plain function of kernel ``fn`` (``fn`` itself if it is not a registered kernel)."""
+    return _TO_PYTHON.get(id(fn), fn)
+
+
+def _cache_writable(path: str) -> str | None:
+    """None if ``path`` can hold the compile cache, else why not."""
+    try:
+        os.makedirs(path, exist_ok=True)
+        tempfile.TemporaryFile(dir=path).close()
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    return None
+
+
+def _guard_cache(dispatcher) -> None:
+    """Make a damaged cache entry of ``dispatcher`` a recompile instead of an error.
+
+    numba reads a function's index (``.nbi``) and data (``.nbc``) files with pickle: bytes that
+    are not what it wrote raise (UnpicklingError, EOFError, ...) from the first call. [choice]
+    Then the function's cache files are removed, one line says so, and the load reports a
+    miss: numba compiles and caches the function again, the results the same as ever.
+    """
+    cache = getattr(dispatcher, "_cache", None)
+    load = getattr(cache, "load_overload", None)
+    if load is None:
+        return
+
+    def guarded(sig, target_context):
+        try:
+            return load(sig, target_context)
+        except Exception as exc:                  # noqa: BLE001 - any unreadable entry is a miss
+            cache_file = getattr(cache, "_cache_file", None)
+            index = Path(getattr(cache_file, "_index_path", "") or os.devnull)
+            for f in index.parent.glob(index.name.rsplit(".", 2)[0] + ".*.nb[ic]") if \
+                    index.name.endswith(".nbi") else ():
+                try:
+                    f.unlink()
+                except OSError:
+                    pass
+            warn_once("damaged", f"compile cache {CACHE_DIR}: a damaged entry "
+                      f"({type(exc).__name__}) was removed; compiling it again")
+            return None
+
+    cache.load_overload = guarded
+
+
 if ENABLED:
     import numba
     from numba.core import config as _numba_config
@@ -62,12 +174,15 @@ if ENABLED:
     offset = numba.int64
     CACHE_DIR = _cache_dir()
     _prune(CACHE_DIR)
+    #: Why the cache folder cannot be written (then kernels compile without a cache), or None.
+    CACHE_PROBLEM = _cache_writable(CACHE_DIR)
 
     def kernel(fn=None, *, parallel: bool = False, inline: bool = False, allocates: bool = False):
         """``numba.njit(cache=True)`` into :data:`CACHE_DIR`; ``parallel=True`` enables ``prange``;
         ``inline=True`` inlines the kernel into its callers (numba's ``inline="always"``), so
         constants they pass fold into its arithmetic; ``allocates=True`` for a kernel that
-        creates arrays.
+        creates arrays. Registered for :func:`use_python`; on the Python path it returns the
+        plain function.
 
         [choice] A kernel only reads and writes the arrays it is given, so it is compiled
         without numba's reference counting (``_nrt=False``) unless it allocates or runs a
@@ -76,18 +191,25 @@ if ENABLED:
         largest part of the reduced batch's loss against 37818b4 (0.83 of its throughput per
         CPU second with them, 0.99-1.03 without; benchmarks/compare_revisions.py --quantity batch_cpu)."""
         def deco(f):
+            if CACHE_PROBLEM is not None:
+                warn_once("readonly", f"compile cache {CACHE_DIR} cannot be written "
+                          f"({CACHE_PROBLEM}); compiling without a cache")
             saved = _numba_config.CACHE_DIR
             _numba_config.CACHE_DIR = CACHE_DIR   # read once, when the dispatcher is created
             try:
-                return numba.njit(cache=True, parallel=parallel, inline="always" if inline else "never",
-                                  _nrt=parallel or allocates)(f)
+                d = numba.njit(cache=CACHE_PROBLEM is None, parallel=parallel,
+                               inline="always" if inline else "never", _nrt=parallel or allocates)(f)
             finally:
                 _numba_config.CACHE_DIR = saved
+            _guard_cache(d)
+            _TO_PYTHON[id(d)], _TO_COMPILED[id(f)] = f, d
+            return f if _STATE["python"] else d
         return deco if fn is None else deco(fn)
 else:
     prange = range
     offset = int
     CACHE_DIR = ""
+    CACHE_PROBLEM = None
 
     def kernel(fn=None, *, parallel: bool = False, inline: bool = False, allocates: bool = False):
         """Pure-Python fallback (``MFV_JSB_NO_JIT=1``): the function itself."""

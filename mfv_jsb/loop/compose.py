@@ -68,6 +68,20 @@ def compiled_available(layout: Layout) -> bool:
     return all(b.kernel is not None for b in layout.blocks if b.outputs)
 
 
+def plain_lists(layout: Layout) -> bool:
+    """True when ``layout`` flies on the Python tier with the package's own blocks only: the loop
+    may then be given the packed tables, parameters and run state as lists.
+
+    [choice] Indexing a list gives a float, whose arithmetic is 2-3 times faster than numpy's
+    scalars (a reduced-plant step 275 -> 100 us on the Python path); the operations are the same
+    IEEE ones, so the results are bitwise those of the arrays (tests/test_tier.py). The
+    package's kernels only index these arrays element by element; a plugin's block is given
+    the arrays its interface documents.
+    """
+    return jit.python_tier() and all(mod.startswith("mfv_jsb.")
+                                     for mod, _ in _callables(layout, False).values())
+
+
 def _callables(layout: Layout, compiled: bool) -> dict[str, tuple[str, str]]:
     """Block name -> (module, qualified name) of the step the loop calls."""
     out = {}
@@ -249,21 +263,41 @@ def _composed_dir() -> Path:
     return Path(base) / "composed"
 
 
-@lru_cache(maxsize=64)
+def loop_name(layout: Layout) -> str:
+    """The name of ``layout``'s compiled loop module (it changes with its source and the cache)."""
+    return f"mfv_jsb_composed_{_source_key(layout, generate(layout, True))}"
+
+
 def loop_module(layout: Layout, python: bool = False) -> ModuleType:
     """The generated loop of ``layout``: compiled (written to the cache, imported) or, with
-    ``python`` or when a block has no kernel, the Python path (executed from source)."""
+    ``python``, when a block has no kernel or on the Python tier (:func:`mfv_jsb.jit.use_python`:
+    every block's plain function), the Python path (executed from source)."""
+    return _loop_module(layout, python or jit.python_tier(), jit.python_tier())
+
+
+def _exec_module(name: str, text: str, where: str) -> ModuleType:
+    module = ModuleType(name)
+    exec(compile(text, where, "exec"), module.__dict__)
+    return module
+
+
+@lru_cache(maxsize=64)
+def _loop_module(layout: Layout, python: bool, tier: bool) -> ModuleType:
+    del tier                                  # part of the key: the tier's functions are bound
     compiled = not python and compiled_available(layout)
     text = generate(layout, compiled)
     if not compiled:
-        module = ModuleType("mfv_jsb_composed_python")
-        exec(compile(text, "<mfv_jsb composed loop, Python path>", "exec"), module.__dict__)
+        module = _exec_module("mfv_jsb_composed_python", text, "<mfv_jsb composed loop, Python path>")
         module.COMPILED = False
         return module
     key = _source_key(layout, text)
     name = f"mfv_jsb_composed_{key}"
     if name in sys.modules:
         return sys.modules[name]
+    if jit.CACHE_PROBLEM is not None:         # no cache to write the source into: compiled uncached
+        module = _exec_module(name, text, f"<mfv_jsb composed loop {key}>")
+        module.COMPILED = True
+        return module
     path = _composed_dir() / f"{name}.py"
     _write_once(path, text)
     spec = importlib.util.spec_from_file_location(name, path)

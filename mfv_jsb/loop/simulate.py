@@ -30,8 +30,9 @@ from mfv_jsb.control.registry import resolve
 from mfv_jsb.control.ppc import PerformanceEnvelope
 from mfv_jsb.loop.blocks import Layout
 from mfv_jsb.loop.chain import COLUMNS as CHAIN_COLUMNS, HEADER, RunContext, layout_for
-from mfv_jsb.loop.compose import loop_module
+from mfv_jsb.loop.compose import loop_module, plain_lists
 from mfv_jsb.loop.jsbsim_loop import fly_jsbsim
+from mfv_jsb.loop.tier import mark_compiled
 from mfv_jsb.loop.status import (ALPHA_RANGE, BREACHED, CODES, DIVERGED, FUNNEL_BREACH,  # noqa: F401
                                  GROUND, OK, SPEED_RANGE, STATUSES, flown_status)              # re-exported
 from mfv_jsb.results.breaches import breach_message
@@ -384,11 +385,15 @@ def run(spec: RunSpec, aero: aero_mod.AeroData | None = None, python: bool = Fal
     s = initial_state(spec, tr0, aero)
     n_steps, n_sub = int(p[N_STEPS]), int(p[N_SUB])
     log = np.empty((len(layout.columns), n_steps // spec.log_every + 1))   # a row per column
-    A = aero.packed
+    A, pf, sf = aero.packed, p, s
+    if plain_lists(layout):                        # the package's own kernels on the Python path
+        A, pf, sf = A.tolist(), p.tolist(), s.tolist()
     if spec.plant == "reduced":                    # the whole loop in the kernel
-        code, k = loop.fly_reduced(A, p, s, log, np.empty(0))
+        code, k = loop.fly_reduced(A, pf, sf, log, np.empty(0))
     else:
-        code, k = fly_jsbsim(loop, spec, plant, layout, A, p, s, log, n_steps, n_sub)
+        code, k = fly_jsbsim(loop, spec, plant, layout, A, pf, sf, log, n_steps, n_sub)
+    s[:] = sf
+    mark_compiled(layout, spec.plant)              # compiled: the cache holds its kernels now
     message = stop_message(code, s, spec, aero)
     breaches = {ch: float(s[layout.s(f"event.t_breach_{ch}")]) for ch in ("e1", "e2")}
     status = flown_status(STATUSES[code], breaches.values())

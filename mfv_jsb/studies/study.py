@@ -20,7 +20,7 @@ from mfv_jsb.results.metrics import compute_metrics
 from mfv_jsb.progress import progress_bar
 from mfv_jsb.studies.scenario import Study, resolved
 from mfv_jsb.studies.schema import ScenarioError
-from mfv_jsb.loop.compose import loop_module
+from mfv_jsb.loop.compose import loop_name
 from mfv_jsb.loop.simulate import (RunResult, RunSpec, controller_of, layout_of, run, start_point,
                                    start_problem)
 
@@ -218,7 +218,7 @@ def _loop_name(run_and_resolved: tuple[RunSpec, dict[str, Any]]) -> str:
     """The compiled loop a run flies (:func:`mfv_jsb.loop.compose.loop_module`): runs that share
     it are best flown by one worker (it is compiled or loaded once there)."""
     try:
-        return loop_module(layout_of(run_and_resolved[0])).__name__
+        return loop_name(layout_of(run_and_resolved[0]))      # on either tier, not compiled here
     except Exception:                                 # noqa: BLE001 - the run reports it when flown
         return run_and_resolved[0].name
 

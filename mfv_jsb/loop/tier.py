@@ -1,0 +1,162 @@
+"""Which tier a command flies on: the compiled kernels, or the same loop on the Python path.
+
+A cold compile cache costs a first command 12-17 s of numba compiling before a study that flies
+in well under a second compiled and in about a second or two on the Python path (the generated
+loop without its decorator, every kernel's plain function: :func:`mfv_jsb.jit.use_python`).
+The results do not depend on the tier (``tests/test_tier.py`` checks every shipped study, on
+both plants, bitwise), so a command whose loops are not in the cache and whose work is small
+flies on the Python path at once; work that pays for the compile (a long study, a campaign,
+tuning) compiles, and ``mfv-jsb warm`` compiles the shipped layouts ahead.
+
+Is a loop in the cache? [choice] numba's index files say what it has, but not whether every
+kernel a loop calls was compiled with it, and they are numba's format. The package writes its
+own marker instead, ``tiers/<loop module>.<plant>`` in :data:`mfv_jsb.jit.CACHE_DIR`, once a
+run of that loop on that plant has flown compiled (numba has saved everything it compiled by
+then); the loop module's name is a hash of its source and of the cache folder (itself a hash of
+every kernel module), so an edit misses. A marker whose files were damaged since is harmless:
+numba's unreadable entries are compiled again (:mod:`mfv_jsb.jit`).
+
+The estimate [choice] (measured 2026-12-20 on the 2-core machine, main 1f78ace): a cold cache
+costs :data:`COMPILE_S` for the first loop (the shared kernels with it) and
+:data:`COMPILE_MORE_S` for each further one; a control step costs :data:`PYTHON_US` on the
+Python path and :data:`COMPILED_US` compiled. A command flies Python when the steps of its
+runs whose loops are not cached, times the difference, are less than the compile they would
+need: with the numbers below about 30 runs of 140 s on JSBSim, 5 on the reduced plant.
+``MFV_JSB_TIER=compiled`` or ``python`` in the environment overrides the estimate.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from mfv_jsb import jit
+
+#: Seconds to compile the first loop on an empty cache (measured 12-17 s for scenario2).
+COMPILE_S = 12.0
+#: Seconds for each further loop (its controller's kernels and the loop itself).
+COMPILE_MORE_S = 3.0
+#: Microseconds per control step on the Python path / compiled (one core), per plant.
+PYTHON_US = {"jsbsim": 30.0, "reduced": 110.0}
+COMPILED_US = {"jsbsim": 7.0, "reduced": 1.0}
+
+COMPILED, PYTHON = "compiled", "python"
+
+
+@dataclass(frozen=True)
+class Choice:
+    """A command's tier and why: ``missing`` loops not in the cache, ``python_s`` the extra
+    seconds their runs would take on the Python path, ``compile_s`` what compiling them costs."""
+
+    tier: str
+    missing: int
+    loops: int
+    python_s: float
+    compile_s: float
+    reason: str
+
+    def describe(self) -> str:
+        """One line for ``-v``."""
+        return f"tier: {self.tier} ({self.reason})"
+
+
+def _marker_dir() -> Path | None:
+    return Path(jit.CACHE_DIR, "tiers") if jit.CACHE_DIR else None
+
+
+def _marker(layout, plant: str) -> Path | None:
+    from mfv_jsb.loop.compose import loop_name
+    folder = _marker_dir()
+    return None if folder is None else folder / f"{loop_name(layout)}.{plant}"
+
+
+def is_cached(layout, plant: str) -> bool:
+    """True when ``layout``'s loop on ``plant`` has flown compiled with this cache (its marker)."""
+    path = _marker(layout, plant)
+    return path is not None and path.is_file()
+
+
+def mark_compiled(layout, plant: str) -> None:
+    """Record that ``layout``'s loop flew compiled on ``plant`` (errors ignored: only a hint)."""
+    if not jit.ENABLED or jit.python_tier() or jit.CACHE_PROBLEM is not None:
+        return
+    path = _marker(layout, plant)
+    if path is None or path.exists():
+        return
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+        tmp.write_text("compiled\n")
+        os.replace(tmp, path)
+    except OSError:
+        pass
+
+
+def control_steps(spec) -> int:
+    """Control steps of one run of ``spec``."""
+    return round(spec.duration_s / spec.dt_control_s) + 1
+
+
+def choose(specs: Sequence, repeat: int = 1) -> Choice:
+    """The tier for flying ``specs`` (``repeat`` times each, e.g. a study's factors).
+
+    Compiled when every loop is in the cache or the kernels cannot be compiled at all (then
+    Python, ``MFV_JSB_NO_JIT``); else Python when the extra seconds of the runs whose loops are
+    missing are under what compiling those loops costs (module docstring).
+    """
+    from mfv_jsb.loop.simulate import layout_of
+
+    if not jit.ENABLED:
+        return Choice(PYTHON, 0, 0, 0.0, 0.0, "MFV_JSB_NO_JIT is set")
+    forced = os.environ.get("MFV_JSB_TIER", "")
+    if forced in (COMPILED, PYTHON):
+        return Choice(forced, 0, 0, 0.0, 0.0, "MFV_JSB_TIER is set")
+    keys: dict[tuple, list] = {}
+    for spec in specs:
+        try:
+            keys.setdefault((layout_of(spec), spec.plant), []).append(spec)
+        except Exception:                     # noqa: BLE001 - the run reports it when flown
+            continue
+    missing = {k: v for k, v in keys.items() if not is_cached(*k)}
+    if not missing:
+        return Choice(COMPILED, 0, len(keys), 0.0, 0.0, "every loop is in the compile cache")
+    extra = sum(control_steps(s) * repeat * (PYTHON_US[s.plant] - COMPILED_US[s.plant]) * 1e-6
+                for runs in missing.values() for s in runs)
+    # the first loop brings the kernels every loop shares; with some loops cached, they are
+    cost = (COMPILE_S + COMPILE_MORE_S * (len(missing) - 1) if len(missing) == len(keys)
+            else COMPILE_MORE_S * len(missing))
+    tier = PYTHON if extra < cost else COMPILED
+    why = (f"{len(missing)} of {len(keys)} loops not in the compile cache; their runs "
+           f"{extra:.1f} s longer on the Python path, compiling about {cost:.0f} s")
+    if tier == PYTHON:
+        why += "; `mfv-jsb warm` compiles them"
+    return Choice(tier, len(missing), len(keys), extra, cost, why)
+
+
+def enter(choice: Choice) -> None:
+    """Put this process on ``choice``'s tier (:func:`mfv_jsb.jit.use_python`)."""
+    jit.use_python(choice.tier == PYTHON)
+
+
+def warm(specs: Iterable, progress=None) -> int:
+    """Compile the loops of ``specs`` (one 0 s run per loop and plant, compiled); how many.
+
+    ``progress(i, n, label)`` is called before each.
+    """
+    from dataclasses import replace
+
+    from mfv_jsb.loop.simulate import layout_of, run
+    from mfv_jsb.vehicle.aero import aircraft_data
+
+    jit.use_python(False)
+    todo: dict[tuple, object] = {}
+    for spec in specs:
+        todo.setdefault((layout_of(spec), spec.plant), spec)
+    aero = aircraft_data()
+    for i, ((_, plant), spec) in enumerate(todo.items()):
+        if progress is not None:
+            progress(i, len(todo), f"{spec.controller} [{plant}]")
+        run(replace(spec, duration_s=0.0), aero)
+    return len(todo)
