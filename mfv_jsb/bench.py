@@ -45,6 +45,13 @@ Not a test: it measures and prints, absolute figures and ratios. Repetitions are
   start_check, runs, figures, summary, exit); ``run_scenario2_warm_no_figures_flying_s``: its
   runs' own wall (pack, trim, loop); ``run_scenario2_warm_no_figures_above_floor_s``:
   ``run_scenario2_warm_no_figures_s`` less ``numba_floor_s`` (what mfv-jsb adds to the least a numba command costs).
+- ``run_scenario2_jsbsim_cold_s`` / ``run_scenario2_reduced_cold_s``: the whole default command
+  ``mfv-jsb run scenarios/scenario2.yaml`` (and ``--plant reduced``) with figures after an empty
+  cache, on the tier it chose (``..._tier``); ``warm_scenario2_s``: ``mfv-jsb warm`` of it (the
+  compile the Python tier saved); ``run_scenario2_jsbsim_warm_s`` / ``..._warm_no_figures_s``:
+  the JSBSim command after it (:func:`tier_commands`). ``python_tier_jsbsim_step_us`` /
+  ``python_tier_reduced_step_us``: a control step on the Python tier, CPU time.
+- ``targets``: issue 23's targets, each with its measured value (:data:`TARGETS`).
 - ``campaign_efficiency``: (steps flown x closed-loop JSBSim step) / (2 x wall time of the whole
   ``mfv-jsb campaign scenarios/campaign-scenario2.yaml --plant jsbsim --max-samples 60 --workers 2``),
   the step measured just before and just after the command (``campaign_step_us``, the medians of
@@ -248,6 +255,73 @@ def _bytecode_env(tmp: str) -> dict[str, str]:
     ``run``), which no installed copy does; the start-up figures are of the installed case.
     """
     return {"PYTHONPYCACHEPREFIX": os.path.join(tmp, "pycache"), "PYTHONDONTWRITEBYTECODE": ""}
+
+
+def tier_commands() -> dict:
+    """The default command ``mfv-jsb run scenarios/scenario2.yaml`` (JSBSim) and its
+    ``--plant reduced``, whole commands with figures, after an empty compile cache (both fly on
+    the Python tier, :mod:`mfv_jsb.loop.tier`); ``mfv-jsb warm scenarios/scenario2.yaml``
+    (compiles its three JSBSim loops); then the JSBSim command warm, with figures and with
+    ``--no-figures``. Each with the tier its ``-v`` line named."""
+    from mfv_jsb.vehicle import paths
+
+    root = paths.project_root()
+    scenario = str(root / "scenarios" / "scenario2.yaml")
+    out: dict = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        env = {"MFV_JSB_CACHE_DIR": os.path.join(tmp, "cache"), "MPLBACKEND": "Agg", **_bytecode_env(tmp)}
+
+        def timed(key: str, argv: list[str]) -> None:
+            t0 = time.perf_counter()
+            r = subprocess.run([sys.executable, "-m", "mfv_jsb.cli", *argv, "-v"], capture_output=True,
+                               text=True, check=True, env={**os.environ, **env}, cwd=tmp)
+            out[key] = time.perf_counter() - t0
+            tier = [line.split()[1] for line in r.stderr.splitlines() if line.startswith("tier: ")]
+            if tier:
+                out[key.removesuffix("_s") + "_tier"] = tier[0]
+
+        run = ["run", scenario, "--out", os.path.join(tmp, "out"), "--force"]
+        timed("run_scenario2_jsbsim_cold_s", run)
+        timed("run_scenario2_reduced_cold_s", [*run, "--plant", "reduced"])
+        timed("warm_scenario2_s", ["warm", scenario])
+        timed("run_scenario2_jsbsim_warm_s", run)
+        timed("run_scenario2_jsbsim_warm_no_figures_s", [*run, "--no-figures"])
+    return out
+
+
+def python_tier_step(plant: str) -> float:
+    """Seconds per control step of scenario2's SMC+PPC run on the Python tier (every kernel's
+    plain function, :func:`mfv_jsb.jit.use_python`), CPU time of this process (the estimate
+    :data:`mfv_jsb.loop.tier.PYTHON_US` is of CPU: the runs share the cores)."""
+    from mfv_jsb import jit
+    from mfv_jsb.loop.simulate import run
+
+    jit.use_python(True)
+    try:
+        spec = _spec(plant, 20.0)
+        run(_spec(plant, 0.0))
+        t0 = time.process_time()
+        r = run(spec)
+        return (time.process_time() - t0) / r.steps
+    finally:
+        jit.use_python(False)
+
+
+#: The targets of issue 23 the bench reports: key, bound, "max" (measured <= bound) or "min".
+TARGETS = (("run_scenario2_jsbsim_cold_s", 5.0, "max"), ("run_scenario2_reduced_cold_s", 5.0, "max"),
+           ("run_scenario2_jsbsim_warm_s", 2.5, "max"), ("run_scenario2_jsbsim_warm_no_figures_s", 1.0, "max"),
+           ("ratio_closed_jsbsim_to_bare", 1.5, "max"), ("campaign_efficiency", 0.8, "min"))
+
+
+def targets(r: dict) -> dict:
+    """Each measured target of :data:`TARGETS`: {key: {measured, target, met}}."""
+    out = {}
+    for key, bound, kind in TARGETS:
+        v = r.get(key)
+        if isinstance(v, float):
+            out[key] = {"measured": v, "target": f"{'<=' if kind == 'max' else '>='} {bound:g}",
+                        "met": v <= bound if kind == "max" else v >= bound}
+    return out
 
 
 def run_command_times() -> tuple[float, float, float, dict, dict]:
@@ -484,6 +558,9 @@ def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bo
         out["run_scenario2_warm_no_figures_flying_s"] = bare["flying"]
         out["run_scenario2_warm_no_figures_above_floor_s"] = (out["run_scenario2_warm_no_figures_s"]
                                                               - out["numba_floor_s"])
+        out.update(tier_commands())
+    out["python_tier_jsbsim_step_us"] = python_tier_step("jsbsim") * 1e6
+    out["python_tier_reduced_step_us"] = python_tier_step("reduced") * 1e6
     if campaign:
         # [choice] the step the efficiency divides by is measured just before and just after the
         # command (median of both sets): this machine's speed drifts over minutes, so the step of
@@ -501,6 +578,7 @@ def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bo
         out["campaign_phases_s"], out["campaign_flying_efficiency"] = command["phases_s"], c["flying_efficiency"]
         out["campaign_efficiency_without_figures"] = c["efficiency_without_figures"]
         out["campaign_cpu_s"], out["campaign_cpu_efficiency"] = command["cpu_s"], c["cpu_efficiency"]
+    out["targets"] = targets(out)
     return out
 
 
@@ -555,6 +633,16 @@ def format_report(r: dict) -> str:
                          + " s")
         lines.append(f"    warm --no-figures: {r['run_scenario2_warm_no_figures_above_floor_s']:.2f} s above "
                      f"the numba floor; its runs flew {r['run_scenario2_warm_no_figures_flying_s']:.2f} s")
+    if "run_scenario2_jsbsim_cold_s" in r:
+        lines.append(f"  run scenario2 (JSBSim), empty cache {r['run_scenario2_jsbsim_cold_s']:.2f} s "
+                     f"({r.get('run_scenario2_jsbsim_cold_tier', '?')} tier), --plant reduced "
+                     f"{r['run_scenario2_reduced_cold_s']:.2f} s ({r.get('run_scenario2_reduced_cold_tier', '?')}); "
+                     f"warm scenario2 {r['warm_scenario2_s']:.2f} s; then warm "
+                     f"{r['run_scenario2_jsbsim_warm_s']:.2f} s, --no-figures "
+                     f"{r['run_scenario2_jsbsim_warm_no_figures_s']:.2f} s "
+                     f"({r.get('run_scenario2_jsbsim_warm_tier', '?')} tier)")
+    lines.append(f"  Python tier step, JSBSim / reduced {r['python_tier_jsbsim_step_us']:.1f} / "
+                 f"{r['python_tier_reduced_step_us']:.1f} us CPU (every kernel's plain function)")
     if "campaign_efficiency" in r:
         ph = r["campaign_phases_s"]
         lines.append(f"  JSBSim campaign (60 x 3, 2 workers) {r['campaign_wall_s']:.1f} s, "
@@ -566,6 +654,9 @@ def format_report(r: dict) -> str:
         lines.append(f"    CPU {r['campaign_cpu_s']:.1f} s (command and workers), of it flying "
                      f"{r['campaign_cpu_efficiency']:.2f}; closed-loop step just before / after "
                      f"{s['before']:.2f} / {s['after']:.2f} us")
+    for key, t in r.get("targets", {}).items():
+        lines.append(f"  target {key:42s} {t['target']:>7s}: measured {t['measured']:.2f} "
+                     f"{'met' if t['met'] else 'MISSED'}")
     return "\n".join(lines)
 
 
