@@ -31,6 +31,9 @@ Not a test: it measures and prints, absolute figures and ratios. Repetitions are
 - ``tune_generation_s``: one generation of ``mfv-jsb tune`` on the shipped
   ``tune-smc-ppc-strict.yaml`` widened to 10 candidates x 20 samples x 5 fault cases = 1000
   reduced runs of 140 s (draws, packing, trims, flying and scoring), in this process.
+- ``bare_reduced_batch_1000_run_s_per_s``: the bare reduced plant (RK4 of Eq. 1, the trim's
+  inputs held, no controller or logging) for 1000 runs of 140 s over the cores, the floor of the
+  batch; ``ratio_bare_reduced_to_closed_batch_1000``: how many times the closed-loop batch is slower.
 - ``batch_1000_peak_rss_mb``: peak resident memory of a fresh process flying a 1000-run batch.
 - ``compile_cold_s`` / ``compile_warm_s``: a fresh process's import + first reduced run, first
   JSBSim run and first batch, with an empty kernel cache and then with the cache it left.
@@ -156,6 +159,51 @@ def batch_throughput(n_runs: int) -> float:
 
     t0 = time.perf_counter()
     run_batch([_spec("reduced")] * n_runs)
+    return n_runs * DURATION_S / (time.perf_counter() - t0)
+
+
+def _bare_reduced_kernel():
+    """The bare reduced plant as a batch kernel (built on first use: it compiles)."""
+    from mfv_jsb import jit
+    from mfv_jsb.plants.reduced import rk4_kernel
+
+    if "bare" not in _BARE:
+        def bare(A, P, X, U, n_steps, dt):
+            for i in jit.prange(P.shape[0]):
+                V, alpha, theta, q, h = X[i, 0], X[i, 1], X[i, 2], X[i, 3], X[i, 4]
+                for _ in range(n_steps):
+                    V, alpha, theta, q, h = rk4_kernel(A, P[i], 0, dt, V, alpha, theta, q, h,
+                                                       U[i, 0], U[i, 1], U[i, 2], 0.0, 0.0)
+                X[i, 0], X[i, 1], X[i, 2], X[i, 3], X[i, 4] = V, alpha, theta, q, h
+        # [choice] not cached (a function built here has no file of its own); compiled once per
+        # bench, before it is timed
+        _BARE["bare"] = __import__("numba").njit(parallel=True)(bare) if jit.ENABLED else bare
+    return _BARE["bare"]
+
+
+_BARE: dict = {}
+
+
+def bare_reduced_batch(n_runs: int) -> float:
+    """Simulated run-seconds per wall second of ``n_runs`` bare reduced-plant runs of 140 s: the
+    RK4 of Eq. 1 with the trim inputs held (no controller, guidance, faults or logging), over
+    the runs in parallel as the batch is: the floor of :func:`batch_throughput`."""
+    import numpy as np
+
+    from mfv_jsb.vehicle import aero as aero_mod
+    from mfv_jsb.vehicle.model import ReducedModel
+
+    aero = aero_mod.load_aircraft()
+    model = ReducedModel(aero)
+    tr = model.trim(50.0, 3000.0, 0.0)
+    P = np.tile(np.asarray(model.params, dtype=float), (n_runs, 1))
+    X0 = np.tile(np.array(tr.state(), dtype=float), (n_runs, 1))
+    U = np.tile(np.array([tr.delta_e, tr.throttle, 0.0]), (n_runs, 1))
+    fly, dt = _bare_reduced_kernel(), 0.01
+    fly(aero.packed, P, X0.copy(), U, 1, dt)                   # compile outside the timing
+    X = X0.copy()
+    t0 = time.perf_counter()
+    fly(aero.packed, P, X, U, round(DURATION_S / dt), dt)
     return n_runs * DURATION_S / (time.perf_counter() - t0)
 
 
@@ -310,7 +358,8 @@ def python_tier_step(plant: str) -> float:
 #: The targets of issue 23 the bench reports: key, bound, "max" (measured <= bound) or "min".
 TARGETS = (("run_scenario2_jsbsim_cold_s", 5.0, "max"), ("run_scenario2_reduced_cold_s", 5.0, "max"),
            ("run_scenario2_jsbsim_warm_s", 2.5, "max"), ("run_scenario2_jsbsim_warm_no_figures_s", 1.0, "max"),
-           ("ratio_closed_jsbsim_to_bare", 1.5, "max"), ("campaign_efficiency", 0.8, "min"))
+           ("ratio_closed_jsbsim_to_bare", 1.5, "max"), ("campaign_efficiency", 0.8, "min"),
+           ("ratio_bare_reduced_to_closed_batch_1000", 2.0, "max"))
 
 
 def targets(r: dict) -> dict:
@@ -515,9 +564,11 @@ def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bo
         steps["py_reduced"].append(closed_loop_step("reduced", python=True))
         steps["pid"].append(pid_step())
     batch: dict[int, list[float]] = {n: [] for n in BATCH_SIZES}
+    bare_batch: list[float] = []
     for _ in range(batch_reps):
         for n in BATCH_SIZES:
             batch[n].append(batch_throughput(n))
+        bare_batch.append(bare_reduced_batch(1000))
     med = {k: statistics.median(v) for k, v in steps.items()}
     out: dict = {
         "machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0],
@@ -541,6 +592,8 @@ def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bo
         "batch_run_s_per_s": {str(n): statistics.median(v) for n, v in batch.items()},
         "batch_1000_wall_s": 1000 * DURATION_S / statistics.median(batch[1000]),
         "ratio_batch_1000_to_1": statistics.median(batch[1000]) / statistics.median(batch[1]),
+        "bare_reduced_batch_1000_run_s_per_s": statistics.median(bare_batch),
+        "ratio_bare_reduced_to_closed_batch_1000": statistics.median(bare_batch) / statistics.median(batch[1000]),
     }
     if study:                                   # side by side: one after another, then parallel
         out["study_wall_serial_s"], out["study_wall_s"] = study_wall(1), study_wall()
@@ -611,6 +664,9 @@ def format_report(r: dict) -> str:
         lines.append(f"  batch N = {n:>4}             {v:8.0f} run-s/s")
     lines.append(f"  batch 1000 x 140 s         {r['batch_1000_wall_s']:8.2f} s    "
                  f"(x{r['ratio_batch_1000_to_1']:.2f} the throughput of N = 1)")
+    lines.append(f"  bare reduced plant, 1000   {r['bare_reduced_batch_1000_run_s_per_s']:8.0f} run-s/s "
+                 f"(the floor: RK4 of Eq. 1, inputs held); closed-loop batch "
+                 f"x{r['ratio_bare_reduced_to_closed_batch_1000']:.2f} slower")
     study = r["study_wall_s"]
     serial = r.get("study_wall_serial_s")
     lines.append(f"  paper study (s1 + s2)      {study:8.2f} s    (runs on the cores; one after another "

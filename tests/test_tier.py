@@ -5,6 +5,7 @@ compile cache."""
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -87,9 +88,24 @@ def test_every_shipped_study_writes_the_same_bytes_on_both_tiers(name, plant, tm
     _fly(study, tmp_path / "python", True, monkeypatch)
     for spec in study.runs:
         for f in ("timeseries.csv", "metrics.json", "events.json"):
-            a = (tmp_path / "compiled" / study.name / spec.name / f).read_bytes()
-            b = (tmp_path / "python" / study.name / spec.name / f).read_bytes()
+            a, b = (_unclocked(tmp_path / t / study.name / spec.name / f) for t in ("compiled", "python"))
             assert a == b, f"{name} [{plant}] {spec.name}/{f} differs between the tiers"
+
+
+#: Entries that hold the clock (a run's wall time): they differ from one flight to the next.
+CLOCK = {"wall_s", "started_utc", "finished_utc"}
+
+
+def _unclocked(path: Path) -> bytes:
+    """The file's bytes; for JSON, its content without the clock entries, every float as written."""
+    if path.suffix != ".json":
+        return path.read_bytes()
+
+    def drop(data):
+        if isinstance(data, dict):
+            return {k: drop(v) for k, v in data.items() if k not in CLOCK}
+        return [drop(v) for v in data] if isinstance(data, list) else data
+    return json.dumps(drop(json.loads(path.read_bytes()))).encode()
 
 
 def test_the_python_tier_binds_every_kernel_to_its_plain_function():

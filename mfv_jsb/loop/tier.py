@@ -1,7 +1,7 @@
 """Which tier a command flies on: the compiled kernels, or the same loop on the Python path.
 
 A cold compile cache costs a first command 12-17 s of numba compiling before a study that flies
-in well under a second compiled and in about a second or two on the Python path (the generated
+in well under a second compiled and in a few seconds on the Python path (the generated
 loop without its decorator, every kernel's plain function: :func:`mfv_jsb.jit.use_python`).
 The results do not depend on the tier (``tests/test_tier.py`` checks every shipped study, on
 both plants, bitwise), so a command whose loops are not in the cache and whose work is small
@@ -16,12 +16,14 @@ then); the loop module's name is a hash of its source and of the cache folder (i
 every kernel module), so an edit misses. A marker whose files were damaged since is harmless:
 numba's unreadable entries are compiled again (:mod:`mfv_jsb.jit`).
 
-The estimate [choice] (measured 2026-12-20 on the 2-core machine, main 1f78ace): a cold cache
+The estimate [choice] (measured 2026-12-20 on the 2-core machine): a cold cache
 costs :data:`COMPILE_S` for the first loop (the shared kernels with it) and
 :data:`COMPILE_MORE_S` for each further one; a control step costs :data:`PYTHON_US` on the
 Python path and :data:`COMPILED_US` compiled. A command flies Python when the steps of its
 runs whose loops are not cached, times the difference, are less than the compile they would
-need: with the numbers below about 30 runs of 140 s on JSBSim, 5 on the reduced plant.
+need: with the numbers below about 13 runs of 140 s on one controller on JSBSim (scenario1's
+five and scenario2's three fly Python), 10 on the reduced plant; a campaign, a tuning or a
+long study compiles.
 ``MFV_JSB_TIER=compiled`` or ``python`` in the environment overrides the estimate.
 """
 
@@ -38,8 +40,10 @@ from mfv_jsb import jit
 COMPILE_S = 12.0
 #: Seconds for each further loop (its controller's kernels and the loop itself).
 COMPILE_MORE_S = 3.0
-#: Microseconds per control step on the Python path / compiled (one core), per plant.
-PYTHON_US = {"jsbsim": 30.0, "reduced": 110.0}
+#: CPU microseconds per control step on the Python path / compiled, per plant (scenario2's
+#: runs, 2026-12-20: 75-100 us on the Python path at load 12, the bench's
+#: ``python_tier_*_step_us``; compiled 6.7 / 0.8 us, README Speed).
+PYTHON_US = {"jsbsim": 70.0, "reduced": 80.0}
 COMPILED_US = {"jsbsim": 7.0, "reduced": 1.0}
 
 COMPILED, PYTHON = "compiled", "python"
