@@ -263,8 +263,10 @@ def _composed_dir() -> Path:
     return Path(base) / "composed"
 
 
+@lru_cache(maxsize=64)
 def loop_name(layout: Layout) -> str:
-    """The name of ``layout``'s compiled loop module (it changes with its source and the cache)."""
+    """The name of ``layout``'s compiled loop module (it changes with its source and the cache;
+    kept per process: every run asks, :func:`mfv_jsb.loop.tier.mark_compiled`)."""
     return f"mfv_jsb_composed_{_source_key(layout, generate(layout, True))}"
 
 
