@@ -34,6 +34,9 @@ Not a test: it measures and prints, absolute figures and ratios. Repetitions are
 - ``tune_generation_s``: one generation of ``mfv-jsb tune`` on the shipped
   ``tune-smc-ppc-strict.yaml`` widened to 10 candidates x 20 samples x 5 fault cases = 1000
   reduced runs of 140 s (draws, packing, trims, flying and scoring), in this process.
+- ``bare_reduced_batch_1000_run_s_per_s``: the bare reduced plant (RK4 of Eq. 1, the trim's
+  inputs held, no controller or logging) for 1000 runs of 140 s over the cores, the floor of the
+  batch; ``ratio_bare_reduced_to_closed_batch_1000``: how many times the closed-loop batch is slower.
 - ``batch_1000_peak_rss_mb``: peak resident memory of a fresh process flying a 1000-run batch.
 - ``compile_cold_s`` / ``compile_warm_s``: a fresh process's import + first reduced run, first
   JSBSim run and first batch, with an empty kernel cache and then with the cache it left.
@@ -48,6 +51,13 @@ Not a test: it measures and prints, absolute figures and ratios. Repetitions are
   start_check, runs, figures, summary, exit); ``run_scenario2_warm_no_figures_flying_s``: its
   runs' own wall (pack, trim, loop); ``run_scenario2_warm_no_figures_above_floor_s``:
   ``run_scenario2_warm_no_figures_s`` less ``numba_floor_s`` (what mfv-jsb adds to the least a numba command costs).
+- ``run_scenario2_jsbsim_cold_s`` / ``run_scenario2_reduced_cold_s``: the whole default command
+  ``mfv-jsb run scenarios/scenario2.yaml`` (and ``--plant reduced``) with figures after an empty
+  cache, on the tier it chose (``..._tier``); ``warm_scenario2_s``: ``mfv-jsb warm`` of it (the
+  compile the Python tier saved); ``run_scenario2_jsbsim_warm_s`` / ``..._warm_no_figures_s``:
+  the JSBSim command after it (:func:`tier_commands`). ``python_tier_jsbsim_step_us`` /
+  ``python_tier_reduced_step_us``: a control step on the Python tier, CPU time.
+- ``targets``: issue 23's targets, each with its measured value (:data:`TARGETS`).
 - ``campaign_efficiency``: (steps flown x closed-loop JSBSim step) / (2 x wall time of the whole
   ``mfv-jsb campaign scenarios/campaign-scenario2.yaml --plant jsbsim --max-samples 60 --workers 2``),
   the step measured just before and just after the command (``campaign_step_us``, the medians of
@@ -168,6 +178,51 @@ def batch_throughput(n_runs: int) -> float:
     return n_runs * DURATION_S / (time.perf_counter() - t0)
 
 
+def _bare_reduced_kernel():
+    """The bare reduced plant as a batch kernel (built on first use: it compiles)."""
+    from mfv_jsb import jit
+    from mfv_jsb.plants.reduced import rk4_kernel
+
+    if "bare" not in _BARE:
+        def bare(A, P, X, U, n_steps, dt):
+            for i in jit.prange(P.shape[0]):
+                V, alpha, theta, q, h = X[i, 0], X[i, 1], X[i, 2], X[i, 3], X[i, 4]
+                for _ in range(n_steps):
+                    V, alpha, theta, q, h = rk4_kernel(A, P[i], 0, dt, V, alpha, theta, q, h,
+                                                       U[i, 0], U[i, 1], U[i, 2], 0.0, 0.0)
+                X[i, 0], X[i, 1], X[i, 2], X[i, 3], X[i, 4] = V, alpha, theta, q, h
+        # [choice] not cached (a function built here has no file of its own); compiled once per
+        # bench, before it is timed
+        _BARE["bare"] = __import__("numba").njit(parallel=True)(bare) if jit.ENABLED else bare
+    return _BARE["bare"]
+
+
+_BARE: dict = {}
+
+
+def bare_reduced_batch(n_runs: int) -> float:
+    """Simulated run-seconds per wall second of ``n_runs`` bare reduced-plant runs of 140 s: the
+    RK4 of Eq. 1 with the trim inputs held (no controller, guidance, faults or logging), over
+    the runs in parallel as the batch is: the floor of :func:`batch_throughput`."""
+    import numpy as np
+
+    from mfv_jsb.vehicle import aero as aero_mod
+    from mfv_jsb.vehicle.model import ReducedModel
+
+    aero = aero_mod.load_aircraft()
+    model = ReducedModel(aero)
+    tr = model.trim(50.0, 3000.0, 0.0)
+    P = np.tile(np.asarray(model.params, dtype=float), (n_runs, 1))
+    X0 = np.tile(np.array(tr.state(), dtype=float), (n_runs, 1))
+    U = np.tile(np.array([tr.delta_e, tr.throttle, 0.0]), (n_runs, 1))
+    fly, dt = _bare_reduced_kernel(), 0.01
+    fly(aero.packed, P, X0.copy(), U, 1, dt)                   # compile outside the timing
+    X = X0.copy()
+    t0 = time.perf_counter()
+    fly(aero.packed, P, X, U, round(DURATION_S / dt), dt)
+    return n_runs * DURATION_S / (time.perf_counter() - t0)
+
+
 _CHILD_STUDY = """
 import sys, time
 from pathlib import Path
@@ -264,6 +319,74 @@ def _bytecode_env(tmp: str) -> dict[str, str]:
     ``run``), which no installed copy does; the start-up figures are of the installed case.
     """
     return {"PYTHONPYCACHEPREFIX": os.path.join(tmp, "pycache"), "PYTHONDONTWRITEBYTECODE": ""}
+
+
+def tier_commands() -> dict:
+    """The default command ``mfv-jsb run scenarios/scenario2.yaml`` (JSBSim) and its
+    ``--plant reduced``, whole commands with figures, after an empty compile cache (both fly on
+    the Python tier, :mod:`mfv_jsb.loop.tier`); ``mfv-jsb warm scenarios/scenario2.yaml``
+    (compiles its three JSBSim loops); then the JSBSim command warm, with figures and with
+    ``--no-figures``. Each with the tier its ``-v`` line named."""
+    from mfv_jsb.vehicle import paths
+
+    root = paths.project_root()
+    scenario = str(root / "scenarios" / "scenario2.yaml")
+    out: dict = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        env = {"MFV_JSB_CACHE_DIR": os.path.join(tmp, "cache"), "MPLBACKEND": "Agg", **_bytecode_env(tmp)}
+
+        def timed(key: str, argv: list[str]) -> None:
+            t0 = time.perf_counter()
+            r = subprocess.run([sys.executable, "-m", "mfv_jsb.cli", *argv, "-v"], capture_output=True,
+                               text=True, check=True, env={**os.environ, **env}, cwd=tmp)
+            out[key] = time.perf_counter() - t0
+            tier = [line.split()[1] for line in r.stderr.splitlines() if line.startswith("tier: ")]
+            if tier:
+                out[key.removesuffix("_s") + "_tier"] = tier[0]
+
+        run = ["run", scenario, "--out", os.path.join(tmp, "out"), "--force"]
+        timed("run_scenario2_jsbsim_cold_s", run)
+        timed("run_scenario2_reduced_cold_s", [*run, "--plant", "reduced"])
+        timed("warm_scenario2_s", ["warm", scenario])
+        timed("run_scenario2_jsbsim_warm_s", run)
+        timed("run_scenario2_jsbsim_warm_no_figures_s", [*run, "--no-figures"])
+    return out
+
+
+def python_tier_step(plant: str) -> float:
+    """Seconds per control step of scenario2's SMC+PPC run on the Python tier (every kernel's
+    plain function, :func:`mfv_jsb.jit.use_python`), CPU time of this process (the estimate
+    :data:`mfv_jsb.loop.tier.PYTHON_US` is of CPU: the runs share the cores)."""
+    from mfv_jsb import jit
+    from mfv_jsb.loop.simulate import run
+
+    jit.use_python(True)
+    try:
+        spec = _spec(plant, 20.0)
+        run(_spec(plant, 0.0))
+        t0 = time.process_time()
+        r = run(spec)
+        return (time.process_time() - t0) / r.steps
+    finally:
+        jit.use_python(False)
+
+
+#: The targets of issue 23 the bench reports: key, bound, "max" (measured <= bound) or "min".
+TARGETS = (("run_scenario2_jsbsim_cold_s", 5.0, "max"), ("run_scenario2_reduced_cold_s", 5.0, "max"),
+           ("run_scenario2_jsbsim_warm_s", 2.5, "max"), ("run_scenario2_jsbsim_warm_no_figures_s", 1.0, "max"),
+           ("ratio_closed_jsbsim_to_bare", 1.5, "max"), ("campaign_efficiency", 0.8, "min"),
+           ("ratio_bare_reduced_to_closed_batch_1000", 2.0, "max"))
+
+
+def targets(r: dict) -> dict:
+    """Each measured target of :data:`TARGETS`: {key: {measured, target, met}}."""
+    out = {}
+    for key, bound, kind in TARGETS:
+        v = r.get(key)
+        if isinstance(v, float):
+            out[key] = {"measured": v, "target": f"{'<=' if kind == 'max' else '>='} {bound:g}",
+                        "met": v <= bound if kind == "max" else v >= bound}
+    return out
 
 
 def run_command_times() -> tuple[float, float, float, dict, dict]:
@@ -460,9 +583,11 @@ def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bo
         steps["py_reduced"].append(closed_loop_step("reduced", python=True))
         steps["pid"].append(pid_step())
     batch: dict[int, list[float]] = {n: [] for n in BATCH_SIZES}
+    bare_batch: list[float] = []
     for _ in range(batch_reps):
         for n in BATCH_SIZES:
             batch[n].append(batch_throughput(n))
+        bare_batch.append(bare_reduced_batch(1000))
     med = {k: statistics.median(v) for k, v in steps.items()}
     out: dict = {
         "machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0],
@@ -487,6 +612,8 @@ def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bo
         "batch_run_s_per_s": {str(n): statistics.median(v) for n, v in batch.items()},
         "batch_1000_wall_s": 1000 * DURATION_S / statistics.median(batch[1000]),
         "ratio_batch_1000_to_1": statistics.median(batch[1000]) / statistics.median(batch[1]),
+        "bare_reduced_batch_1000_run_s_per_s": statistics.median(bare_batch),
+        "ratio_bare_reduced_to_closed_batch_1000": statistics.median(bare_batch) / statistics.median(batch[1000]),
     }
     if study:                                   # side by side: one after another, then parallel
         out["study_wall_serial_s"], out["study_wall_s"] = study_wall(1), study_wall()
@@ -504,6 +631,9 @@ def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bo
         out["run_scenario2_warm_no_figures_flying_s"] = bare["flying"]
         out["run_scenario2_warm_no_figures_above_floor_s"] = (out["run_scenario2_warm_no_figures_s"]
                                                               - out["numba_floor_s"])
+        out.update(tier_commands())
+    out["python_tier_jsbsim_step_us"] = python_tier_step("jsbsim") * 1e6
+    out["python_tier_reduced_step_us"] = python_tier_step("reduced") * 1e6
     if campaign:
         # [choice] the step the efficiency divides by is measured just before and just after the
         # command (median of both sets): this machine's speed drifts over minutes, so the step of
@@ -521,6 +651,7 @@ def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bo
         out["campaign_phases_s"], out["campaign_flying_efficiency"] = command["phases_s"], c["flying_efficiency"]
         out["campaign_efficiency_without_figures"] = c["efficiency_without_figures"]
         out["campaign_cpu_s"], out["campaign_cpu_efficiency"] = command["cpu_s"], c["cpu_efficiency"]
+    out["targets"] = targets(out)
     return out
 
 
@@ -555,6 +686,9 @@ def format_report(r: dict) -> str:
         lines.append(f"  batch N = {n:>4}             {v:8.0f} run-s/s")
     lines.append(f"  batch 1000 x 140 s         {r['batch_1000_wall_s']:8.2f} s    "
                  f"(x{r['ratio_batch_1000_to_1']:.2f} the throughput of N = 1)")
+    lines.append(f"  bare reduced plant, 1000   {r['bare_reduced_batch_1000_run_s_per_s']:8.0f} run-s/s "
+                 f"(the floor: RK4 of Eq. 1, inputs held); closed-loop batch "
+                 f"x{r['ratio_bare_reduced_to_closed_batch_1000']:.2f} slower")
     study = r["study_wall_s"]
     serial = r.get("study_wall_serial_s")
     lines.append(f"  paper study (s1 + s2)      {study:8.2f} s    (runs on the cores; one after another "
@@ -577,6 +711,16 @@ def format_report(r: dict) -> str:
                          + " s")
         lines.append(f"    warm --no-figures: {r['run_scenario2_warm_no_figures_above_floor_s']:.2f} s above "
                      f"the numba floor; its runs flew {r['run_scenario2_warm_no_figures_flying_s']:.2f} s")
+    if "run_scenario2_jsbsim_cold_s" in r:
+        lines.append(f"  run scenario2 (JSBSim), empty cache {r['run_scenario2_jsbsim_cold_s']:.2f} s "
+                     f"({r.get('run_scenario2_jsbsim_cold_tier', '?')} tier), --plant reduced "
+                     f"{r['run_scenario2_reduced_cold_s']:.2f} s ({r.get('run_scenario2_reduced_cold_tier', '?')}); "
+                     f"warm scenario2 {r['warm_scenario2_s']:.2f} s; then warm "
+                     f"{r['run_scenario2_jsbsim_warm_s']:.2f} s, --no-figures "
+                     f"{r['run_scenario2_jsbsim_warm_no_figures_s']:.2f} s "
+                     f"({r.get('run_scenario2_jsbsim_warm_tier', '?')} tier)")
+    lines.append(f"  Python tier step, JSBSim / reduced {r['python_tier_jsbsim_step_us']:.1f} / "
+                 f"{r['python_tier_reduced_step_us']:.1f} us CPU (every kernel's plain function)")
     if "campaign_efficiency" in r:
         ph = r["campaign_phases_s"]
         lines.append(f"  JSBSim campaign (60 x 3, 2 workers) {r['campaign_wall_s']:.1f} s, "
@@ -588,6 +732,9 @@ def format_report(r: dict) -> str:
         lines.append(f"    CPU {r['campaign_cpu_s']:.1f} s (command and workers), of it flying "
                      f"{r['campaign_cpu_efficiency']:.2f}; closed-loop step just before / after "
                      f"{s['before']:.2f} / {s['after']:.2f} us")
+    for key, t in r.get("targets", {}).items():
+        lines.append(f"  target {key:42s} {t['target']:>7s}: measured {t['measured']:.2f} "
+                     f"{'met' if t['met'] else 'MISSED'}")
     return "\n".join(lines)
 
 
