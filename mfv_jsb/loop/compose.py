@@ -84,8 +84,7 @@ def plain_lists(layout: Layout) -> bool:
     package's kernels only index these arrays element by element; a plugin's block is given
     the arrays its interface documents.
     """
-    return jit.python_tier() and all(mod.startswith("mfv_jsb.")
-                                     for mod, _ in _callables(layout, False).values())
+    return jit.python_tier() and not any(_plugin(mod) for mod, _ in _callables(layout, False).values())
 
 
 def _callables(layout: Layout, compiled: bool) -> dict[str, tuple[str, str]]:
