@@ -339,7 +339,8 @@ def test_rerun_reproduces_a_sample(big, tmp_path):
         assert m["rms_e1_deg"] == pytest.approx(float(row["rms_e1_deg"]), rel=1e-12)
         assert m["envelope"]["e2"]["plotted"] == pytest.approx(float(row["frac_plotted_e2"]), abs=1e-12)
         header = (out / arm / "timeseries.csv").read_text().splitlines()[0].split(",")
-        assert header == list(COLUMNS)
+        assert header[:len(COLUMNS)] == list(COLUMNS)            # the contract columns first
+        assert header[-2:] == ["breached1", "breached2"]          # the judged flags last
     assert (out / "summary.md").exists() and any((out / "figures").iterdir())
     info = json.loads((out / "rerun.json").read_text())
     assert info["matches"] and info["seed"] == int(rows["smc"]["seed"])

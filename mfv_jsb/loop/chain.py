@@ -170,7 +170,7 @@ def _judge_pack(run: RunContext) -> tuple[float, ...]:
     return env1.delta_lo, env1.delta_hi, env2.delta_lo, env2.delta_hi
 
 
-#: Judged and estimated flags, logged after the contract columns.
+#: The judged flags, logged after the contract columns (the controller's own: ``*_est``).
 JUDGE_COLUMNS = (Column("breached1", "breached1"), Column("breached2", "breached2"))
 JUDGE = Block("judge", JUDGE_FIELDS, ("e1", "e2", "mu1", "mu2"), ("breached1", "breached2"),
               kernel=judge_step, pack=_judge_pack, columns=JUDGE_COLUMNS)
