@@ -346,7 +346,9 @@ def test_rerun_reproduces_a_sample(big, tmp_path):
         assert m["envelope"]["e2"]["plotted"] == pytest.approx(float(row["frac_plotted_e2"]), abs=1e-12)
         header = (out / arm / "timeseries.csv").read_text().splitlines()[0].split(",")
         pose = ["lat_deg", "lon_deg", "roll_deg", "heading_deg"] if plant == "jsbsim" else []
-        assert header == list(COLUMNS) + pose           # a JSBSim run logs its pose after them
+        assert header[:len(COLUMNS)] == list(COLUMNS)            # the contract columns first
+        n = len(header) - len(pose)                              # a JSBSim run logs its pose last
+        assert header[n - 2:n] == ["breached1", "breached2"] and header[n:] == pose   # after the judged flags
     assert (out / "summary.md").exists() and any((out / "figures").iterdir())
     info = json.loads((out / "rerun.json").read_text())
     assert info["matches"] and info["seed"] == int(rows["smc"]["seed"])
