@@ -1,4 +1,4 @@
-"""The ``mfv-jsb`` command: run, validate, list, trim, modes, timestep, bench, campaign, rerun, tune."""
+"""The ``mfv-jsb`` command: run, validate, list, trim, modes, timestep, bench, campaign, frontier, rerun, tune."""
 
 from __future__ import annotations
 
@@ -223,6 +223,23 @@ def _campaign(args: argparse.Namespace) -> int:
     return 0
 
 
+def _frontier(args: argparse.Namespace) -> int:
+    from mfv_jsb.frontier.run import fly_frontier, load_frontier
+
+    fr = load_frontier(_scenario_path(args.file))
+    check_writable(Path(args.out))
+    try:
+        d = fly_frontier(fr, Path(args.out), workers=args.workers, scheduler=args.scheduler,
+                         resume=args.resume, progress=lambda s: print(s, file=sys.stderr, flush=True))
+    except KeyboardInterrupt:
+        print(f"mfv-jsb frontier: interrupted; what was flown is kept in {Path(args.out) / fr.name}: "
+              "continue with --resume", file=sys.stderr)
+        return 130
+    print(f"{fr.name}: {len(fr.points)} point(s) x {len(fr.arms)} arm(s) x {len(fr.channels)} channel(s); "
+          f"summary: {d / 'summary.md'}")
+    return 0
+
+
 def _rerun(args: argparse.Namespace) -> int:
     from mfv_jsb.campaign.runner import read_manifest, rerun
 
@@ -377,6 +394,17 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--max-samples", type=positive_int, default=None, metavar="N",
                    help="fly at most N of the missing samples now (--resume continues)")
     c.set_defaults(func=_campaign)
+
+    fr = sub.add_parser("frontier", help="the tightest envelope a controller holds across realism "
+                                         "intensities, beside the oracle's (docs/frontier.md)")
+    fr.add_argument("file", help="frontier YAML (scenarios/frontier-*.yaml)")
+    fr.add_argument("--out", default="runs", help="output folder (default runs/; files in OUT/<frontier>/)")
+    fr.add_argument("--workers", type=positive_int, default=None, help="local worker processes (default: the cores)")
+    fr.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="a Dask distributed scheduler, e.g. tcp://host:8786 (pip install 'mfv-jsb[cluster]')")
+    fr.add_argument("--resume", action="store_true",
+                    help="complete an interrupted frontier without redoing what was flown")
+    fr.set_defaults(func=_frontier)
 
     rr = sub.add_parser("rerun", help="fly one sample of a campaign again in full detail "
                                       "(time series, metrics, figures) and compare with its rows")

@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 MARKER, LOCK, COMPLETE = ".mfv-jsb.json", ".lock", "complete.json"
-Kind = Literal["study", "campaign"]
+Kind = Literal["study", "campaign", "frontier"]
 #: Files by which a folder written before markers existed is recognised as a campaign's.
 _CAMPAIGN_FILES = ("manifest.json", "results.csv")
 
@@ -85,7 +85,7 @@ def check_folder(folder: Path, kind: Kind, force: bool = False) -> None:
     have, name = owner(folder)
     if have in (None, kind):
         return
-    if have in ("study", "campaign"):
+    if have in ("study", "campaign", "frontier"):
         named = f" {name!r}" if name else ""
         raise FolderError(f"{folder}: holds the results of the {have}{named}; a {kind} never "
                           f"overwrites a {have}'s files: choose another --out or another name")
