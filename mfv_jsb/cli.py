@@ -129,6 +129,12 @@ def _validate(args: argparse.Namespace) -> int:
         print(f"{args.file}: ok, campaign {c.name!r}: {c.samples} samples x {len(c.study.runs)} arm(s), "
               f"{len(c.dispersions)} dispersed parameter(s)")
         return 0
+    if isinstance(data, dict) and "frontier" in data:
+        from mfv_jsb.frontier.spec import load_frontier
+        f = load_frontier(path)
+        print(f"{args.file}: ok, frontier {f.name!r}: {len(f.points)} point(s) x {len(f.arms)} arm(s) x "
+              f"{len(f.channels)} channel(s), {f.compliance.samples} samples a point")
+        return 0
     if isinstance(data, dict) and "tune" in data:
         from mfv_jsb.studies.tune_spec import load_tuning
         t = load_tuning(path)
@@ -156,9 +162,10 @@ def _list(args: argparse.Namespace) -> int:
     for ctrl, names in list_presets().items():
         print(f"  {ctrl}: {', '.join(names)}")
     files = shipped_scenarios()
-    kinds = {p: next((k for k in ("campaign", "tune") if k in (read_yaml(p) or {})), "")
+    kinds = {p: next((k for k in ("campaign", "tune", "frontier") if k in (read_yaml(p) or {})), "")
              for p in files}
-    for title, kind in (("scenarios", ""), ("campaigns", "campaign"), ("tunings", "tune")):
+    for title, kind in (("scenarios", ""), ("campaigns", "campaign"), ("tunings", "tune"),
+                        ("frontiers", "frontier")):
         group = [p for p in files if kinds[p] == kind]
         print(f"{title}:")
         for p in group:

@@ -11,8 +11,8 @@ from mfv_jsb.mission.faults import paper_case
 from mfv_jsb.studies.scenario import ScenarioError, Study, list_presets, load_study, parse_study, resolved
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
-SHIPPED = sorted(p for p in SCENARIOS.glob("*.yaml")   # campaigns: test_campaign.py; tunings: test_tune.py
-                 if not {"campaign", "tune"} & set(yaml.safe_load(p.read_text())))
+SHIPPED = sorted(p for p in SCENARIOS.glob("*.yaml")   # campaigns: test_campaign.py; tunings: test_tune.py;
+                 if not {"campaign", "tune", "frontier"} & set(yaml.safe_load(p.read_text())))  # frontiers: test_frontier.py
 
 
 def write(tmp_path: Path, text: str, name: str = "study.yaml") -> Path:
