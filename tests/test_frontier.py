@@ -202,20 +202,23 @@ def test_resume_after_an_interruption_gives_the_same_results(tiny, tmp_path):
     copy.parent.mkdir(parents=True)
     subprocess.run(["cp", "-r", str(out), str(copy)], check=True)
     lines = (copy / "evaluations.jsonl").read_text().splitlines(keepends=True)
-    (copy / "evaluations.jsonl").write_text("".join(lines[:2]) + lines[2][:10])   # killed mid-write
+    (copy / "evaluations.jsonl").write_text("".join(lines[:-1]) + lines[-1][:10])  # killed mid-write
     (copy / "complete.json").unlink()
     (copy / "frontier.json").unlink()
-    (copy / "oracle.jsonl").unlink()
+    first = (copy / "oracle.jsonl").read_text().splitlines(keepends=True)[0]
+    (copy / "oracle.jsonl").write_text(first)
     proc = mfv("frontier", str(path), "--out", str(tmp_path / "out"), "--workers", "1", "--resume")
     assert proc.returncode == 0, proc.stderr
     assert (copy / "frontier.json").read_bytes() == (out / "frontier.json").read_bytes()
     assert (copy / "complete.json").is_file()
 
 
-def test_an_existing_frontier_needs_resume(tiny):
+def test_an_existing_frontier_needs_resume(tiny, capsys):
+    from mfv_jsb.cli import main
     d, path, out = tiny
-    proc = mfv("frontier", str(path), "--out", str(out.parent))
-    assert proc.returncode == 2 and "--resume" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+    assert main(["frontier", str(path), "--out", str(out.parent), "--workers", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "--resume" in err and len(err.strip().splitlines()) == 1
 
 
 @pytest.mark.parametrize("edit, field", [
@@ -226,11 +229,11 @@ def test_an_existing_frontier_needs_resume(tiny):
     (("samples: 2, rule", "samples: 0, rule"), "compliance.samples"),
     (("tolerance: 1.0", "tolerance: 1.0\nextra: 1"), "extra"),
 ])
-def test_a_bad_frontier_file_is_one_line(tmp_path, edit, field):
+def test_a_bad_frontier_file_is_one_line(tmp_path, edit, field, capsys):
+    from mfv_jsb.cli import main
     path = _files(tmp_path, FRONTIER.replace(*edit))
-    proc = mfv("frontier", str(path), "--out", str(tmp_path / "out"))
-    assert proc.returncode == 2, proc.stderr
-    lines = proc.stderr.strip().splitlines()
+    assert main(["frontier", str(path), "--out", str(tmp_path / "out")]) == 2     # in this process: fast
+    lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and field in lines[0] and "f.yaml" in lines[0], lines
     assert not (tmp_path / "out").exists()
 
