@@ -206,28 +206,19 @@ def _nominal(spec, model, t: np.ndarray):
 
 def _jacobians(model, tr, step: float = 1e-6):
     """(A 5x5, B 5x2, E 5x2 on (w_north, w_down)) of Eq. 1 in wind at a trim, and the still-air
-    derivative there (its residual), by central differences."""
+    derivative there (its residual): A, B from :meth:`ReducedModel.linearise`, E by central
+    differences of the wind kernel (exactly the still-air derivatives at zero wind)."""
     from mfv_jsb.vehicle.model import wind_derivatives_kernel
 
-    x0 = np.array(tr.state())
-    u0 = np.array([tr.delta_e, tr.throttle])
+    A, B = model.linearise(tr, step)
+    x = tuple(float(v) for v in tr.state())
 
-    def f(x, u, w):
-        return np.array(wind_derivatives_kernel(model.aero.packed, model.params, 0, *map(float, x),
-                                                float(u[0]), float(u[1]), float(tr.xi), 0.0, 0.0,
-                                                float(w[0]), float(w[1])))
+    def f(wn: float, wd: float) -> np.ndarray:
+        return np.array(wind_derivatives_kernel(model.aero.packed, model.params, 0, *x, float(tr.delta_e),
+                                                float(tr.throttle), float(tr.xi), 0.0, 0.0, wn, wd))
 
-    def jac(v0, fn):
-        cols = []
-        for i in range(v0.size):
-            dv = np.zeros_like(v0)
-            dv[i] = step * max(1.0, abs(v0[i]))
-            cols.append((fn(v0 + dv) - fn(v0 - dv)) / (2.0 * dv[i]))
-        return np.column_stack(cols)
-
-    w0 = np.zeros(2)
-    return (jac(x0, lambda x: f(x, u0, w0)), jac(u0, lambda u: f(x0, u, w0)),
-            jac(w0, lambda w: f(x0, u0, w)), f(x0, u0, w0))
+    E = np.column_stack([(f(step, 0.0) - f(-step, 0.0)) / (2 * step), (f(0.0, step) - f(0.0, -step)) / (2 * step)])
+    return A, B, E, f(0.0, 0.0)
 
 
 def _zoh(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
