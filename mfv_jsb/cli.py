@@ -1,5 +1,5 @@
 """The ``mfv-jsb`` command: run, validate, warm, list, schema, export, trim, modes, timestep, bench,
-campaign, rerun, tune."""
+campaign, frontier, rerun, tune."""
 
 from __future__ import annotations
 
@@ -181,6 +181,12 @@ def _validate(args: argparse.Namespace) -> int:
         print(f"{args.file}: ok, campaign {c.name!r}: {c.samples} samples x {len(c.study.runs)} arm(s), "
               f"{len(c.dispersions)} dispersed parameter(s)")
         return 0
+    if isinstance(data, dict) and "frontier" in data:
+        from mfv_jsb.frontier.spec import load_frontier
+        f = load_frontier(path)
+        print(f"{args.file}: ok, frontier {f.name!r}: {len(f.points)} point(s) x {len(f.arms)} arm(s) x "
+              f"{len(f.channels)} channel(s), {f.compliance.samples} samples a point")
+        return 0
     if isinstance(data, dict) and "tune" in data:
         from mfv_jsb.studies.tune_spec import load_tuning
         t = load_tuning(path)
@@ -209,9 +215,10 @@ def _list(args: argparse.Namespace) -> int:
     for ctrl, names in list_presets().items():
         print(f"  {ctrl}: {', '.join(names)}")
     files = shipped_scenarios()
-    kinds = {p: next((k for k in ("campaign", "tune") if k in (read_yaml(p) or {})), "")
+    kinds = {p: next((k for k in ("campaign", "tune", "frontier") if k in (read_yaml(p) or {})), "")
              for p in files}
-    for title, kind in (("scenarios", ""), ("campaigns", "campaign"), ("tunings", "tune")):
+    for title, kind in (("scenarios", ""), ("campaigns", "campaign"), ("tunings", "tune"),
+                        ("frontiers", "frontier")):
         group = [p for p in files if kinds[p] == kind]
         print(f"{title}:")
         for p in group:
@@ -220,10 +227,7 @@ def _list(args: argparse.Namespace) -> int:
 
 
 def _schema(args: argparse.Namespace) -> int:
-    from mfv_jsb.studies.json_schema import KINDS, schema_text
-    if args.kind not in KINDS:
-        raise ScenarioError(args.kind, "(kind)", f"no {args.kind} file format in this version; "
-                            f"schemas: {', '.join(KINDS)}")
+    from mfv_jsb.studies.json_schema import schema_text
     sys.stdout.write(schema_text(args.kind))
     return 0
 
@@ -292,6 +296,23 @@ def _campaign(args: argparse.Namespace) -> int:
     if not outcome.complete:
         print(f"{outcome.total - outcome.done} samples to go: continue with --resume")
     print(f"summary: {outcome.campaign_dir / 'summary.md'}")
+    return 0
+
+
+def _frontier(args: argparse.Namespace) -> int:
+    from mfv_jsb.frontier.run import fly_frontier, load_frontier
+
+    fr = load_frontier(_scenario_path(args.file))
+    check_writable(Path(args.out))
+    try:
+        d = fly_frontier(fr, Path(args.out), workers=args.workers, scheduler=args.scheduler,
+                         resume=args.resume, progress=lambda s: print(s, file=sys.stderr, flush=True))
+    except KeyboardInterrupt:
+        print(f"mfv-jsb frontier: interrupted; what was flown is kept in {Path(args.out) / fr.name}: "
+              "continue with --resume", file=sys.stderr)
+        return 130
+    print(f"{fr.name}: {len(fr.points)} point(s) x {len(fr.arms)} arm(s) x {len(fr.channels)} channel(s); "
+          f"summary: {d / 'summary.md'}")
     return 0
 
 
@@ -504,6 +525,17 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--max-samples", type=positive_int, default=None, metavar="N",
                    help="fly at most N of the missing samples now (--resume continues)")
     c.set_defaults(func=_campaign)
+
+    fr = sub.add_parser("frontier", help="the tightest envelope a controller holds across realism "
+                                         "intensities, beside the oracle's (docs/frontier.md)")
+    fr.add_argument("file", help="frontier YAML (scenarios/frontier-*.yaml)")
+    fr.add_argument("--out", default="runs", help="output folder (default runs/; files in OUT/<frontier>/)")
+    fr.add_argument("--workers", type=positive_int, default=None, help="local worker processes (default: the cores)")
+    fr.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="a Dask distributed scheduler, e.g. tcp://host:8786 (pip install 'mfv-jsb[cluster]')")
+    fr.add_argument("--resume", action="store_true",
+                    help="complete an interrupted frontier without redoing what was flown")
+    fr.set_defaults(func=_frontier)
 
     rr = sub.add_parser("rerun", help="fly one sample of a campaign again in full detail "
                                       "(time series, metrics, figures) and compare with its rows")

@@ -224,7 +224,10 @@ def test_command_prints_the_schema(capsys):
     assert json.loads(capsys.readouterr().out) == schema("campaign")
 
 
-def test_command_refuses_a_kind_without_a_format(capsys):
-    assert main(["schema", "frontier"]) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "no frontier file format" in err
+def test_command_prints_the_frontier_schema(capsys):
+    """The frontier file (mfv_jsb.frontier.spec) has its schema too, from its own tables."""
+    assert main(["schema", "frontier"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    from mfv_jsb.frontier import spec
+    assert set(out["properties"]) == set(spec._TOP.fields)
+    assert out["properties"]["channels"]["enum"] == ["e1", "e2", "both"]

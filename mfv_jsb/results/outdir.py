@@ -34,9 +34,9 @@ from pathlib import Path
 from typing import Any, Literal
 
 MARKER, LOCK, COMPLETE = ".mfv-jsb.json", ".lock", "complete.json"
-Kind = Literal["study", "campaign", "tune"]
+Kind = Literal["study", "campaign", "tune", "frontier"]
 #: The kinds of folder, each never written by another.
-KINDS = ("study", "campaign", "tune")
+KINDS = ("study", "campaign", "tune", "frontier")
 #: Files by which a folder written before markers existed is recognised as a campaign's.
 _CAMPAIGN_FILES = ("manifest.json", "results.csv")
 

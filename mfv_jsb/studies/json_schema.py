@@ -31,7 +31,7 @@ FOLDER = "schemas"
 #: The first line of every shipped YAML file; ``{path}``: its schema, relative to the file.
 MODELINE = "# yaml-language-server: $schema={path}"
 #: File kind -> the top-level key that marks it (``mfv-jsb validate``'s dispatch).
-KINDS = {"scenario": "study", "campaign": "campaign", "tune": "tune"}
+KINDS = {"scenario": "study", "campaign": "campaign", "tune": "tune", "frontier": "frontier"}
 
 
 def builtin_controllers() -> dict[str, type[Controller]]:
@@ -118,10 +118,17 @@ def _tune(controllers: Mapping[str, type[Controller]]) -> dict[str, Any]:
     return top
 
 
+def _frontier(controllers: Mapping[str, type[Controller]]) -> dict[str, Any]:
+    from mfv_jsb.frontier import spec
+    del controllers   # the arms are the base campaign's
+    return section_json(spec._TOP)
+
+
 _BUILDERS: dict[str, tuple[str, Callable[[Mapping[str, type[Controller]]], dict[str, Any]]]] = {
     "scenario": ("mfv-jsb scenario (study) file", _scenario),
     "campaign": ("mfv-jsb Monte Carlo campaign file", _campaign),
     "tune": ("mfv-jsb tuning file", _tune),
+    "frontier": ("mfv-jsb feasibility frontier file", _frontier),
 }
 
 
@@ -131,7 +138,7 @@ def schema(kind: str, controllers: Mapping[str, type[Controller]] | None = None)
     Parameters
     ----------
     kind
-        ``scenario``, ``campaign`` or ``tune``.
+        ``scenario``, ``campaign``, ``tune`` or ``frontier``.
     controllers
         The controllers it names (default: every registered one, entry points too).
 
