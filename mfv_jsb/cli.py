@@ -115,7 +115,8 @@ def _run(args: argparse.Namespace) -> int:
         code = code or (0 if outcome.all_ok else 1)
     if args.plant == "both":
         from mfv_jsb.studies.compare import compare_main
-        compare_main(*outcomes, Path(args.out), figures=not args.no_figures)
+        compare_main(*outcomes, Path(args.out), figures=not args.no_figures,
+                     titles=args.figure_titles == "full")
     return code
 
 

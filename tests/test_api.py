@@ -68,7 +68,7 @@ def test_table_carries_every_logged_column_as_timeseries_csv_does():
     res = mfv_jsb.fly(replace(study.runs[0], duration_s=1.0))
     t = res.table()
     assert list(t) == _timeseries_csv(res.run.series).split("\n", 1)[0].split(",")
-    assert list(t)[-2:] == ["int_e1", "int_e2"] and np.isfinite(t["int_e1"]).all()
+    assert list(t)[-4:] == ["int_e1", "int_e2", "breached1", "breached2"] and np.isfinite(t["int_e1"]).all()   # the judged flags last
 
 
 def test_trim_on_both_plants():

@@ -167,3 +167,14 @@ def test_scenario2_is_converged_at_the_shipped_step_on_jsbsim():
             rel = abs(coarse["change_vs_finest"][k] / fine["values"][k])
             bound = INPUT_TIMING if (name, k) == ("smc", "max_abs_e2") else CONVERGED
             assert rel < bound, (name, k, rel)
+
+
+def test_overlay_without_its_title_on_request(compared):
+    """--figure-titles none reaches the --plant both overlays too: no suptitle, panels unchanged."""
+    from mfv_jsb.studies.compare import OVERLAYS, overlay_figure
+    (jsb, red), _, _, _ = compared
+    jsbsim, reduced = jsb.results[0], red.results[0]
+    for key, _, _ in OVERLAYS:
+        with_title, without = overlay_figure(key, jsbsim, reduced), overlay_figure(key, jsbsim, reduced, title=False)
+        assert with_title._suptitle is not None and "JSBSim vs reduced" in with_title._suptitle.get_text()
+        assert without._suptitle is None and len(without.axes) == len(with_title.axes)

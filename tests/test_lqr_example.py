@@ -2,6 +2,7 @@
 reduced model's linearisations, gain-scheduled over xi, flown beside SMC+PPC on both plants under
 the paper's Scenario 2 faults (scenarios/example-lqr.yaml)."""
 
+import sys
 from dataclasses import replace
 from pathlib import Path
 
@@ -31,7 +32,7 @@ def test_the_design_stabilises_every_scheduling_point(study):
     """Each point's closed loop (augmented with the two integrators) has every pole in the left
     half-plane, and the packed schedule is the designs' gains and trims, in order."""
     cls = _example(study)
-    mod = __import__(cls.__module__)
+    mod = sys.modules[cls.__module__]          # a controller file: its own module (control.plugins)
     weights = study.runs[0].params
     packed = cls.pack(weights)
     assert len(packed) == len(cls.fields) == len(mod.XI_POINTS) * (2 * 6 + 3)

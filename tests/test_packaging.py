@@ -77,7 +77,7 @@ def test_installed_package_runs_from_any_folder(built, tmp_path):
     assert Path(where.stdout.strip()) == target / "mfv_jsb" / "data", where.stdout + where.stderr
     listed = mfv("list")
     assert listed.returncode == 0, listed.stderr
-    assert all(Path(f).name in listed.stdout for f in DATA if f.startswith("scenarios/"))
+    assert all(Path(f).name in listed.stdout for f in DATA if f.startswith("scenarios/") and f.endswith(".yaml"))
     ok = mfv("validate", "campaign-example.yaml")             # a bare name: the packaged file
     assert ok.returncode == 0 and "campaign" in ok.stdout, ok.stderr
     # every scenario `list` shows validates, the ones naming docs/examples' controller by path too

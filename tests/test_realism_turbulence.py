@@ -73,7 +73,7 @@ def test_one_minus_cosine_gust():
 
 @pytest.mark.parametrize("t0, d, v, dt, n, axis", [(60.0, 50.0, 50.0, 0.01, 14001, "w"),
                                                    (0.0, 50.0, 20.0, 0.02, 500, "u"),
-                                                   (0.005, 0.5, 90.0, 0.003, 999, "w"),
+                                                   (0.005, 1.0, 90.0, 0.003, 999, "w"),   # the shortest gust its range allows (1 m): 7 steps
                                                    (139.99, 400.0, 50.0, 0.01, 14001, "u"),
                                                    (10.0, 400.0, 1e-3, 0.01, 2000, "w")])
 def test_gust_series_is_the_kernel_at_every_step(t0, d, v, dt, n, axis):

@@ -167,7 +167,7 @@ def test_an_interrupt_leaves_no_worker_behind(tmp_path):
         _, err = proc.communicate(timeout=60)
     finally:
         proc.kill()
-    assert proc.returncode != 0 and "KeyboardInterrupt" in err
+    assert proc.returncode == 130 and "interrupted" in err and "Traceback" not in err   # one line (issue 21)
     assert not _alive(worker)                                     # killed and reaped
     assert not (tmp_path / "runs" / "short" / "complete.json").exists()
 

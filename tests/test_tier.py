@@ -24,10 +24,10 @@ from mfv_jsb.studies.study import fly_study
 ROOT = Path(__file__).resolve().parent.parent
 needs_jit = pytest.mark.skipif(not jit.ENABLED, reason="MFV_JSB_NO_JIT: there is one tier only")
 
-#: The shipped studies (campaign and tuning files are not: their runs are covered by the
+#: The shipped studies (campaign, tuning and frontier files are not: their runs are covered by the
 #: studies of their arms, scenarios/campaign-*-arms.yaml and tune-*-cases.yaml).
 STUDIES = sorted(p.name for p in (ROOT / "scenarios").glob("*.yaml")
-                 if not any(k in (read_yaml(p) or {}) for k in ("campaign", "tune")))
+                 if not any(k in (read_yaml(p) or {}) for k in ("campaign", "tune", "frontier")))
 
 #: [choice] Every run is compared over its first SHORT_S seconds (the trim, the start of the
 #: guidance and of the morphing, the realism blocks' first samples): flying all ~90 runs of

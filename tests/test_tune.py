@@ -173,7 +173,7 @@ BAD = [
     # (1 + 10000 x 1000) x 3 samples x 2000 steps + 2 x (4 + 1) validation samples x 2000 steps
     ("population: 4, generations: 2,", "population: 1000, generations: 10000,",
      "optimizer.generations: the tuning flies 60,000,026,000 plant steps in all"),
-    ("controller: smc_ppc", "controller: nowhere.py:Nothing", "controller: controller 'nowhere:Nothing'"),
+    ("controller: smc_ppc", "controller: nowhere.py:Nothing", "nowhere.py:Nothing': no such file"),
 ]
 
 

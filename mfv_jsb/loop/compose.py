@@ -279,7 +279,7 @@ def _composed_dir() -> Path:
 @lru_cache(maxsize=64)
 def loop_name(layout: Layout) -> str:
     """The name of ``layout``'s compiled loop module (it changes with its source and the cache;
-    kept per process: every run asks, :func:`mfv_jsb.loop.tier.mark_compiled`)."""
+    kept per process: every run asks, :func:`mfv_jsb.loop.compiled_marks.mark_compiled`)."""
     return f"mfv_jsb_composed_{_source_key(layout, generate(layout, True))}"
 
 

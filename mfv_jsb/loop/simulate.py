@@ -32,7 +32,7 @@ from mfv_jsb.loop.blocks import Layout
 from mfv_jsb.loop.chain import COLUMNS as CHAIN_COLUMNS, HEADER, RunContext, layout_for
 from mfv_jsb.loop.compose import loop_module, plain_lists
 from mfv_jsb.loop.jsbsim_loop import fly_jsbsim
-from mfv_jsb.loop.tier import mark_compiled
+from mfv_jsb.loop.compiled_marks import mark_compiled
 from mfv_jsb.loop.status import (ALPHA_RANGE, BREACHED, CODES, DIVERGED, FUNNEL_BREACH,  # noqa: F401
                                  GROUND, OK, SPEED_RANGE, STATUSES, flown_status)              # re-exported
 from mfv_jsb.loop.status import CONTROLLER_ERROR  # noqa: F401 - re-exported

@@ -35,6 +35,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from mfv_jsb import jit
+from mfv_jsb.loop.compiled_marks import is_cached, mark_compiled  # noqa: F401 - re-exported
 
 #: Seconds to compile the first loop on an empty cache (measured 12-17 s for scenario2).
 COMPILE_S = 12.0
@@ -64,38 +65,6 @@ class Choice:
     def describe(self) -> str:
         """One line for ``-v``."""
         return f"tier: {self.tier} ({self.reason})"
-
-
-def _marker_dir() -> Path | None:
-    return Path(jit.CACHE_DIR, "tiers") if jit.CACHE_DIR else None
-
-
-def _marker(layout, plant: str) -> Path | None:
-    from mfv_jsb.loop.compose import loop_name
-    folder = _marker_dir()
-    return None if folder is None else folder / f"{loop_name(layout)}.{plant}"
-
-
-def is_cached(layout, plant: str) -> bool:
-    """True when ``layout``'s loop on ``plant`` has flown compiled with this cache (its marker)."""
-    path = _marker(layout, plant)
-    return path is not None and path.is_file()
-
-
-def mark_compiled(layout, plant: str) -> None:
-    """Record that ``layout``'s loop flew compiled on ``plant`` (errors ignored: only a hint)."""
-    if not jit.ENABLED or jit.python_tier() or jit.CACHE_PROBLEM is not None:
-        return
-    path = _marker(layout, plant)
-    if path is None or path.exists():
-        return
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-        tmp.write_text("compiled\n")
-        os.replace(tmp, path)
-    except OSError:
-        pass
 
 
 def control_steps(spec) -> int:

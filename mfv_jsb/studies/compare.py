@@ -185,16 +185,17 @@ def compare_runs(jsbsim: RunResult, reduced: RunResult) -> dict[str, Any]:
 
 # ----------------------------------------------------------------------------- figures
 
-def overlay_figure(key: str, jsbsim: RunResult, reduced: RunResult) -> Figure:
+def overlay_figure(key: str, jsbsim: RunResult, reduced: RunResult, title: bool = True) -> Figure:
     """One overlay figure of :data:`OVERLAYS` for a run: left both plants (JSBSim solid,
-    reduced dashed), right their difference JSBSim minus reduced on the common grid.
+    reduced dashed), right their difference JSBSim minus reduced on the common grid; without its
+    title when ``title`` is False (``--figure-titles none``).
 
     Returns
     -------
     matplotlib.figure.Figure
         With an Agg canvas attached.
     """
-    _, title, panels = next(o for o in OVERLAYS if o[0] == key)
+    _, heading, panels = next(o for o in OVERLAYS if o[0] == key)
     results = (jsbsim, reduced)
     colours = run_colours(2)
     grid = _common_grid(jsbsim, reduced)
@@ -227,7 +228,8 @@ def overlay_figure(key: str, jsbsim: RunResult, reduced: RunResult) -> Figure:
     for a in axes[-1]:
         a.set_xlabel("t [s]")
         a.set_xlim(left=0.0)
-    fig.suptitle(f"{title}: {run_label(jsbsim)}, JSBSim vs reduced model", fontsize=11)
+    if title:
+        fig.suptitle(f"{heading}: {run_label(jsbsim)}, JSBSim vs reduced model", fontsize=11)
     return fig
 
 
@@ -272,7 +274,7 @@ def _compare_md(doc: Mapping[str, Any]) -> str:
 
 
 def compare_outcomes(jsbsim: StudyOutcome, reduced: StudyOutcome, out_dir: Path,
-                     figures: bool = True) -> tuple[Path, Path]:
+                     figures: bool = True, titles: bool = True) -> tuple[Path, Path]:
     """Compare a study flown on both plants; write ``compare.md``, ``compare.json``, figures.
 
     Parameters
@@ -288,6 +290,8 @@ def compare_outcomes(jsbsim: StudyOutcome, reduced: StudyOutcome, out_dir: Path,
     figures : bool
         Draw the overlays (forked, one worker per core: :func:`mfv_jsb.results.forked.run_forked`);
         False (``--no-figures``) lists none.
+    titles : bool
+        Give the overlays their titles (False: ``--figure-titles none``).
 
     Returns
     -------
@@ -302,7 +306,7 @@ def compare_outcomes(jsbsim: StudyOutcome, reduced: StudyOutcome, out_dir: Path,
     runs, jobs = {}, []
 
     def overlay(key: str, pair: tuple[RunResult, RunResult], png: Path) -> Callable[[], object]:
-        return lambda: write_figure(overlay_figure(key, *pair), png)
+        return lambda: write_figure(overlay_figure(key, *pair, title=titles), png)
 
     for name in names:
         pair = (by_plant["jsbsim"][name], by_plant["reduced"][name])
@@ -321,7 +325,8 @@ def compare_outcomes(jsbsim: StudyOutcome, reduced: StudyOutcome, out_dir: Path,
             atomic_write_text(out_dir / "compare.json", to_json(doc)))
 
 
-def compare_main(jsbsim: StudyOutcome, reduced: StudyOutcome, out: Path, figures: bool = True) -> int:
+def compare_main(jsbsim: StudyOutcome, reduced: StudyOutcome, out: Path, figures: bool = True,
+                 titles: bool = True) -> int:
     """``mfv-jsb run --plant both``, after both flights: compare into ``out/compare/<study>``.
 
     Prints one line per run (largest theta, V, h differences) and the path of ``compare.md``.
@@ -331,7 +336,7 @@ def compare_main(jsbsim: StudyOutcome, reduced: StudyOutcome, out: Path, figures
     int
         0 (the flights' own status decides the exit code).
     """
-    md, js = compare_outcomes(jsbsim, reduced, Path(out) / "compare" / jsbsim.study_dir.name, figures)
+    md, js = compare_outcomes(jsbsim, reduced, Path(out) / "compare" / jsbsim.study_dir.name, figures, titles)
     for name, r in json.loads(js.read_text())["runs"].items():
         s = r["series"]
         if not s:                        # a run that stopped at its first step on a plant
