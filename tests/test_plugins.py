@@ -332,7 +332,8 @@ def test_the_compiled_loop_ends_a_non_finite_command_as_the_controller_s(tmp_pat
         class Inf(PitchSpeedPID):
             state = PitchSpeedPID.state + ("n",)
             kernel = inf_kernel
-            step = named_step = None       # no plain-Python step: the Python path calls the kernel
+            step = None                    # no plain-Python step, though the parent has a named one:
+                                           # the Python path calls the kernel
         """)
     spec = load_study(_study(tmp_path, "ctl.py:Inf", duration=2.0)).runs[0]
     result = run(spec)

@@ -133,6 +133,8 @@ class Controller:
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
+        if cls.__dict__.get("step", ...) is None:      # declared here: no plain-Python step (its kernel only)
+            return
         if cls.named_step is not None and (cls.step is None or getattr(cls.step, "from_named", False)):
             cls.step = staticmethod(packed_step(cls))
 
