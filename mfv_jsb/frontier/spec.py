@@ -31,12 +31,12 @@ from typing import Any
 
 import numpy as np
 
-from mfv_jsb.campaign.spec import PARAMETERS, Campaign, apply_draws, load_campaign
+from mfv_jsb.campaign.spec import Campaign, apply_draws, load_campaign
 from mfv_jsb.control.ppc import PerformanceEnvelope
 from mfv_jsb.studies.scenario import INFO, plant_steps
 from mfv_jsb.studies.schema import (AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, REQUIRED, ROOT, Boolean,
                                     Choice, F, Integer, Invalid, Number, Raw, Rule, ScenarioError,
-                                    Section, Sub, Text, YamlList, as_map, describe, read_section,
+                                    Section, Sub, Text, YamlList, describe, read_section,
                                     read_yaml, suggest, tree)
 
 __all__ = ["Frontier", "Axis", "ChannelEnvelope", "Compliance", "OracleSettings", "JsbsimSettings",

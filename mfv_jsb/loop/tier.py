@@ -32,7 +32,6 @@ from __future__ import annotations
 import os
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 
 from mfv_jsb import jit
 from mfv_jsb.loop.compiled_marks import is_cached, mark_compiled  # noqa: F401 - re-exported
