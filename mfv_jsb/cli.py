@@ -120,10 +120,11 @@ def _run(args: argparse.Namespace) -> int:
     return code
 
 
-def _enter_tier(args: argparse.Namespace, specs) -> None:
-    """Fly ``specs`` on the tier :func:`mfv_jsb.loop.tier.choose` picks; with ``-v`` say which."""
+def _enter_tier(args: argparse.Namespace, specs=None) -> None:
+    """Fly ``specs`` on the tier :func:`mfv_jsb.loop.tier.choose` picks (None: a command that
+    flies nothing long, :func:`~mfv_jsb.loop.tier.choose_small`); with ``-v`` say which."""
     from mfv_jsb.loop import tier
-    choice = tier.choose(specs)
+    choice = tier.choose_small() if specs is None else tier.choose(specs)
     tier.enter(choice)
     if getattr(args, "verbose", False):
         print(choice.describe(), file=sys.stderr)
@@ -176,6 +177,7 @@ def _validate(args: argparse.Namespace) -> int:
     from mfv_jsb.studies.study import probe_controllers
     path = _scenario_path(args.file)
     data = read_yaml(path)
+    _enter_tier(args)                        # trims and 0 s probes only
     if isinstance(data, dict) and "campaign" in data:
         from mfv_jsb.campaign.spec import load_campaign
         c = load_campaign(path)
@@ -250,6 +252,7 @@ def _trim(args: argparse.Namespace) -> int:
     from mfv_jsb.plants import jsbsim
 
     gamma = math.radians(args.gamma_deg)
+    _enter_tier(args)
     if args.plant == "jsbsim":
         tr = jsbsim.trim(args.V, args.h, args.xi, gamma)
     else:
@@ -261,6 +264,7 @@ def _trim(args: argparse.Namespace) -> int:
 def _modes(args: argparse.Namespace) -> int:
     from mfv_jsb.studies.modes import modes_main
     check_writable(Path(args.out))
+    _enter_tier(args)
     return modes_main(Path(args.out), tuple(args.xi), args.V, args.h)
 
 

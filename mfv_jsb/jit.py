@@ -37,6 +37,8 @@ import shutil
 import sys
 import tempfile
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 #: True when the kernels are compiled (``MFV_JSB_NO_JIT`` unset, empty or "0").
@@ -117,6 +119,18 @@ def use_python(on: bool = True) -> None:
         return
     _STATE["python"] = bool(on)
     _rebind(_TO_PYTHON if on else _TO_COMPILED)
+
+
+@contextmanager
+def python_path() -> Iterator[None]:
+    """The Python path inside a with-block (:func:`use_python`), then the tier before it:
+    for a few steps that must not wait for the compiler (a plugin's probe step)."""
+    before = _STATE["python"]
+    use_python(True)
+    try:
+        yield
+    finally:
+        use_python(before)
 
 
 def python_function(fn):

@@ -181,6 +181,20 @@ def test_a_cold_run_flies_python_says_so_with_v_and_compiles_nothing(tmp_path):
 
 
 @needs_jit
+def test_validate_and_trim_on_a_cold_cache_compile_nothing_and_mark_nothing(tmp_path):
+    """A plugin study's probe flew on the Python path but used to compile the kernels its trim
+    and packing call (5 s) and to mark its loop compiled, which it was not."""
+    cache = tmp_path / "cache"
+    v = _cli(["validate", "example-own-controller.yaml", "-v"], cache, tmp_path)
+    assert v.returncode == 0 and "ok, study 'example-own-controller'" in v.stdout, v.stderr
+    assert "tier: python (an empty compile cache, and nothing long to fly)" in v.stderr
+    t = _cli(["trim", "--plant", "reduced"], cache, tmp_path)
+    assert t.returncode == 0 and json.loads(t.stdout)["throttle"] > 0.0, t.stderr
+    assert not list(cache.rglob("*.nb[ic]")), "compiled for a validate or a trim"
+    assert not list(cache.rglob("tiers/*")), "a loop marked compiled that never flew compiled"
+
+
+@needs_jit
 def test_warm_compiles_a_files_loops_then_a_run_flies_compiled(tmp_path):
     # [choice] in the suite's own cache: an empty one would compile every kernel (15-60 s)
     (tmp_path / "tiny.yaml").write_text(TINY)

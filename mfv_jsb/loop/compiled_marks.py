@@ -30,6 +30,16 @@ def is_cached(layout, plant: str) -> bool:
     return path is not None and path.is_file()
 
 
+def any_cached() -> bool:
+    """True when some loop has flown compiled with this cache: the kernels every loop shares
+    (the tables, the atmosphere, Eq. 1, the schedules) are compiled in it then."""
+    folder = _marker_dir()
+    try:
+        return folder is not None and any(p.is_file() for p in folder.iterdir())
+    except OSError:
+        return False
+
+
 def mark_compiled(layout, plant: str) -> None:
     """Record that ``layout``'s loop flew compiled on ``plant`` (errors ignored: only a hint)."""
     if not jit.ENABLED or jit.python_tier() or jit.CACHE_PROBLEM is not None:

@@ -25,6 +25,7 @@ from typing import Any, Literal, NamedTuple
 
 import numpy as np
 
+from mfv_jsb import jit
 from mfv_jsb.control.interface import Controller
 from mfv_jsb.control.registry import is_plugin, resolve
 from mfv_jsb.control.ppc import PerformanceEnvelope
@@ -252,7 +253,8 @@ def controller_problem(spec: RunSpec, aero: aero_mod.AeroData | None = None) -> 
     """
     if not is_plugin(controller_of(spec)):
         return None
-    result = run(replace(spec, duration_s=0.0), aero, python=True)
+    with jit.python_path():               # [choice] nothing compiled for a probe (validate on a cold cache)
+        result = run(replace(spec, duration_s=0.0), aero, python=True)
     return result.message if result.status == CONTROLLER_ERROR else None
 
 
@@ -434,7 +436,8 @@ def run(spec: RunSpec, aero: aero_mod.AeroData | None = None, python: bool = Fal
         code, k, fault = C_CONTROLLER, round(_bus(s, layout, "t") / spec.dt_control_s), str(exc)
         pose = getattr(exc, "pose", {})
     s[:] = sf
-    mark_compiled(layout, spec.plant)              # compiled: the cache holds its kernels now
+    if loop.COMPILED:                              # the cache holds its kernels now
+        mark_compiled(layout, spec.plant)
     message = stop_message(code, s, spec, aero, fault)
     breaches = {ch: float(s[layout.s(f"event.t_breach_{ch}")]) for ch in ("e1", "e2")}
     status = flown_status(STATUSES[code], breaches.values())

@@ -34,7 +34,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 from mfv_jsb import jit
-from mfv_jsb.loop.compiled_marks import is_cached, mark_compiled  # noqa: F401 - re-exported
+from mfv_jsb.loop.compiled_marks import any_cached, is_cached, mark_compiled  # noqa: F401 - re-exported
 
 #: Seconds to compile the first loop on an empty cache (measured 12-17 s for scenario2).
 COMPILE_S = 12.0
@@ -66,6 +66,16 @@ class Choice:
         return f"tier: {self.tier} ({self.reason})"
 
 
+def _given() -> Choice | None:
+    """The tier the environment sets (``MFV_JSB_NO_JIT``, ``MFV_JSB_TIER``), or None."""
+    if not jit.ENABLED:
+        return Choice(PYTHON, 0, 0, 0.0, 0.0, "MFV_JSB_NO_JIT is set")
+    forced = os.environ.get("MFV_JSB_TIER", "")
+    if forced in (COMPILED, PYTHON):
+        return Choice(forced, 0, 0, 0.0, 0.0, "MFV_JSB_TIER is set")
+    return None
+
+
 def control_steps(spec) -> int:
     """Control steps of one run of ``spec``."""
     return round(spec.duration_s / spec.dt_control_s) + 1
@@ -80,11 +90,8 @@ def choose(specs: Sequence, repeat: int = 1) -> Choice:
     """
     from mfv_jsb.loop.simulate import layout_of
 
-    if not jit.ENABLED:
-        return Choice(PYTHON, 0, 0, 0.0, 0.0, "MFV_JSB_NO_JIT is set")
-    forced = os.environ.get("MFV_JSB_TIER", "")
-    if forced in (COMPILED, PYTHON):
-        return Choice(forced, 0, 0, 0.0, 0.0, "MFV_JSB_TIER is set")
+    if (given := _given()) is not None:
+        return given
     keys: dict[tuple, list] = {}
     for spec in specs:
         try:
@@ -105,6 +112,18 @@ def choose(specs: Sequence, repeat: int = 1) -> Choice:
     if tier == PYTHON:
         why += "; `mfv-jsb warm` compiles them"
     return Choice(tier, len(missing), len(keys), extra, cost, why)
+
+
+def choose_small() -> Choice:
+    """The tier for a command that flies nothing long (``validate``'s probes and trims, ``trim``,
+    ``modes``): compiled when some loop flew compiled with this cache (the shared kernels such a
+    command calls are on disk), else Python: [choice] a cold cache cost ``validate`` of a plugin
+    study 5 s and ``trim`` 3.4 s of compiling for work of well under a second on the Python path."""
+    if (given := _given()) is not None:
+        return given
+    if any_cached():
+        return Choice(COMPILED, 0, 0, 0.0, 0.0, "the compile cache holds the shared kernels")
+    return Choice(PYTHON, 0, 0, 0.0, COMPILE_S, "an empty compile cache, and nothing long to fly")
 
 
 def enter(choice: Choice) -> None:
