@@ -56,8 +56,8 @@ from matplotlib.lines import Line2D
 from mfv_jsb.realism.blocks import effects_by_plant
 from mfv_jsb.results.forked import run_forked
 from mfv_jsb.results.metrics import metric_at
-from mfv_jsb.results.plots import (Panel, draw_envelope, draw_faults, draw_limits, new_figure, run_colours,
-                                   markdown_figure, run_label, single_line, write_figure)
+from mfv_jsb.results.plots import (DPI, Panel, decimate, draw_envelope, draw_faults, draw_limits, new_figure,
+                                   run_colours, markdown_figure, run_label, single_line, write_figure)
 from mfv_jsb.results.report import atomic_write_text, fmt_number, markdown_table, to_json
 from mfv_jsb.studies.scenario import Study
 from mfv_jsb.loop.simulate import RunResult, run
@@ -205,7 +205,9 @@ def overlay_figure(key: str, jsbsim: RunResult, reduced: RunResult, title: bool 
     results = (jsbsim, reduced)
     colours = run_colours(2)
     grid = _common_grid(jsbsim, reduced)
-    fig = new_figure(13.0, 1.6 + 2.6 * len(panels))
+    width = 13.0
+    fig = new_figure(width, 1.6 + 2.6 * len(panels))
+    bins = int(width * DPI)   # min/max spans narrower than a pixel, as a study's figures (plots.figure)
     axes = fig.subplots(len(panels), 2, sharex=True, squeeze=False,
                         gridspec_kw={"width_ratios": (3, 2)})
     for row, ((ax, ax_diff), panel) in enumerate(zip(axes, panels)):
@@ -213,7 +215,8 @@ def overlay_figure(key: str, jsbsim: RunResult, reduced: RunResult, title: bool 
         handles = []
         for plant, r, c in zip(PLANTS, results, colours):
             ls, label = _STYLE[plant]
-            ax.plot(_t(r), np.asarray(r.series[column], float), ls=ls, lw=1.3, color=c, zorder=4)
+            ax.plot(*decimate(_t(r), np.asarray(r.series[column], float), bins), ls=ls, lw=1.3,
+                    color=c, zorder=4)
             handles.append(Line2D([], [], ls=ls, color=c, label=label))
         if panel.envelope is not None:   # [choice] zoomed: the plants differ at the errors' scale
             handles += draw_envelope(ax, results, colours, panel.envelope, zoom=True,
@@ -222,7 +225,7 @@ def overlay_figure(key: str, jsbsim: RunResult, reduced: RunResult, title: bool 
             handles += draw_limits(ax, results, panel.limits, [column])
         ax.set_ylabel(panel.ylabel)
         ax.legend(handles=handles, fontsize=7, loc="best", framealpha=0.85)
-        ax_diff.plot(grid, _on_grid(jsbsim, column, grid) - _on_grid(reduced, column, grid),
+        ax_diff.plot(*decimate(grid, _on_grid(jsbsim, column, grid) - _on_grid(reduced, column, grid), bins),
                      lw=1.0, color="0.2")
         for a in (ax, ax_diff):
             draw_faults(a, results, labelled=row == 0)
