@@ -1,5 +1,7 @@
 """Shared fixtures: the aircraft data and models, built once per session."""
 
+from pathlib import Path
+
 import pytest
 from _pytest.scope import Scope
 
@@ -94,3 +96,23 @@ def cli_here(capsys, monkeypatch):
         out, err = capsys.readouterr()
         return subprocess.CompletedProcess(["mfv-jsb", *args], code, out, err)
     return call
+
+
+@pytest.fixture
+def figures_not_drawn(monkeypatch):
+    """``plots.write_figure`` that records each figure (the PNG's name -> the Figure) and draws
+    nothing: for a test of which figures a study writes, under which names and titles.
+
+    [choice] (issue 23, a suite that stays short) drawing is 0.3-1 s of CPU a figure; the tests
+    that check drawn files (tests/test_plots.py, tests/test_report.py) draw them. In this
+    process only: call ``study_figures`` with ``workers=1``.
+    """
+    from mfv_jsb.results import plots
+
+    seen: dict = {}
+
+    def record(fig, path, dpi=plots.DPI):
+        seen[Path(path).name] = fig
+        return plots.figure_files(path)
+    monkeypatch.setattr(plots, "write_figure", record)
+    return seen

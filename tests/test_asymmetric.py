@@ -221,13 +221,22 @@ def test_symmetric_runs_have_no_lateral_columns_or_metrics():
     assert "phi_deg" not in r.series and lateral_metrics(r.series) == {}
 
 
-def test_a_lateral_figure_for_the_lateral_runs_only(stuck_runs, tmp_path):
-    from mfv_jsb.results.plots import study_figures
+def test_a_lateral_figure_for_the_lateral_runs_only(stuck_runs, tmp_path, monkeypatch):
+    from mfv_jsb.results import plots
     symmetric = run(replace(parse_study(_study()).runs[0], duration_s=1.0))
-    assert not any(p.name == "lateral.png" for p in study_figures([symmetric], tmp_path / "sym", None))
-    paths = study_figures([*stuck_runs, symmetric], tmp_path / "asym", None)
+    real, drawn = plots.write_figure, {}
+
+    def only_lateral(fig, path, dpi=plots.DPI):     # the study figures are drawn in test_plots
+        drawn[path.name] = [a.get_ylabel() for a in fig.axes]
+        return real(fig, path, dpi) if path.name == "lateral.png" else plots.figure_files(path)
+    monkeypatch.setattr(plots, "write_figure", only_lateral)
+    assert not any(p.name == "lateral.png" for p in plots.study_figures([symmetric], tmp_path / "sym", None,
+                                                                        workers=1))
+    assert "lateral.png" not in drawn
+    paths = plots.study_figures([*stuck_runs, symmetric], tmp_path / "asym", None, workers=1)
     assert paths[-1].name == "lateral.png" and paths[-1].stat().st_size > 0
     assert paths[-1].with_suffix(".pdf").is_file()
+    assert len(drawn) == len(plots.FIGURES) + 1
 
 
 def test_each_half_carries_its_own_panel_mass():

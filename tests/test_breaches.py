@@ -99,7 +99,7 @@ def test_batch_status_agrees_with_the_single_run():
 def test_cli_breached_exit_1_events_and_notes(tmp_path):
     f = tmp_path / "sat.yaml"
     f.write_text(STRICT_CASE2)
-    proc = mfv("run", str(f), "--out", str(tmp_path / "out"))
+    proc = mfv("run", str(f), "--out", str(tmp_path / "out"), "--no-figures")   # the notes, not figures
     assert proc.returncode == 1, proc.stdout + proc.stderr
     assert "sat/strict [reduced]: breached" in proc.stdout
     d = tmp_path / "out" / "sat"

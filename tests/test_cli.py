@@ -174,7 +174,8 @@ def test_throttle_bias_reading_explains_the_speed_error(tmp_path):
     99 % of the time; what remains is the throttle saturating at the start of the climb."""
     from mfv_jsb.studies.scenario import load_study
     from mfv_jsb.studies.study import fly_study
-    out = fly_study(load_study(ROOT / "scenarios" / "scenario2-bias-percent.yaml", "reduced"), tmp_path)
+    out = fly_study(load_study(ROOT / "scenarios" / "scenario2-bias-percent.yaml", "reduced"), tmp_path,
+                    figures=False)
     m = out.metrics["smc_ppc"]
     assert out.all_ok
     assert m["max_abs_e2"] < 0.13

@@ -66,7 +66,7 @@ def test_identical_runs_groups_by_the_whole_record(three):
     assert plots.identical_runs([a, shorter], "xi") == [[0], [1]]      # a prefix is another record
 
 
-def test_no_empty_sliding_panel_for_a_controller_without_surfaces(three, tmp_path):
+def test_no_empty_sliding_panel_for_a_controller_without_surfaces(three, tmp_path, figures_not_drawn):
     runs = [three[0], _without_surfaces(three[1])]
     fig = plots.figure("sliding", runs)
     assert len(fig.axes) == 2                                           # SMC+PPC's column only
@@ -74,7 +74,8 @@ def test_no_empty_sliding_panel_for_a_controller_without_surfaces(three, tmp_pat
         assert any(np.isfinite(line.get_ydata()).any() for line in _lines(ax))
     assert "(no surfaces: pid)" in fig.axes[0].get_title(loc="left")
     written = plots.study_figures([_without_surfaces(three[1])], tmp_path, None, workers=1)
-    assert "sliding.png" not in {p.name for p in written} and not (tmp_path / "sliding.png").exists()
+    assert "sliding.png" not in {p.name for p in written} | set(figures_not_drawn)
+    assert len(figures_not_drawn) == len(plots.FIGURES) - 1
     with pytest.raises(ValueError, match="no run has sliding surfaces"):
         plots.figure("sliding", [_without_surfaces(three[0])])
 
@@ -88,13 +89,15 @@ def test_no_folder_in_any_text_of_a_figure(three, key):
         assert any("pid.py:PitchPID" in t or "pid" in t for t in texts)
 
 
-def test_titles_none_leaves_the_figure_without_its_title(three, tmp_path):
+def test_titles_none_leaves_the_figure_without_its_title(three, tmp_path, figures_not_drawn):
     titled = plots.figure("errors", three, number=10, study_name="scenario2")
     assert titled.get_suptitle().startswith("Fig. 10: ")
     bare = plots.figure("errors", three, number=10, study_name="scenario2", title=False)
     assert bare.get_suptitle() == "" and not [t for t in _texts(bare) if "Fig. 10" in t or "scenario2" in t]
     paths = plots.study_figures(three, tmp_path, "scenario2", study_name="scenario2", workers=1, titles=False)
-    assert {p.name for p in paths} >= {"fig10_errors.png", "xi.png"}
+    assert {p.name for p in paths} == set(figures_not_drawn) >= {"fig10_errors.png", "xi.png"}
+    for name, fig in figures_not_drawn.items():          # every figure of the study, untitled
+        assert fig.get_suptitle() == "" and not [t for t in _texts(fig) if "scenario2" in t], name
 
 
 def test_run_option_reaches_the_figures(monkeypatch, tmp_path):

@@ -85,8 +85,15 @@ def _assert_real_png(path: Path) -> None:
                    "fig14_sliding", "fig15_inputs"]),
     (None, ["xi", "errors", "V_h", "theta", "alpha_q", "sliding", "inputs"]),
 ])
-def test_study_figures_are_real_pngs(tmp_path, scenario2, numbering, expected):
+def test_study_figures_are_real_pngs(tmp_path, scenario2, numbering, expected, request):
     results, _ = scenario2
+    if numbering != "scenario1":
+        # [choice] drawn for one numbering (scenario1's): the others differ only in the names,
+        # checked here, and the titles (tests/test_plots_publication.py)
+        request.getfixturevalue("figures_not_drawn")
+        paths = plots.study_figures(results, tmp_path / "figures", numbering, study_name="test", workers=1)
+        assert [p.name for p in paths] == [f"{name}.png" for name in expected]
+        return
     paths = plots.study_figures(results, tmp_path / "figures", numbering, study_name="test")
     assert [p.name for p in paths] == [f"{name}.png" for name in expected]
     for p in paths:

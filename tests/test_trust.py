@@ -241,7 +241,7 @@ def test_unmarked_folder_needs_force_and_keeps_foreign_files(tmp_path):
     proc = mfv("run", str(f), "--out", str(out))
     one_line_refusal(proc, "not an mfv-jsb study's", "--force")
     assert sorted(p.name for p in (out / "mine").iterdir()) == ["notes.txt", "old"]  # untouched
-    proc = mfv("run", str(f), "--out", str(out), "--force")
+    proc = mfv("run", str(f), "--out", str(out), "--force", "--no-figures")
     assert proc.returncode == 0, proc.stderr
     names = {p.name for p in (out / "mine").iterdir()}
     assert "notes.txt" in names and "old" not in names and read_complete(out / "mine")
