@@ -72,6 +72,8 @@ def _prune(cache_dir: str, max_age_s: float = 7 * 86400.0) -> None:
 _TO_PYTHON: dict[int, object] = {}
 _TO_COMPILED: dict[int, object] = {}
 _STATE = {"python": False, "warned": set()}
+#: module name -> (the module, whether it held a kernel) when :func:`_rebind` last read it.
+_SCANNED: dict[str, tuple[object, bool]] = {}
 
 
 def python_tier() -> bool:
@@ -86,24 +88,46 @@ def warn_once(key: str, message: str) -> None:
         print(f"mfv-jsb: {message}", file=sys.stderr, flush=True)
 
 
+def _rebind_module(mod, table: dict[int, object]) -> tuple[int, bool]:
+    """Replace ``mod``'s globals and its own classes' attributes found in ``table`` (by id):
+    how many, and whether it holds a kernel of either tier at all."""
+    d = getattr(mod, "__dict__", None)
+    if not isinstance(d, dict):
+        return 0, False
+    n, holds = 0, False
+    for name, value in list(d.items()):
+        new = table.get(id(value))
+        if new is not None:
+            d[name], n, holds = new, n + 1, True
+        elif id(value) in _TO_PYTHON or id(value) in _TO_COMPILED:
+            holds = True
+        elif isinstance(value, type) and value.__module__ == getattr(mod, "__name__", None):
+            for attr, av in list(vars(value).items()):
+                inner = av.__func__ if isinstance(av, staticmethod) else av
+                new = table.get(id(inner))
+                if new is not None:
+                    setattr(value, attr, staticmethod(new) if inner is not av else new)
+                    n, holds = n + 1, True
+                elif id(inner) in _TO_PYTHON or id(inner) in _TO_COMPILED:
+                    holds = True
+    return n, holds
+
+
 def _rebind(table: dict[int, object]) -> int:
-    """Replace every module global and class attribute found in ``table`` (by id); how many."""
+    """Replace every module global and class attribute found in ``table`` (by id); how many.
+
+    [choice] A module is read whole once: then only the modules that held a kernel (of either
+    tier) are read again, and the modules imported since. A pytest process has ~3000 modules;
+    reading them all took 0.2 s a switch, against a few ms now.
+    """
     n = 0
-    for mod in list(sys.modules.values()):
-        d = getattr(mod, "__dict__", None)
-        if not isinstance(d, dict):
-            continue
-        for name, value in list(d.items()):
-            new = table.get(id(value))
-            if new is not None:
-                d[name], n = new, n + 1
-            elif isinstance(value, type) and value.__module__ == getattr(mod, "__name__", None):
-                for attr, av in list(vars(value).items()):
-                    inner = av.__func__ if isinstance(av, staticmethod) else av
-                    new = table.get(id(inner))
-                    if new is not None:
-                        setattr(value, attr, staticmethod(new) if inner is not av else new)
-                        n += 1
+    for key, mod in list(sys.modules.items()):
+        seen = _SCANNED.get(key)
+        if seen is not None and seen[0] is mod and not seen[1]:
+            continue                     # read before, held no kernel
+        m, holds = _rebind_module(mod, table)
+        _SCANNED[key] = (mod, holds)
+        n += m
     return n
 
 

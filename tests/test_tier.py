@@ -126,6 +126,26 @@ def test_the_python_tier_binds_every_kernel_to_its_plain_function():
 
 
 @needs_jit
+def test_a_module_imported_after_a_switch_is_rebound_at_the_next(monkeypatch):
+    """The switch reads a module whole once, then only modules holding kernels and new ones."""
+    import types
+
+    from mfv_jsb.vehicle import model
+    compiled = model.subsystems_kernel
+    jit.use_python(True)
+    jit.use_python(False)                         # every module read: this one is new below
+    late = types.ModuleType("mfv_jsb_test_late")
+    late.k = compiled
+    monkeypatch.setitem(sys.modules, late.__name__, late)
+    jit.use_python(True)
+    try:
+        assert late.k is jit.python_function(compiled)
+    finally:
+        jit.use_python(False)
+    assert late.k is compiled                     # read again: it holds a kernel
+
+
+@needs_jit
 def test_choice_python_for_small_cold_work_compiled_for_large_or_cached(tmp_path, monkeypatch):
     monkeypatch.setattr(jit, "CACHE_DIR", str(tmp_path / "cache"))
     monkeypatch.delenv("MFV_JSB_TIER", raising=False)
