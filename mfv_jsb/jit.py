@@ -41,6 +41,11 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+try:
+    import fcntl
+except ImportError:                      # no flock (Windows): processes compile side by side
+    fcntl = None
+
 #: True when the kernels are compiled (``MFV_JSB_NO_JIT`` unset, empty or "0").
 ENABLED = os.environ.get("MFV_JSB_NO_JIT", "0") in ("", "0")
 
@@ -72,6 +77,8 @@ def _prune(cache_dir: str, max_age_s: float = 7 * 86400.0) -> None:
 _TO_PYTHON: dict[int, object] = {}
 _TO_COMPILED: dict[int, object] = {}
 _STATE = {"python": False, "warned": set()}
+#: The lock files of the kernels this process is compiling now (:func:`_one_compiler`).
+_COMPILING: set[str] = set()
 #: module name -> (the module, whether it held a kernel) when :func:`_rebind` last read it.
 _SCANNED: dict[str, tuple[object, bool]] = {}
 
@@ -172,6 +179,46 @@ def _cache_writable(path: str) -> str | None:
     return None
 
 
+def _one_compiler(dispatcher) -> None:
+    """One process at a time compiles ``dispatcher`` for a signature; the others wait, then load
+    what it saved.
+
+    [choice] On a cold cache, processes started together (the suite's workers, a user's two
+    commands, the children of a campaign) compiled the same kernels side by side, each for
+    itself. numba's compile loads from the cache first; an ``flock`` on a file beside the
+    kernel's index, taken around it, makes the second process find the first's entry there.
+    Inside numba's own compiler lock, so the threads of one process queue as they did; a kernel
+    being compiled in this process (its callees compile inside it) is not locked again. Callees
+    never call back into their callers, so two processes cannot wait on each other.
+    """
+    cache = getattr(dispatcher, "_cache", None)
+    index = getattr(getattr(cache, "_cache_file", None), "_index_path", None)
+    if not index or fcntl is None:
+        return
+    lock_path = index.rsplit(".", 1)[0] + ".lock"
+    compile_ = dispatcher.compile
+
+    def compile_one_at_a_time(sig):
+        with global_compiler_lock:
+            args, _ = sigutils.normalize_signature(sig)
+            if lock_path in _COMPILING or tuple(args) in dispatcher.overloads:
+                return compile_(sig)
+            try:
+                os.makedirs(os.path.dirname(lock_path), exist_ok=True)
+                fd = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o644)
+            except OSError:                       # no lock to be had: compile as numba would
+                return compile_(sig)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX)
+                _COMPILING.add(lock_path)
+                return compile_(sig)
+            finally:
+                _COMPILING.discard(lock_path)
+                os.close(fd)                      # releases the lock
+
+    dispatcher.compile = compile_one_at_a_time
+
+
 def _guard_cache(dispatcher) -> None:
     """Make a damaged cache entry of ``dispatcher`` a recompile instead of an error.
 
@@ -217,6 +264,8 @@ def _guard_cache(dispatcher) -> None:
 if ENABLED:
     import numba
     from numba.core import config as _numba_config
+    from numba.core import sigutils
+    from numba.core.compiler_lock import global_compiler_lock
 
     prange = numba.prange
     offset = numba.int64
@@ -250,6 +299,7 @@ if ENABLED:
             finally:
                 _numba_config.CACHE_DIR = saved
             _guard_cache(d)
+            _one_compiler(d)
             _TO_PYTHON[id(d)], _TO_COMPILED[id(f)] = f, d
             return f if _STATE["python"] else d
         return deco if fn is None else deco(fn)

@@ -10,6 +10,7 @@ import os
 import random
 import subprocess
 import sys
+import time
 from dataclasses import replace
 from pathlib import Path
 
@@ -244,6 +245,37 @@ def _kernel_call(folder: Path, cache: Path) -> subprocess.CompletedProcess:
     env = {**os.environ, "MFV_JSB_CACHE_DIR": str(cache), "PYTHONPATH": str(ROOT)}
     return subprocess.run([sys.executable, "-c", CALL, str(folder)], env=env, capture_output=True,
                           text=True, timeout=300)
+
+
+TOGETHER = """
+import os, sys, time
+sys.path.insert(0, sys.argv[1])
+import tiny_kernel
+open(sys.argv[2] + str(os.getpid()), "w").close()
+while not os.path.exists(sys.argv[2]):        # both children call the kernel at the same moment
+    time.sleep(0.001)
+tiny_kernel.f(0.3)
+print(tiny_kernel.f.stats.cache_misses[tiny_kernel.f.signatures[0]])
+"""
+
+
+@needs_jit
+def test_processes_on_a_cold_cache_compile_a_kernel_once(tmp_path):
+    """Two processes want the same uncached kernel at once: one compiles it, the other waits
+    and loads what it saved (without the lock both compiled: 1 + 1 misses)."""
+    (tmp_path / "tiny_kernel.py").write_text(KERNEL)
+    env = {**os.environ, "MFV_JSB_CACHE_DIR": str(tmp_path / "cache"), "PYTHONPATH": str(ROOT)}
+    go = tmp_path / "go"
+    procs = [subprocess.Popen([sys.executable, "-c", TOGETHER, str(tmp_path), str(go)], env=env,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    ready = [tmp_path / f"go{p.pid}" for p in procs]
+    t0 = time.monotonic()
+    while not all(r.exists() for r in ready) and time.monotonic() - t0 < 120:
+        time.sleep(0.01)                          # both imported (numba, the module) and waiting
+    go.touch()
+    outs = [p.communicate(timeout=300) for p in procs]
+    assert all(p.returncode == 0 for p in procs), outs
+    assert sorted(int(out) for out, _ in outs) == [0, 1], outs
 
 
 @needs_jit
