@@ -13,7 +13,8 @@ the loop derives from the block declarations (:mod:`mfv_jsb.loop.blocks`).
 
 Cache invalidation [choice]: numba keys a cached function on its own file only, so a kernel that
 calls a changed kernel of another module would load stale code. The cache directory is therefore
-named after a hash of every module that defines kernels; any edit to one of them recompiles all.
+named after a hash of every module that defines kernels and of the package's folder; any edit
+to one of them recompiles all, and each installed copy has its own.
 ``NUMBA_CACHE_DIR`` (if set) or ``~/.cache/mfv_jsb`` holds it; ``MFV_JSB_CACHE_DIR`` overrides.
 The generated loops (:mod:`mfv_jsb.loop.compose`) are written to its ``composed/`` folder.
 Caches of other sources untouched for a week are removed.
@@ -52,7 +53,10 @@ ENABLED = os.environ.get("MFV_JSB_NO_JIT", "0") in ("", "0")
 
 def _cache_dir() -> str:
     pkg = Path(__file__).resolve().parent
-    digest = hashlib.sha256()
+    # [choice] the package's folder too: numba keys its entries on each source file's path, so
+    # an installed copy of the same sources beside a checkout has none of the checkout's
+    # entries; with one folder name, its markers (loop/compiled_marks.py) said it had
+    digest = hashlib.sha256(str(pkg).encode() + b"\0")
     for path in sorted(pkg.rglob("*.py")):
         text = path.read_bytes()
         if b"mfv_jsb.jit import" in text or path.name == "jit.py":

@@ -72,9 +72,14 @@ def test_installed_package_runs_from_any_folder(built, tmp_path):
         return subprocess.run([sys.executable, "-m", "mfv_jsb", *args], cwd=work, env=env,
                               capture_output=True, text=True, timeout=600)
 
-    where = subprocess.run([sys.executable, "-c", "import mfv_jsb.vehicle.paths as p; print(p.project_root())"],
+    where = subprocess.run([sys.executable, "-c", "import mfv_jsb.vehicle.paths as p, mfv_jsb.jit as j; "
+                            "print(p.project_root()); print(j.CACHE_DIR)"],
                            cwd=work, env=env, capture_output=True, text=True)
-    assert Path(where.stdout.strip()) == target / "mfv_jsb" / "data", where.stdout + where.stderr
+    root, cache = where.stdout.split()
+    assert Path(root) == target / "mfv_jsb" / "data", where.stdout + where.stderr
+    # its own compile cache: numba's entries of the checkout are not this copy's (their paths)
+    from mfv_jsb import jit
+    assert cache != jit.CACHE_DIR or not jit.ENABLED
     listed = mfv("list")
     assert listed.returncode == 0, listed.stderr
     assert all(Path(f).name in listed.stdout for f in DATA if f.startswith("scenarios/") and f.endswith(".yaml"))
