@@ -329,15 +329,20 @@ def _command_wall(argv: list[str], env: dict[str, str], cwd: str) -> float:
     return time.perf_counter() - t0
 
 
-def _bytecode_env(tmp: str) -> dict[str, str]:
-    """Environment for a child whose Python bytecode is cached in ``tmp`` (written by the first
-    command, read by the next), as it is for an installed package or a checkout.
+def _bytecode_env() -> dict[str, str]:
+    """Environment for a child whose Python bytecode is cached where Python keeps it (the
+    libraries' as pip wrote it, the package's written by the first command and read by the next),
+    as it is for an installed package or a checkout.
 
     [choice] An environment with ``PYTHONDONTWRITEBYTECODE`` set (this project's machine has it)
     compiles every mfv-jsb module from source in every process (54 modules, 0.07 s of a warm
     ``run``), which no installed copy does; the start-up figures are of the installed case.
+    Until 2026-12-21 the bytecode went to a fresh ``PYTHONPYCACHEPREFIX``, where Python also
+    looks for the libraries' bytecode: the first command compiled numpy, scipy, matplotlib and
+    numba from source (2.5 s of a cold ``validate``, about 8 s of the cold ``run``), which no
+    user's first command does.
     """
-    return {"PYTHONPYCACHEPREFIX": os.path.join(tmp, "pycache"), "PYTHONDONTWRITEBYTECODE": ""}
+    return {"PYTHONDONTWRITEBYTECODE": ""}
 
 
 def tier_commands() -> dict:
@@ -352,7 +357,7 @@ def tier_commands() -> dict:
     scenario = str(root / "scenarios" / "scenario2.yaml")
     out: dict = {}
     with tempfile.TemporaryDirectory() as tmp:
-        env = {"MFV_JSB_CACHE_DIR": os.path.join(tmp, "cache"), "MPLBACKEND": "Agg", **_bytecode_env(tmp)}
+        env = {"MFV_JSB_CACHE_DIR": os.path.join(tmp, "cache"), "MPLBACKEND": "Agg", **_bytecode_env()}
 
         def timed(key: str, argv: list[str]) -> None:
             t0 = time.perf_counter()
@@ -425,7 +430,7 @@ def run_command_times() -> tuple[float, float, float, dict, dict]:
 
     root = paths.project_root()
     with tempfile.TemporaryDirectory() as tmp:
-        env = {"MFV_JSB_CACHE_DIR": os.path.join(tmp, "cache"), "MPLBACKEND": "Agg", **_bytecode_env(tmp)}
+        env = {"MFV_JSB_CACHE_DIR": os.path.join(tmp, "cache"), "MPLBACKEND": "Agg", **_bytecode_env()}
         argv = ["run", str(root / "scenarios" / "scenario2.yaml"), "--plant", "reduced",
                 "--out", os.path.join(tmp, "out")]
         return (_command_wall(argv, env, tmp), _command_wall(argv, env, tmp),
@@ -502,7 +507,7 @@ def numba_floor() -> float:
         Path(tmp, "floor_kernel.py").write_text(_FLOOR_KERNEL)
         argv = [sys.executable, "-c", "import numpy, floor_kernel; floor_kernel.f(1.0)"]
         env = {**os.environ, "NUMBA_CACHE_DIR": os.path.join(tmp, "cache"), "PYTHONPATH": tmp,
-               **_bytecode_env(tmp)}
+               **_bytecode_env()}
         subprocess.run(argv, check=True, env=env, cwd=tmp)        # compiles and caches
         t0 = time.perf_counter()
         subprocess.run(argv, check=True, env=env, cwd=tmp)
