@@ -128,7 +128,7 @@ def _rebind(table: dict[int, object]) -> int:
     """Replace every module global and class attribute found in ``table`` (by id); how many.
 
     [choice] A module is read whole once: then only the modules that held a kernel (of either
-    tier) are read again, and the modules imported since. A pytest process has ~3000 modules;
+    tier) are read again, and the modules imported since. A pytest worker has 1700 or more;
     reading them all took 0.2 s a switch, against a few ms now.
     """
     n = 0
