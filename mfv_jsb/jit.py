@@ -99,6 +99,11 @@ def warn_once(key: str, message: str) -> None:
         print(f"mfv-jsb: {message}", file=sys.stderr, flush=True)
 
 
+def _is_kernel(obj) -> bool:
+    """True for a registered kernel of either tier (its compiled dispatcher or plain function)."""
+    return id(obj) in _TO_PYTHON or id(obj) in _TO_COMPILED
+
+
 def _rebind_module(mod, table: dict[int, object]) -> tuple[int, bool]:
     """Replace ``mod``'s globals and its own classes' attributes found in ``table`` (by id):
     how many, and whether it holds a kernel of either tier at all."""
@@ -107,20 +112,18 @@ def _rebind_module(mod, table: dict[int, object]) -> tuple[int, bool]:
         return 0, False
     n, holds = 0, False
     for name, value in list(d.items()):
-        new = table.get(id(value))
-        if new is not None:
-            d[name], n, holds = new, n + 1, True
-        elif id(value) in _TO_PYTHON or id(value) in _TO_COMPILED:
+        if _is_kernel(value):
             holds = True
+            if (new := table.get(id(value))) is not None:
+                d[name], n = new, n + 1
         elif isinstance(value, type) and value.__module__ == getattr(mod, "__name__", None):
             for attr, av in list(vars(value).items()):
                 inner = av.__func__ if isinstance(av, staticmethod) else av
-                new = table.get(id(inner))
-                if new is not None:
-                    setattr(value, attr, staticmethod(new) if inner is not av else new)
-                    n, holds = n + 1, True
-                elif id(inner) in _TO_PYTHON or id(inner) in _TO_COMPILED:
+                if _is_kernel(inner):
                     holds = True
+                    if (new := table.get(id(inner))) is not None:
+                        setattr(value, attr, staticmethod(new) if inner is not av else new)
+                        n += 1
     return n, holds
 
 

@@ -10,7 +10,6 @@ from functools import partial
 from pathlib import Path
 from typing import Any, TextIO
 
-from mfv_jsb import jit
 from mfv_jsb.results import report
 from mfv_jsb.results.forked import map_forked
 from mfv_jsb.results.breaches import FLEW, band_notes, guaranteed_bands
@@ -171,9 +170,8 @@ def probe_controllers(study: Study) -> None:
         Naming the file, the run's ``controller`` and what its step did (raised, returned the
         wrong number or kind of values, or a command that is not finite).
     """
-    with jit.python_path():                  # one switch for every probe (55 ms each way)
-        problems = [controller_problem(spec) for spec in study.runs]
-    for i, (spec, problem) in enumerate(zip(study.runs, problems)):
+    for i, spec in enumerate(study.runs):
+        problem = controller_problem(spec)
         if problem:
             raise ScenarioError(str(study.source or "<study>"), f"runs[{i}].controller",
                                 f"run {spec.name!r}, probe step at the trim point: {problem}")
