@@ -66,7 +66,11 @@ Not a test: it measures and prints, absolute figures and ratios. Repetitions are
   compile the Python tier saved); ``run_scenario2_jsbsim_warm_s`` / ``..._warm_no_figures_s``:
   the JSBSim command after it (:func:`tier_commands`). ``python_tier_jsbsim_step_us`` /
   ``python_tier_reduced_step_us``: a control step on the Python tier, CPU time.
-- ``targets``: issue 23's targets, each with its measured value (:data:`TARGETS`).
+- ``run_scenario2_jsbsim_warm_floor`` / ``..._floor_s``: the least the warm JSBSim command above
+  can take on this machine, measured just after it (:func:`warm_floor`: numba and JSBSim
+  imported with one cached kernel, plus scenario2's runs flown bare on the workers).
+- ``targets``: issue 23's targets, each with its measured value (:data:`TARGETS`) and, for the
+  warm JSBSim commands, the floor (:data:`FLOORS`) and whether the target is above it.
 - ``campaign_efficiency``: (steps flown x closed-loop JSBSim step) / (2 x wall time of the whole
   ``mfv-jsb campaign scenarios/campaign-scenario2.yaml --plant jsbsim --max-samples 60 --workers 2``),
   the step measured just before and just after the command (``campaign_step_us``, the medians of
@@ -408,9 +412,17 @@ TARGETS = (("run_scenario2_jsbsim_cold_s", 5.0, "max"), ("run_scenario2_reduced_
 MAX_STEP_DRIFT = 1.2
 
 
+#: The measured floor of each target that has one (:func:`warm_floor`): the least any program
+#: flying those runs with a numba-compiled loop takes on this machine at that time.
+FLOORS = {"run_scenario2_jsbsim_warm_s": "run_scenario2_jsbsim_warm_floor_s",
+          "run_scenario2_jsbsim_warm_no_figures_s": "run_scenario2_jsbsim_warm_floor_s"}
+
+
 def targets(r: dict) -> dict:
     """Each measured target of :data:`TARGETS`: {key: {measured, target, met}}; ``met`` is None
-    (open) for a campaign whose step drifted more than :data:`MAX_STEP_DRIFT` under it."""
+    (open) for a campaign whose step drifted more than :data:`MAX_STEP_DRIFT` under it; with
+    ``floor`` (:data:`FLOORS`) where one was measured, and ``reachable`` False when the floor
+    itself is past the target (no code can meet it on this machine now)."""
     out = {}
     for key, bound, kind in TARGETS:
         v = r.get(key)
@@ -419,6 +431,9 @@ def targets(r: dict) -> dict:
             if key.startswith("campaign_efficiency_") and r.get("campaign_step_drift", 1.0) > MAX_STEP_DRIFT:
                 met = None
             out[key] = {"measured": v, "target": f"{'<=' if kind == 'max' else '>='} {bound:g}", "met": met}
+            floor = r.get(FLOORS.get(key, ""))
+            if isinstance(floor, float):
+                out[key].update(floor=floor, reachable=floor <= bound)
     return out
 
 
@@ -500,18 +515,69 @@ def run_phases(argv: list[str], env: dict[str, str], cwd: str) -> dict:
 _FLOOR_KERNEL = "import numba\n\n@numba.njit(cache=True)\ndef f(x):\n    return x + 1.0\n"
 
 
-def numba_floor() -> float:
+def numba_floor(also: str = "") -> float:
     """Wall seconds of a fresh interpreter that imports numba and calls one cached one-line
-    kernel: what any warm command whose loop is compiled by numba costs before its own work."""
+    kernel: what any warm command whose loop is compiled by numba costs before its own work;
+    ``also``: a module it imports too (``jsbsim``: the least a JSBSim command loads)."""
     with tempfile.TemporaryDirectory() as tmp:
         Path(tmp, "floor_kernel.py").write_text(_FLOOR_KERNEL)
-        argv = [sys.executable, "-c", "import numpy, floor_kernel; floor_kernel.f(1.0)"]
+        imports = ", ".join(m for m in ("numpy", also, "floor_kernel") if m)
+        argv = [sys.executable, "-c", f"import {imports}; floor_kernel.f(1.0)"]
         env = {**os.environ, "NUMBA_CACHE_DIR": os.path.join(tmp, "cache"), "PYTHONPATH": tmp,
                **_bytecode_env()}
         subprocess.run(argv, check=True, env=env, cwd=tmp)        # compiles and caches
         t0 = time.perf_counter()
         subprocess.run(argv, check=True, env=env, cwd=tmp)
         return time.perf_counter() - t0
+
+
+# The runs' bare plant steps on forked workers as a study shares them out (the FDMs built and
+# reset at their trims first, outside the clock: argv[1] is [[dt_plant, plant steps, V0, h0, xi0]]).
+_CHILD_BARE_FLIGHT = """
+import json, sys, time
+from mfv_jsb.plants.jsbsim import JSBSimPlant, trim
+from mfv_jsb.results.forked import map_forked, per_job_workers
+runs = json.loads(sys.argv[1])
+trims = [trim(V, h, xi) for _, _, V, h, xi in runs]
+
+def fly(i):
+    dt, n = runs[i][0], runs[i][1]
+    plant = JSBSimPlant(dt)
+    plant.reset(trims[i])
+    step = plant.run_bare
+    for _ in range(n):
+        step()
+    return n
+
+t0 = time.perf_counter()
+map_forked(fly, range(len(runs)), per_job_workers(len(runs)))
+print(time.perf_counter() - t0)
+"""
+
+
+def bare_flight(study_file: str = "scenario2.yaml") -> float:
+    """Wall seconds of the JSBSim runs of a shipped study flown bare (each run's plant steps,
+    :meth:`~mfv_jsb.plants.jsbsim.JSBSimPlant.run_bare`, from its trim, with a fresh FDM) in a
+    fresh process, on forked workers as :func:`mfv_jsb.studies.study.fly_study` shares the runs
+    out (one process per run): what the flying of that study costs on this
+    machine before any controller, logging or file."""
+    from mfv_jsb.loop.simulate import start_point
+    from mfv_jsb.studies.scenario import load_study
+    from mfv_jsb.vehicle import paths
+
+    study = load_study(paths.project_root() / "scenarios" / study_file)
+    runs = [[s.dt_plant_s, round(s.duration_s / s.dt_plant_s), *start_point(s)] for s in study.runs]
+    return _child(_CHILD_BARE_FLIGHT, {}, (json.dumps(runs),))
+
+
+def warm_floor() -> dict[str, float]:
+    """The least a warm ``mfv-jsb run scenarios/scenario2.yaml --no-figures`` (JSBSim) can take on
+    this machine, measured in parts: ``numba_jsbsim_s`` (a fresh interpreter importing numba and
+    JSBSim and calling one cached kernel, :func:`numba_floor`) and ``bare_flight_s`` (its runs'
+    bare plant steps on the workers, :func:`bare_flight`); ``floor_s`` their sum. No program
+    flying these runs through JSBSim with a numba-compiled loop on this machine, now, is faster."""
+    numba_jsbsim, flight = numba_floor("jsbsim"), bare_flight()
+    return {"numba_jsbsim_s": numba_jsbsim, "bare_flight_s": flight, "floor_s": numba_jsbsim + flight}
 
 
 CAMPAIGN_WORKERS = 2
@@ -702,6 +768,9 @@ def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bo
         out["run_scenario2_warm_no_figures_above_floor_s"] = (out["run_scenario2_warm_no_figures_s"]
                                                               - out["numba_floor_s"])
         out.update(tier_commands())
+        floor = warm_floor()                    # just after the warm commands it bounds
+        out["run_scenario2_jsbsim_warm_floor"] = floor
+        out["run_scenario2_jsbsim_warm_floor_s"] = floor["floor_s"]
     out["python_tier_jsbsim_step_us"] = python_tier_step("jsbsim") * 1e6
     out["python_tier_reduced_step_us"] = python_tier_step("reduced") * 1e6
     if campaign:
@@ -839,8 +908,15 @@ def format_report(r: dict) -> str:
         lines.append(f"  frontier {FRONTIER_FILE} (2 workers) {r['frontier_speed_wall_s']:.1f} s wall, "
                      f"{r['frontier_speed_cpu_s']:.1f} s CPU; "
                      + ", ".join(f"{k} {v:.1f} s" for k, v in r["frontier_speed_phases_s"].items()))
+    if "run_scenario2_jsbsim_warm_floor" in r:
+        f = r["run_scenario2_jsbsim_warm_floor"]
+        lines.append(f"  warm scenario2 floor        {f['floor_s']:8.2f} s    (numba and JSBSim imported, one "
+                     f"cached kernel {f['numba_jsbsim_s']:.2f} s; its runs' bare plant steps on the workers "
+                     f"{f['bare_flight_s']:.2f} s)")
     for key, t in r.get("targets", {}).items():
         verdict = {True: "met", False: "MISSED"}.get(t["met"], "OPEN (the machine's speed moved under it)")
+        if "floor" in t:
+            verdict += f"; floor {t['floor']:.2f}" + ("" if t["reachable"] else ", past the target: out of reach here")
         lines.append(f"  target {key:42s} {t['target']:>7s}: measured {t['measured']:.2f} {verdict}")
     return "\n".join(lines)
 

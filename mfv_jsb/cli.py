@@ -365,19 +365,11 @@ def _tune(args: argparse.Namespace) -> int:
 
 #: Largest time-step divisor ``mfv-jsb timestep`` takes (the plant-step caps bound it further).
 MAX_FACTOR = 1000
-#: Most local worker processes per core ``--workers`` takes. [choice] Past a few per core a
-#: process only adds memory and start-up (``campaign --workers 100000`` forked until the machine
-#: stalled); a cluster is ``--scheduler``'s.
-MAX_WORKERS_PER_CORE = 4
-
-
 def max_workers() -> int:
-    """The largest ``--workers``: :data:`MAX_WORKERS_PER_CORE` per core this process may run on."""
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except AttributeError:          # not Linux
-        cores = os.cpu_count() or 1
-    return MAX_WORKERS_PER_CORE * max(1, cores)
+    """The largest ``--workers``: :data:`~mfv_jsb.results.forked.MAX_WORKERS_PER_CORE` per core
+    this process may run on."""
+    from mfv_jsb.results.forked import MAX_WORKERS_PER_CORE, cores
+    return MAX_WORKERS_PER_CORE * cores()
 
 
 def _workers(text: str) -> int:
@@ -385,6 +377,7 @@ def _workers(text: str) -> int:
     try:
         return positive_int(text, most)
     except argparse.ArgumentTypeError as exc:
+        from mfv_jsb.results.forked import MAX_WORKERS_PER_CORE
         raise argparse.ArgumentTypeError(f"{exc} ({MAX_WORKERS_PER_CORE} per core here; "
                                          "for more, a cluster: --scheduler)") from None
 
@@ -457,7 +450,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--no-figures", action="store_true",
                    help="write the data and summaries without drawing figures (most of a short run's time)")
     r.add_argument("--workers", type=_workers, default=None,
-                   help="processes flying the runs (default: the cores, at most one per run; 1: one after another)")
+                   help="processes flying the runs (default: one per run, at most 4 per core; 1: one after another)")
     r.add_argument("--duration", type=float, default=None, metavar="S",
                    help="cut every run longer than S seconds to S (a quick smoke run; recorded in "
                         "scenario.resolved.yaml; a whole number of control steps)")

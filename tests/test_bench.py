@@ -84,3 +84,21 @@ def test_a_campaign_whose_step_moved_under_it_leaves_its_target_open():
     assert bench.targets(measured)["campaign_efficiency_400"]["met"] is True
     measured["campaign_step_drift"] = 2.06              # 42.8 us before, 20.8 after (2026-12-20)
     assert bench.targets(measured)["campaign_efficiency_400"]["met"] is None
+
+
+def test_a_warm_target_reports_the_floor_beside_it():
+    from mfv_jsb import bench
+    measured = {"run_scenario2_jsbsim_warm_no_figures_s": 1.79, "run_scenario2_jsbsim_warm_floor_s": 1.2}
+    t = bench.targets(measured)["run_scenario2_jsbsim_warm_no_figures_s"]
+    assert (t["met"], t["floor"], t["reachable"]) == (False, 1.2, False)   # the floor is past 1 s
+    measured["run_scenario2_jsbsim_warm_floor_s"] = 0.8
+    assert bench.targets(measured)["run_scenario2_jsbsim_warm_no_figures_s"]["reachable"] is True
+    assert "floor" not in bench.targets({"ratio_closed_jsbsim_to_bare": 1.2})["ratio_closed_jsbsim_to_bare"]
+
+
+def test_the_bare_flight_flies_the_plant_steps_it_is_given():
+    import json
+    from mfv_jsb import bench
+    # one run of 0.2 s from scenario2's start, on the workers; it prints its wall
+    wall = bench._child(bench._CHILD_BARE_FLIGHT, {}, (json.dumps([[0.01, 20, 50.0, 3000.0, 0.0]] * 2),))
+    assert 0.0 < wall < 60.0

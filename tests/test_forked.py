@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from mfv_jsb.results.forked import default_workers, run_forked
+from mfv_jsb.results.forked import MAX_WORKERS_PER_CORE, cores, default_workers, per_job_workers, run_forked
 
 pytestmark = pytest.mark.skipif(not hasattr(os, "fork"), reason="needs os.fork")
 
@@ -82,6 +82,14 @@ def test_one_worker_or_one_job_runs_in_order_here(tmp_path):
     run_forked([lambda: order.append(1), lambda: order.append(2)], workers=1)
     assert order == [1, 2]
     assert default_workers(1) == 1 and default_workers(100) >= 1
+
+
+def test_a_study_s_jobs_take_one_process_each_up_to_four_per_core():
+    most = MAX_WORKERS_PER_CORE * cores()
+    assert per_job_workers(0) == 1 and per_job_workers(1) == 1
+    assert per_job_workers(3) == min(3, most)         # 3 runs on 2 cores: 3 processes, not 2
+    assert per_job_workers(10 * most) == most
+    assert default_workers(3) == min(3, cores())      # figures and the rest: the cores
 
 
 # --------------------------------------------------------------------------- map_forked

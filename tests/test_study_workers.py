@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from mfv_jsb.results.forked import default_workers
+from mfv_jsb.results.forked import per_job_workers
 
 ROOT = Path(__file__).resolve().parent.parent
 pytestmark = pytest.mark.skipif(not hasattr(os, "fork"), reason="needs os.fork")
@@ -97,9 +97,27 @@ def _files(folder: Path) -> dict[str, bytes | object]:
     return out
 
 
+def test_a_study_flies_one_process_per_run_by_default(tmp_path, monkeypatch):
+    import mfv_jsb.studies.study as S
+    from mfv_jsb.studies.scenario import load_study
+
+    asked = []
+
+    def recorder(fn, items, workers=None, **kwargs):
+        asked.append((len(items), workers))
+        raise KeyboardInterrupt                      # stop before anything flies
+
+    monkeypatch.setattr(S, "map_forked", recorder)
+    study = load_study(_scenario(tmp_path, 1.0))
+    for given in (None, 1, 2):
+        with pytest.raises(KeyboardInterrupt):
+            S.fly_study(study, tmp_path / "out", workers=given, force=True)
+    assert asked == [(3, per_job_workers(3)), (3, 1), (3, 2)]
+
+
 def test_parallel_files_equal_serial_files_on_both_plants(tmp_path):
     scenario = _scenario(tmp_path, 4.0)
-    parallel = [] if default_workers(3) > 1 else ["--workers", "2"]     # the default: the cores
+    parallel = []                                     # the default: one process per run
     outs = {}
     for tag, extra in (("serial", ["--workers", "1"]), ("parallel", parallel)):
         # [choice] --no-figures: the figures are drawn here from the runs' results either way

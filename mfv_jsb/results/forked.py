@@ -32,13 +32,36 @@ T = TypeVar("T")
 R = TypeVar("R")
 
 
+#: Most local worker processes per core. [choice] Past a few per core a process only adds
+#: memory and start-up (``campaign --workers 100000`` forked until the machine stalled); a
+#: cluster is ``--scheduler``'s.
+MAX_WORKERS_PER_CORE = 4
+
+
+def cores() -> int:
+    """The cores this process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:          # not Linux
+        return os.cpu_count() or 1
+
+
 def default_workers(n_jobs: int) -> int:
     """Processes to use for ``n_jobs`` jobs: at most the cores this process may run on."""
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except AttributeError:          # not Linux
-        cores = os.cpu_count() or 1
-    return max(1, min(n_jobs, cores))
+    return max(1, min(n_jobs, cores()))
+
+
+def per_job_workers(n_jobs: int) -> int:
+    """Processes for ``n_jobs`` jobs of about equal length (a study's runs): one per job, at most
+    :data:`MAX_WORKERS_PER_CORE` per core.
+
+    [choice] With fewer processes than jobs the last round leaves cores idle: three runs on two
+    cores in two processes take the wall of two runs, in three the system shares the cores and
+    they take that of one and a half. Measured 2026-12-21 (``mfv-jsb bench``'s bare flight of
+    scenario2's three JSBSim runs, pairs side by side): 0.66 / 0.74 / 0.88 / 0.45 s in three
+    processes against 0.84 / 0.86 / 0.81 / 0.57 s in two.
+    """
+    return max(1, min(n_jobs, MAX_WORKERS_PER_CORE * cores()))
 
 
 def run_forked(jobs: Sequence[Callable[[], object]], workers: int | None = None) -> None:

@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from mfv_jsb.results import report
-from mfv_jsb.results.forked import map_forked
+from mfv_jsb.results.forked import map_forked, per_job_workers
 from mfv_jsb.results.breaches import FLEW, band_notes, guaranteed_bands
 from mfv_jsb.results.outdir import COMPLETE, LOCK, MARKER, claim, utc_now, write_complete
 from mfv_jsb.mission.disturbances import max_abs
@@ -271,8 +271,8 @@ def fly_study(study: Study, out_dir: Path,
     figures
         Draw the study's figures (``--no-figures``: False; summary.md then has no Figures section).
     workers
-        Processes flying the runs (default one per core, at most one per run; 1: one after
-        another here). Each run's files are written by the worker that flew it, the summary and
+        Processes flying the runs (default one per run, at most 4 per core:
+        :func:`mfv_jsb.results.forked.per_job_workers`; 1: one after another here). Each run's files are written by the worker that flew it, the summary and
         figures here once all are in; the files are the same either way
         (:func:`mfv_jsb.results.forked.map_forked`: forked only where that is safe).
     titles
@@ -291,7 +291,8 @@ def fly_study(study: Study, out_dir: Path,
         started = utc_now()
         clear_previous(study_dir)
         flown = map_forked(partial(_fly_run, study_dir, shared, study.seed),
-                           list(zip(study.runs, res["runs"])), workers, key=_loop_name,
+                           list(zip(study.runs, res["runs"])),
+                           per_job_workers(n) if workers is None else workers, key=_loop_name,
                            on_result=None if progress is None else (lambda i, rm: progress(i + 1, n, rm[0])),
                            before_fork=lambda: warm_up(study.runs[:1]))
         results_t = tuple(r for r, _ in flown)
