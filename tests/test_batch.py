@@ -36,7 +36,7 @@ SPECS = [
 
 @pytest.fixture(scope="module")
 def batch():
-    return run_batch(SPECS, log_every=1)
+    return run_batch(SPECS, log_every=1, parallel=True)      # the prange loop, whatever the cache
 
 
 @pytest.fixture(scope="module")
@@ -58,6 +58,44 @@ def test_batch_equals_single_runs_bitwise(batch, singles):
         if "funnel_breach" in first:
             breach = np.nanmin([batch.event_times["breach_e1"][i], batch.event_times["breach_e2"][i]])
             assert breach == first["funnel_breach"]
+
+
+def test_rows_flown_one_after_another_equal_the_parallel_batch_bitwise(batch):
+    rows = run_batch(SPECS, log_every=1, parallel=False)
+    assert list(rows.status) == list(batch.status)
+    np.testing.assert_array_equal(rows.steps, batch.steps)
+    np.testing.assert_array_equal(rows.final, batch.final)
+    for name in batch.logs:
+        np.testing.assert_array_equal(rows.logs[name], batch.logs[name], err_msg=name)
+    for name in batch.metrics:
+        np.testing.assert_array_equal(rows.metrics[name], batch.metrics[name], err_msg=name)
+    for name in batch.event_times:
+        np.testing.assert_array_equal(rows.event_times[name], batch.event_times[name], err_msg=name)
+
+
+def test_a_small_batch_does_not_wait_for_the_parallel_loop(monkeypatch):
+    from mfv_jsb import jit
+    from mfv_jsb.loop import batch as B, tier
+    from mfv_jsb.loop.compose import loop_module
+    from mfv_jsb.loop.simulate import layout_of
+
+    layout = layout_of(SPECS[0])
+    big = 400 * 14001                                   # 400 runs of 140 s
+    assert not tier.batch_in_parallel(layout, big, 1)   # one thread: nothing to spread
+    monkeypatch.setattr(tier, "is_cached", lambda layout, plant: False)
+    assert not tier.batch_in_parallel(layout, 3 * 14001, 2) and tier.batch_in_parallel(layout, big, 2)
+    monkeypatch.setattr(tier, "is_cached", lambda layout, plant: plant == tier.BATCH)
+    assert tier.batch_in_parallel(layout, 3 * 14001, 2)         # compiled before: it is there
+    if not jit.ENABLED:
+        return
+    monkeypatch.setattr(tier, "is_cached", lambda layout, plant: False)
+    monkeypatch.setattr(B, "_threads", lambda: 2)
+    module, called = loop_module(layout), []
+    monkeypatch.setattr(module, "fly_batch", lambda *a: called.append(a))
+    small = run_batch([SPECS[0]] * 2)
+    assert called == [] and list(small.status) == ["ok", "ok"]  # its rows through fly_reduced
+    run_batch([SPECS[0]] * 2, parallel=True)             # the parallel loop, when asked for
+    assert len(called) == 1
 
 
 def test_streamed_metrics_equal_the_metrics_of_the_full_series(batch, singles):

@@ -381,11 +381,14 @@ def test_a_compiled_plugin_kernel_that_raises_ends_its_run_not_the_process(tmp_p
         python = run(spec, python=True)
         assert (python.status, python.message) == (result.status, result.message)
     specs = [replace(spec, duration_s=0.3), spec, replace(spec, duration_s=0.4)]
-    batch = run_batch(specs, log_every=1)
+    batch = run_batch(specs, log_every=1, parallel=True)        # the prange loop raises
     assert list(batch.status) == ["ok", "controller_error", "ok"] and list(batch.faults) == [1]
     for i in (0, 2):
         alone = run(specs[i])
         assert np.array_equal(batch.logs["e1_deg"][i][:len(alone.series["t"])], alone.series["e1_deg"])
+    rows = run_batch(specs, log_every=1, parallel=False)         # the rows one after another
+    assert list(rows.status) == list(batch.status) and rows.faults == batch.faults
+    assert np.array_equal(rows.logs["e1_deg"], batch.logs["e1_deg"], equal_nan=True)
 
 
 def test_an_exception_outside_the_controller_s_file_is_not_blamed_on_it(tmp_path):

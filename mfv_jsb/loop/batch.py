@@ -8,7 +8,8 @@ Carlo or a tuner can also write values into ``params`` directly and call :func:`
 Runs are grouped by layout (controller); each group is flown by its generated loop
 (:mod:`mfv_jsb.loop.compose`), rows spread over the cores with numba's ``prange``, through the
 same ``fly_reduced`` as :func:`mfv_jsb.loop.simulate.run` on the reduced plant, so a run of a
-batch equals its single run bitwise. Runs that differ only in their gains share one trim. Instead of full logs a run returns its status, the first time of each once-only
+batch equals its single run bitwise; a small batch whose parallel loop is not compiled yet flies
+its rows one after another through that ``fly_reduced`` (:func:`mfv_jsb.loop.tier.batch_in_parallel`). Runs that differ only in their gains share one trim. Instead of full logs a run returns its status, the first time of each once-only
 event and metrics streamed over every control step (max/RMS errors, envelope fractions, input
 and state ranges); decimated logs are optional (``log_every``).
 """
@@ -23,8 +24,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mfv_jsb.loop import simulate as sim
+from mfv_jsb.loop import tier
 from mfv_jsb.loop.blocks import KEPT_STATE
 from mfv_jsb.loop.chain import EVENTS
+from mfv_jsb.loop.compiled_marks import mark_compiled
 from mfv_jsb.loop.compose import loop_module, plugin_kernel
 from mfv_jsb.loop.controller_guard import controller_fault
 from mfv_jsb.loop.status import flown_status
@@ -154,14 +157,17 @@ def pack_batch(specs: Sequence[sim.RunSpec], scales: Mapping[str, object] | None
 
 
 def run_packed(specs: Sequence[sim.RunSpec], P: np.ndarray, S, log_every: int = 0,
-               aero: aero_mod.AeroData | None = None) -> BatchResult:
+               aero: aero_mod.AeroData | None = None, parallel: bool | None = None) -> BatchResult:
     """Fly packed runs (rows of ``P`` and ``S``, as :func:`pack_batch` makes them; ``S`` is updated).
 
     ``S`` may be an array or a list of rows. ``log_every`` > 0 keeps every ``log_every``-th
     control step of every run (it overrides the specs' own ``log_every``, for the log and the
     streamed metrics alike); 0 keeps no log and the metrics over each spec's own logged steps,
     as :func:`mfv_jsb.loop.simulate.run` would. Runs are flown in groups sharing a layout (one
-    compiled loop each, rows over the cores).
+    compiled loop each), a group's rows over numba's threads (``fly_batch``) or one after another
+    through the single-run loop, bitwise the same: ``parallel`` None chooses
+    (:func:`mfv_jsb.loop.tier.batch_in_parallel`: a small batch does not wait for the parallel
+    loop's compile), True or False sets it.
     """
     wall0 = time.perf_counter()
     aero = aero or aero_mod.load_aircraft()
@@ -195,13 +201,15 @@ def run_packed(specs: Sequence[sim.RunSpec], P: np.ndarray, S, log_every: int = 
         module = loop_module(layout)
         kernel = plugin_kernel(layout)
         flown = False
-        if module.COMPILED:
+        if module.COMPILED and (parallel if parallel is not None else tier.batch_in_parallel(
+                layout, int(Pg[:, sim.N_STEPS].sum()), _threads())):
             # [choice] a plugin kernel's group keeps its start: a row that raises stops the whole
             # prange, so the group is flown again row by row (the same compiled fly_reduced)
             start = (Sg.copy(), Ag.copy()) if kernel is not None else None
             try:
                 module.fly_batch(aero.packed, Pg, Sg, Lg, Ag, Cg, Kg)
                 flown = True
+                mark_compiled(layout, tier.BATCH)
             except Exception as raised:                # noqa: BLE001 - the controller's, else raised
                 if controller_fault(raised, kernel) is None:
                     raise
@@ -227,6 +235,12 @@ def run_packed(specs: Sequence[sim.RunSpec], P: np.ndarray, S, log_every: int = 
         logs=logs, wall_s=time.perf_counter() - wall0, faults=faults)
 
 
+def _threads() -> int:
+    """numba's threads in this process (what ``fly_batch``'s rows are spread over)."""
+    import numba
+    return numba.get_num_threads()
+
+
 def _fly_rows(module, kernel, layout, A: np.ndarray, P: np.ndarray, S: np.ndarray, L: np.ndarray,
               acc: np.ndarray, codes: np.ndarray, steps: np.ndarray) -> dict[int, str]:
     """``fly_batch`` row by row (the Python path, or a plugin ``kernel``'s group that raised):
@@ -246,10 +260,12 @@ def _fly_rows(module, kernel, layout, A: np.ndarray, P: np.ndarray, S: np.ndarra
 
 
 def run_batch(specs: Sequence[sim.RunSpec], scales: Mapping[str, object] | None = None,
-              log_every: int = 0, aero: aero_mod.AeroData | None = None) -> BatchResult:
-    """Fly reduced-plant runs together (see the module docstring); ``scales`` as :func:`pack_batch`."""
+              log_every: int = 0, aero: aero_mod.AeroData | None = None,
+              parallel: bool | None = None) -> BatchResult:
+    """Fly reduced-plant runs together (see the module docstring); ``scales`` as :func:`pack_batch`,
+    ``parallel`` as :func:`run_packed`."""
     wall0 = time.perf_counter()
     aero = aero or aero_mod.load_aircraft()
     P, S = pack_batch(specs, scales, aero)
-    result = run_packed(specs, P, S, log_every, aero)
+    result = run_packed(specs, P, S, log_every, aero, parallel)
     return BatchResult(**{**result.__dict__, "wall_s": time.perf_counter() - wall0})

@@ -48,6 +48,13 @@ COMPILED_US = {"jsbsim": 7.0, "reduced": 1.0}
 
 COMPILED, PYTHON = "compiled", "python"
 
+#: Seconds to compile a layout's parallel batch loop (``fly_batch``) beyond its single-run loop
+#: (measured 2026-12-21 on the 2-core machine: 2.6 s for scenario2's SMC+PPC, its
+#: ``fly_reduced`` cached; 15.4 s for that run's own loop and kernels on an empty cache).
+BATCH_COMPILE_S = 2.5
+#: The marker "plant" of a layout's parallel batch loop (:mod:`mfv_jsb.loop.compiled_marks`).
+BATCH = "batch"
+
 
 @dataclass(frozen=True)
 class Choice:
@@ -124,6 +131,25 @@ def choose_small() -> Choice:
     if any_cached():
         return Choice(COMPILED, 0, 0, 0.0, 0.0, "the compile cache holds the shared kernels")
     return Choice(PYTHON, 0, 0, 0.0, COMPILE_S, "an empty compile cache, and nothing long to fly")
+
+
+def batch_in_parallel(layout, steps: int, threads: int) -> bool:
+    """Whether a batch's group of ``layout`` (``steps`` control steps over all its rows) flies
+    its rows over ``threads`` numba threads in the parallel loop ``fly_batch``, rather than one
+    after another through the compiled single-run loop ``fly_reduced`` (the same code: bitwise
+    the same rows, tests/test_batch.py).
+
+    [choice] In parallel with more than one thread when that loop has flown compiled with this
+    cache (its marker), or when flying the rows in order would cost more than compiling it:
+    ``steps`` x :data:`COMPILED_US` x (1 - 1 / ``threads``) > :data:`BATCH_COMPILE_S` (about
+    350 runs of 140 s on two threads). A campaign's local workers have one thread each, so
+    their batches never compile the parallel loop.
+    """
+    if threads <= 1:
+        return False
+    if is_cached(layout, BATCH):
+        return True
+    return steps * COMPILED_US["reduced"] * 1e-6 * (1.0 - 1.0 / threads) > BATCH_COMPILE_S
 
 
 def enter(choice: Choice) -> None:
