@@ -193,11 +193,12 @@ def pid_step() -> float:
 
 
 def batch_throughput(n_runs: int) -> float:
-    """Simulated run-seconds per wall second of a batch of ``n_runs`` runs of 140 s."""
+    """Simulated run-seconds per wall second of a batch of ``n_runs`` runs of 140 s, its rows over
+    numba's threads (the parallel loop, as a batch flies once that loop is compiled)."""
     from mfv_jsb.loop.batch import run_batch
 
     t0 = time.perf_counter()
-    run_batch([_spec("reduced")] * n_runs)
+    run_batch([_spec("reduced")] * n_runs, parallel=True)
     return n_runs * DURATION_S / (time.perf_counter() - t0)
 
 
