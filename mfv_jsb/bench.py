@@ -441,16 +441,21 @@ def targets(r: dict) -> dict:
 def run_command_times() -> tuple[float, float, float, dict, dict]:
     """(cold, warm, warm with ``--no-figures``) wall seconds of
     ``mfv-jsb run scenarios/scenario2.yaml --plant reduced`` (the whole command), then the
-    :func:`run_phases` of a warm command with ``--no-figures`` and of one with figures."""
+    :func:`run_phases` of a warm command with ``--no-figures`` and of one with figures.
+
+    [choice] Warm is after ``mfv-jsb warm scenarios/scenario2.yaml --plant reduced``: the cold
+    command flies on the Python tier and compiles nothing (:mod:`mfv_jsb.loop.tier`), so until
+    2026-12-21 these "warm" commands were second runs on the Python tier."""
     from mfv_jsb.vehicle import paths
 
     root = paths.project_root()
     with tempfile.TemporaryDirectory() as tmp:
         env = {"MFV_JSB_CACHE_DIR": os.path.join(tmp, "cache"), "MPLBACKEND": "Agg", **_bytecode_env()}
-        argv = ["run", str(root / "scenarios" / "scenario2.yaml"), "--plant", "reduced",
-                "--out", os.path.join(tmp, "out")]
-        return (_command_wall(argv, env, tmp), _command_wall(argv, env, tmp),
-                _command_wall([*argv, "--no-figures"], env, tmp),
+        scenario = str(root / "scenarios" / "scenario2.yaml")
+        argv = ["run", scenario, "--plant", "reduced", "--out", os.path.join(tmp, "out")]
+        cold = _command_wall(argv, env, tmp)
+        _command_wall(["warm", scenario, "--plant", "reduced"], env, tmp)
+        return (cold, _command_wall(argv, env, tmp), _command_wall([*argv, "--no-figures"], env, tmp),
                 run_phases([*argv, "--no-figures"], env, tmp), run_phases(argv, env, tmp))
 
 

@@ -138,8 +138,10 @@ def _warm(args: argparse.Namespace) -> int:
     from mfv_jsb.studies.scenario import load_study, read_yaml
     from mfv_jsb.vehicle.paths import shipped_scenarios
     specs = []
+    plants = (None,) if args.plant is None else ("jsbsim", "reduced") if args.plant == "both" else (args.plant,)
     for path in [_scenario_path(f) for f in args.file]:
-        specs += load_study(path).runs                      # bad input: one line, exit 2
+        for plant in plants:
+            specs += load_study(path, plant).runs           # bad input: one line, exit 2
     for path in [] if args.file else shipped_scenarios():
         if any(k in (read_yaml(path) or {}) for k in ("campaign", "tune")):
             continue
@@ -465,6 +467,8 @@ def _parser() -> argparse.ArgumentParser:
     w = sub.add_parser("warm", help="compile the loops of each FILE (default: of every shipped study, "
                                     "both plants) ahead, so that no run waits for the compiler")
     w.add_argument("file", nargs="*", default=[], help="scenario YAMLs whose loops to compile (default: the shipped)")
+    w.add_argument("--plant", choices=("jsbsim", "reduced", "both"), default=None,
+                   help="compile each FILE's runs for this plant (both: for each; default: the plants they name)")
     w.set_defaults(func=_warm)
 
     ls = sub.add_parser("list", help="list controllers, their presets and shipped scenarios")

@@ -226,6 +226,9 @@ def test_warm_compiles_a_files_loops_then_a_run_flies_compiled(tmp_path):
     assert tier.is_cached(layout_of(spec), "reduced")
     r = _cli(["run", "tiny.yaml", "--out", "out", "--no-figures", "-v"], None, tmp_path)
     assert r.returncode == 0 and "tier: compiled (every loop is in the compile cache)" in r.stderr
+    both = _cli(["warm", "tiny.yaml", "--plant", "both"], None, tmp_path)
+    assert both.returncode == 0 and "warm: 2 loops" in both.stdout, both.stderr
+    assert "smc_ppc [jsbsim]" in both.stderr and tier.is_cached(layout_of(spec), "jsbsim")
     bad = _cli(["warm", "nowhere.yaml"], None, tmp_path)
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
 
