@@ -112,6 +112,23 @@ def test_map_forked_returns_values_in_order_from_workers():
     assert proc.stdout.strip() == "ok", proc.stderr
 
 
+def test_map_forked_gives_this_process_its_head_start_while_the_workers_work():
+    import subprocess
+    import sys
+    code = ("import os; from mfv_jsb.results.forked import map_forked\n"
+            "here = []\n"
+            "def head_start():\n"
+            "    here.append(os.getpid())\n"
+            "    raise ImportError('dropped: a head start only')\n"
+            "out = map_forked(lambda x: x + 1, [1, 2, 3], workers=2, while_forked=head_start)\n"
+            "assert out == [2, 3, 4] and here == [os.getpid()], (out, here)\n"
+            "alone = map_forked(lambda x: x, [1, 2], workers=1, while_forked=head_start)\n"
+            "assert alone == [1, 2] and len(here) == 1, here      # not forked: not called\n"
+            "print('ok')\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.stdout.strip() == "ok", proc.stderr
+
+
 def test_map_forked_runs_here_in_order_when_forking_is_unsafe():
     import threading
 

@@ -202,7 +202,8 @@ class WorkerTraceback(Exception):
 def map_forked(fn: Callable[[T], R], items: Sequence[T], workers: int | None = None, *,
                key: Callable[[T], Hashable] | None = None,
                on_result: Callable[[int, R], None] | None = None,
-               before_fork: Callable[[], object] | None = None) -> list[R]:
+               before_fork: Callable[[], object] | None = None,
+               while_forked: Callable[[], object] | None = None) -> list[R]:
     """``[fn(x) for x in items]``, computed in forked workers; ``on_result`` called in order.
 
     Each worker takes the next item not yet taken, preferring (with ``key``) one whose key it
@@ -228,6 +229,10 @@ def map_forked(fn: Callable[[T], R], items: Sequence[T], workers: int | None = N
     before_fork : callable, optional
         Called here first, only when the workers will be forked: what it loads, every worker
         has without loading it (forking is checked again after it).
+    while_forked : callable, optional
+        Called here once the workers are forked, while they work (what this process needs
+        after them, e.g. the figures' imports, off the critical path); what it raises is
+        dropped: it is only a head start, the caller does the same work again when it needs it.
 
     Returns
     -------
@@ -274,6 +279,11 @@ def map_forked(fn: Callable[[T], R], items: Sequence[T], workers: int | None = N
             readers.append(reader)
             pids.append(pid)
         gc.unfreeze()
+        if while_forked is not None:
+            try:
+                while_forked()
+            except Exception:                         # noqa: BLE001 - a head start only
+                pass
         values = _collect(readers, n, on_result)
         done = True
         return values

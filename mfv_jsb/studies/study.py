@@ -238,6 +238,12 @@ def warm_up(specs: Iterable[RunSpec]) -> None:
             pass
 
 
+def _import_figures() -> None:
+    """Import the figures' module (matplotlib: 0.6-0.8 s on the 2-core machine, 2026-12-21)
+    while the workers fly, instead of after them on the command's critical path."""
+    import mfv_jsb.results.plots  # noqa: F401
+
+
 def _loop_name(run_and_resolved: tuple[RunSpec, dict[str, Any]]) -> str:
     """The compiled loop a run flies (:func:`mfv_jsb.loop.compose.loop_module`): runs that share
     it are best flown by one worker (it is compiled or loaded once there)."""
@@ -294,7 +300,8 @@ def fly_study(study: Study, out_dir: Path,
                            list(zip(study.runs, res["runs"])),
                            per_job_workers(n) if workers is None else workers, key=_loop_name,
                            on_result=None if progress is None else (lambda i, rm: progress(i + 1, n, rm[0])),
-                           before_fork=lambda: warm_up(study.runs[:1]))
+                           before_fork=lambda: warm_up(study.runs[:1]),
+                           while_forked=_import_figures if figures else None)
         results_t = tuple(r for r, _ in flown)
         metrics = {r.spec.name: m for r, m in flown}
         report.write_study(study_dir, study.name, results_t, metrics,
