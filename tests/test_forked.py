@@ -95,38 +95,38 @@ def test_a_study_s_jobs_take_one_process_each_up_to_four_per_core():
 # --------------------------------------------------------------------------- map_forked
 
 
-def test_map_forked_returns_values_in_order_from_workers():
+def _in_a_fresh_process(code: str) -> None:
+    """Run ``code`` in a fresh interpreter, which prints ok: this one (pytest) may have launched
+    numba's threads, and then map_forked does not fork."""
     import subprocess
     import sys
-    # in a fresh process: this one (pytest) may have launched numba's threads (then: no fork)
-    code = ("import os; from mfv_jsb.results.forked import map_forked\n"
-            "seen = []\n"
-            "out = map_forked(lambda x: (x * x, os.getpid()), list(range(7)), workers=3,\n"
-            "                 on_result=lambda i, v: seen.append(i))\n"
-            "assert [v for v, _ in out] == [x * x for x in range(7)], out\n"
-            "assert seen == list(range(7)), seen\n"
-            "pids = {p for _, p in out}\n"
-            "assert os.getpid() not in pids and 1 <= len(pids) <= 3, pids\n"
-            "print('ok')\n")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert proc.stdout.strip() == "ok", proc.stderr
+
+
+def test_map_forked_returns_values_in_order_from_workers():
+    _in_a_fresh_process("import os; from mfv_jsb.results.forked import map_forked\n"
+                        "seen = []\n"
+                        "out = map_forked(lambda x: (x * x, os.getpid()), list(range(7)), workers=3,\n"
+                        "                 on_result=lambda i, v: seen.append(i))\n"
+                        "assert [v for v, _ in out] == [x * x for x in range(7)], out\n"
+                        "assert seen == list(range(7)), seen\n"
+                        "pids = {p for _, p in out}\n"
+                        "assert os.getpid() not in pids and 1 <= len(pids) <= 3, pids\n"
+                        "print('ok')\n")
 
 
 def test_map_forked_gives_this_process_its_head_start_while_the_workers_work():
-    import subprocess
-    import sys
-    code = ("import os; from mfv_jsb.results.forked import map_forked\n"
-            "here = []\n"
-            "def head_start():\n"
-            "    here.append(os.getpid())\n"
-            "    raise ImportError('dropped: a head start only')\n"
-            "out = map_forked(lambda x: x + 1, [1, 2, 3], workers=2, while_forked=head_start)\n"
-            "assert out == [2, 3, 4] and here == [os.getpid()], (out, here)\n"
-            "alone = map_forked(lambda x: x, [1, 2], workers=1, while_forked=head_start)\n"
-            "assert alone == [1, 2] and len(here) == 1, here      # not forked: not called\n"
-            "print('ok')\n")
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
-    assert proc.stdout.strip() == "ok", proc.stderr
+    _in_a_fresh_process("import os; from mfv_jsb.results.forked import map_forked\n"
+                        "here = []\n"
+                        "def head_start():\n"
+                        "    here.append(os.getpid())\n"
+                        "    raise ImportError('dropped: a head start only')\n"
+                        "out = map_forked(lambda x: x + 1, [1, 2, 3], workers=2, while_forked=head_start)\n"
+                        "assert out == [2, 3, 4] and here == [os.getpid()], (out, here)\n"
+                        "alone = map_forked(lambda x: x, [1, 2], workers=1, while_forked=head_start)\n"
+                        "assert alone == [1, 2] and len(here) == 1, here      # not forked: not called\n"
+                        "print('ok')\n")
 
 
 def test_map_forked_runs_here_in_order_when_forking_is_unsafe():
