@@ -48,7 +48,8 @@ Not a test: it measures and prints, absolute figures and ratios. Repetitions are
   JSBSim run and first batch, with an empty kernel cache and then with the cache it left.
 - ``run_scenario2_cold_s`` / ``run_scenario2_warm_s``: the whole command
   ``mfv-jsb run scenarios/scenario2.yaml --plant reduced`` (figures included), empty cache, then warm
-  (Python's bytecode cached too, as for an installed package: :func:`_bytecode_env`);
+  after ``mfv-jsb warm`` of it (Python's bytecode cached too, as for an installed package:
+  :func:`_bytecode_env`);
   ``run_scenario2_warm_no_figures_s``: warm again with ``--no-figures`` (what the figures cost);
   ``numba_floor_s``: a fresh process importing numba and calling one cached one-line kernel (no
   mfv-jsb code), the least a warm command with a numba-compiled loop can take on this machine.
