@@ -83,6 +83,11 @@ Not a test: it measures and prints, absolute figures and ratios. Repetitions are
   seconds of the command and its workers (``campaign_cpu_s``), the share of the work that is
   flying, steadier than the wall on a shared machine. ``--campaign-samples N`` flies N samples
   instead of 60 (``campaign_efficiency_N``: issue 23 names 60 and 400).
+  ``campaign_step_in_run_us`` / ``campaign_efficiency_in_run_N``: the same formula with the step
+  as the campaign flew it (its loops' CPU seconds in the workers over their control steps): the
+  step and the wall are measured over the same minutes, so the machine's drift, which leaves
+  ``campaign_efficiency_N`` open, does not enter it (a loop held off its core by other work
+  counts none of that time, so the value errs low, never high).
 - ``campaign_run_overhead``: issue 23's per-run overhead of that campaign, its wall per run
   beyond its loop (:func:`mfv_jsb.bench_parts.run_overhead`: a few samples flown in this
   process, the loops timed inside them), with its parts (a fresh
@@ -93,6 +98,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import subprocess
 import sys
@@ -405,7 +411,8 @@ def python_tier_step(plant: str) -> float:
 TARGETS = (("run_scenario2_jsbsim_cold_s", 5.0, "max"), ("run_scenario2_reduced_cold_s", 5.0, "max"),
            ("run_scenario2_jsbsim_warm_s", 2.5, "max"), ("run_scenario2_jsbsim_warm_no_figures_s", 1.0, "max"),
            ("ratio_closed_jsbsim_to_bare", 1.5, "max"), ("campaign_efficiency_60", 0.8, "min"),
-           ("campaign_efficiency_400", 0.9, "min"), ("campaign_run_overhead_share", 0.05, "max"),
+           ("campaign_efficiency_400", 0.9, "min"), ("campaign_efficiency_in_run_60", 0.8, "min"),
+           ("campaign_efficiency_in_run_400", 0.9, "min"), ("campaign_run_overhead_share", 0.05, "max"),
            ("ratio_bare_reduced_to_closed_batch_1000", 2.0, "max"), ("frontier_speed_wall_s", 180.0, "max"))
 
 
@@ -430,7 +437,8 @@ def targets(r: dict) -> dict:
         v = r.get(key)
         if isinstance(v, float):
             met = v <= bound if kind == "max" else v >= bound
-            if key.startswith("campaign_efficiency_") and r.get("campaign_step_drift", 1.0) > MAX_STEP_DRIFT:
+            if (key.startswith("campaign_efficiency_") and "in_run" not in key
+                    and r.get("campaign_step_drift", 1.0) > MAX_STEP_DRIFT):
                 met = None
             out[key] = {"measured": v, "target": f"{'<=' if kind == 'max' else '>='} {bound:g}", "met": met}
             floor = r.get(FLOORS.get(key, ""))
@@ -620,15 +628,38 @@ def frontier_command(workers: int = CAMPAIGN_WORKERS) -> dict:
     return {"wall_s": wall, "cpu_s": cpu, "phases_s": phases}
 
 
+# [choice] The campaign command in a child whose JSBSim loop (simulate.fly_jsbsim, inherited by
+# the forked pool's workers) notes each run's control steps and the CPU seconds of its loop in
+# LOOPS/<pid>.txt: the closed-loop step while the campaign flew, on the machine as it was then.
+_CHILD_TIMED_LOOPS = """
+import os, sys, time
+import mfv_jsb.loop.simulate as S
+from mfv_jsb import cli
+loops, fly = sys.argv[1], S.fly_jsbsim
+
+def timed(*args):
+    c0 = time.process_time()
+    out = fly(*args)
+    cpu = time.process_time() - c0
+    with open(os.path.join(loops, f"{os.getpid()}.txt"), "a") as f:
+        f.write(f"{out[1] + 1} {cpu!r}\\n")
+    return out
+
+S.fly_jsbsim = timed
+cli._exit_now(cli.main(sys.argv[2:]))
+"""
+
+
 def campaign_command(samples: int = 60) -> dict:
-    """Fly ``samples`` samples of the JSBSim campaign on 2 workers as a command: its wall, CPU, steps and
-    where the wall went.
+    """Fly ``samples`` samples of the JSBSim campaign on 2 workers as a command: its wall, CPU, steps,
+    where the wall went, and the closed-loop step as it flew.
 
     Phases, from the command's start and the files' modification times: ``startup`` until the
     campaign folder is prepared (imports, loading the campaign, starting the workers), ``flying``
     until the last row (kernel-cache loads, trims, flying), ``figures`` until the newest file in
     ``figures/`` (reading the rows back and the figures), ``summary`` until ``summary.md`` (the
-    tables, JSON and Markdown), ``exit`` until the process ended.
+    tables, JSON and Markdown), ``exit`` until the process ended. ``in_run_step_s``: the CPU
+    seconds of the runs' loops over their control steps, in the workers (:data:`_CHILD_TIMED_LOOPS`).
     """
     import csv
 
@@ -636,10 +667,14 @@ def campaign_command(samples: int = 60) -> dict:
 
     root = paths.project_root()
     with tempfile.TemporaryDirectory() as tmp:
+        loops = Path(tmp, "loops")
+        loops.mkdir()
         argv = ["campaign", str(root / "scenarios" / "campaign-scenario2.yaml"), "--plant", "jsbsim",
                 "--max-samples", str(samples), "--workers", str(CAMPAIGN_WORKERS), "--out", tmp]
         t0, cpu0 = time.time(), _children_cpu()
-        wall = _command_wall(argv, {"MPLBACKEND": "Agg"}, tmp)
+        subprocess.run([sys.executable, "-c", _CHILD_TIMED_LOOPS, str(loops), *argv], capture_output=True,
+                       check=True, env={**os.environ, "MPLBACKEND": "Agg"}, cwd=tmp)
+        wall = time.time() - t0
         cpu = _children_cpu() - cpu0
         d = Path(tmp) / "campaign-scenario2"
         with open(d / "results.csv") as f:
@@ -647,9 +682,12 @@ def campaign_command(samples: int = 60) -> dict:
         at = [(d / name).stat().st_mtime - t0 for name in ("manifest.json", "results.csv", "summary.md")]
         drawn = list((d / "figures").iterdir()) if (d / "figures").is_dir() else []
         figures = max((p.stat().st_mtime - t0 for p in drawn), default=at[1])
+        flown = [line.split() for f in loops.iterdir() for line in f.read_text().splitlines()]
     phases = {"startup": at[0], "flying": at[1] - at[0], "figures": figures - at[1],
               "summary": at[2] - figures, "exit": wall - at[2]}
-    return {"wall_s": wall, "cpu_s": cpu, "steps": steps, "phases_s": phases}
+    loop_steps, loop_cpu = sum(int(n) for n, _ in flown), sum(float(c) for _, c in flown)
+    return {"wall_s": wall, "cpu_s": cpu, "steps": steps, "phases_s": phases,
+            "in_run_step_s": loop_cpu / loop_steps if loop_steps else math.nan}
 
 
 def campaign_efficiency(command: dict, step_s: float, step_cpu_s: float | None = None) -> dict:
@@ -804,6 +842,11 @@ def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bo
         out["campaign_efficiency_by_step"] = {k: campaign_efficiency(command, v)["efficiency"]
                                               for k, v in ends.items()}
         out["campaign_step_drift"] = max(ends.values()) / min(ends.values())
+        # the step as the campaign flew it (its loops' CPU in the workers): no drift between
+        # the step and the wall it is set against
+        out["campaign_step_in_run_us"] = command["in_run_step_s"] * 1e6
+        out[f"campaign_efficiency_in_run_{campaign_samples}"] = \
+            campaign_efficiency(command, command["in_run_step_s"])["efficiency"]
         o = bench_parts.run_overhead(RUN_OVERHEAD_SAMPLES)
         out["campaign_run_overhead"] = o
         out["campaign_run_overhead_share"] = o["share"]
@@ -910,7 +953,9 @@ def format_report(r: dict) -> str:
         lines.append(f"    CPU {r['campaign_cpu_s']:.1f} s (command and workers), of it flying "
                      f"{r['campaign_cpu_efficiency']:.2f}; closed-loop step just before / after "
                      f"{s['before']:.2f} / {s['after']:.2f} us (efficiency {e['before']:.2f} / "
-                     f"{e['after']:.2f} by each alone)")
+                     f"{e['after']:.2f} by each alone); as it flew (its loops' CPU in the workers) "
+                     f"{r['campaign_step_in_run_us']:.2f} us (efficiency "
+                     f"{r['campaign_efficiency_in_run_' + str(r['campaign_samples'])]:.2f})")
     if "frontier_speed_wall_s" in r:
         lines.append(f"  frontier {FRONTIER_FILE} (2 workers) {r['frontier_speed_wall_s']:.1f} s wall, "
                      f"{r['frontier_speed_cpu_s']:.1f} s CPU; "

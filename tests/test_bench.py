@@ -102,3 +102,19 @@ def test_the_bare_flight_flies_the_plant_steps_it_is_given():
     # one run of 0.2 s from scenario2's start, on the workers; it prints its wall
     wall = bench._child(bench._CHILD_BARE_FLIGHT, {}, (json.dumps([[0.01, 20, 50.0, 3000.0, 0.0]] * 2),))
     assert 0.0 < wall < 60.0
+
+
+def test_the_campaign_s_loops_note_their_steps_and_cpu_as_they_fly(tmp_path):
+    import subprocess
+    import sys
+    from mfv_jsb import bench
+    # the child that times the campaign, on a short study: every JSBSim run's loop notes a line
+    loops = tmp_path / "loops"
+    loops.mkdir()
+    argv = ["run", "scenario2.yaml", "--duration", "0.5", "--no-figures", "--out", str(tmp_path / "out")]
+    subprocess.run([sys.executable, "-c", bench._CHILD_TIMED_LOOPS, str(loops), *argv], check=True,
+                   capture_output=True, cwd=tmp_path)
+    lines = [ln.split() for f in loops.iterdir() for ln in f.read_text().splitlines()]
+    flown = sorted(int(n) for n, _ in lines)
+    assert flown[-3:] == [51, 51, 51]              # three runs of 0.5 s at 100 Hz (and warm-ups of 1)
+    assert all(float(c) > 0.0 for n, c in lines if int(n) == 51)

@@ -154,7 +154,7 @@ def test_choice_python_for_small_cold_work_compiled_for_large_or_cached(tmp_path
     small = tier.choose(runs)
     assert small.tier == tier.PYTHON and small.missing == small.loops == 3
     assert "mfv-jsb warm" in small.describe()
-    # a long study: 100 x 140 s on JSBSim is minutes on the Python path, compiling 18 s
+    # a long study: 102 x 140 s on JSBSim is 33 s longer on the Python path, compiling 18 s
     assert tier.choose(runs * 34).tier == tier.COMPILED
     reduced = load_study(ROOT / "scenarios" / "scenario2.yaml", "reduced").runs
     assert tier.choose(reduced * 10).tier == tier.COMPILED

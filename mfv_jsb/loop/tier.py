@@ -16,14 +16,15 @@ then); the loop module's name is a hash of its source and of the cache folder (i
 every kernel module), so an edit misses. A marker whose files were damaged since is harmless:
 numba's unreadable entries are compiled again (:mod:`mfv_jsb.jit`).
 
-The estimate [choice] (measured 2026-12-20 on the 2-core machine): a cold cache
+The estimate [choice] (measured on the 2-core machine): a cold cache
 costs :data:`COMPILE_S` for the first loop (the shared kernels with it) and
 :data:`COMPILE_MORE_S` for each further one; a control step costs :data:`PYTHON_US` on the
-Python path and :data:`COMPILED_US` compiled. A command flies Python when the steps of its
-runs whose loops are not cached, times the difference, are less than the compile they would
-need: with the numbers below about 13 runs of 140 s on one controller on JSBSim (scenario1's
-five and scenario2's three fly Python), 10 on the reduced plant; a campaign, a tuning or a
-long study compiles.
+Python path and :data:`COMPILED_US` compiled, both measured in one bench run (the machine's
+speed drifts 2-3 x over hours, so only steps measured side by side give their difference). A
+command flies Python when the steps of its runs whose loops are not cached, times the
+difference, are less than the compile they would need: with the numbers below about 37 runs of
+140 s on one controller on JSBSim (scenario1's five and scenario2's three fly Python), 13 on
+the reduced plant; a campaign, a tuning or a long study compiles.
 ``MFV_JSB_TIER=compiled`` or ``python`` in the environment overrides the estimate.
 """
 
@@ -40,11 +41,13 @@ from mfv_jsb.loop.compiled_marks import any_cached, is_cached, mark_compiled  # 
 COMPILE_S = 12.0
 #: Seconds for each further loop (its controller's kernels and the loop itself).
 COMPILE_MORE_S = 3.0
-#: CPU microseconds per control step on the Python path / compiled, per plant (scenario2's
-#: runs, 2026-12-20: 75-100 us on the Python path at load 12, the bench's
-#: ``python_tier_*_step_us``; compiled 6.7 / 0.8 us, README Speed).
-PYTHON_US = {"jsbsim": 70.0, "reduced": 80.0}
-COMPILED_US = {"jsbsim": 7.0, "reduced": 1.0}
+#: Microseconds per control step on the Python path / compiled, per plant, the JSBSim step
+#: included: ``mfv-jsb bench`` 2026-12-21 03:01 UTC, side by side (``python_tier_*_step_us``,
+#: CPU, 60.2 / 66.7; ``closed_*_step_us`` 37.0 / 1.95). Until then the two came from different
+#: days (70 / 80 at load 12 against 7 / 1 on a quiet day), which overstated the JSBSim
+#: difference 2.7 times.
+PYTHON_US = {"jsbsim": 60.0, "reduced": 67.0}
+COMPILED_US = {"jsbsim": 37.0, "reduced": 2.0}
 
 COMPILED, PYTHON = "compiled", "python"
 
@@ -142,7 +145,7 @@ def batch_in_parallel(layout, steps: int, threads: int) -> bool:
     [choice] In parallel with more than one thread when that loop has flown compiled with this
     cache (its marker), or when flying the rows in order would cost more than compiling it:
     ``steps`` x :data:`COMPILED_US` x (1 - 1 / ``threads``) > :data:`BATCH_COMPILE_S` (about
-    350 runs of 140 s on two threads). A campaign's local workers have one thread each, so
+    180 runs of 140 s on two threads). A campaign's local workers have one thread each, so
     their batches never compile the parallel loop.
     """
     if threads <= 1:
