@@ -86,8 +86,9 @@ Not a test: it measures and prints, absolute figures and ratios. Repetitions are
   ``campaign_step_in_run_us`` / ``campaign_efficiency_in_run_N``: the same formula with the step
   as the campaign flew it (its loops' CPU seconds in the workers over their control steps): the
   step and the wall are measured over the same minutes, so the machine's drift, which leaves
-  ``campaign_efficiency_N`` open, does not enter it (a loop held off its core by other work
-  counts none of that time, so the value errs low, never high).
+  ``campaign_efficiency_N`` open, does not enter it (CPU time: a loop waiting off its core
+  counts none of that wait; what two workers sharing a machine's caches cost each other does
+  count, as it does in any campaign).
 - ``campaign_run_overhead``: issue 23's per-run overhead of that campaign, its wall per run
   beyond its loop (:func:`mfv_jsb.bench_parts.run_overhead`: a few samples flown in this
   process, the loops timed inside them), with its parts (a fresh
