@@ -231,8 +231,9 @@ def map_forked(fn: Callable[[T], R], items: Sequence[T], workers: int | None = N
         has without loading it (forking is checked again after it).
     while_forked : callable, optional
         Called here once the workers are forked, while they work (what this process needs
-        after them, e.g. the figures' imports, off the critical path); what it raises is
-        dropped: it is only a head start, the caller does the same work again when it needs it.
+        after them, e.g. the figures' imports, off the critical path; a value a worker sends
+        meanwhile waits in its pipe); what it raises is dropped: it is only a head start, the
+        caller does the same work again when it needs it.
 
     Returns
     -------
