@@ -70,6 +70,8 @@ Not a test: it measures and prints, absolute figures and ratios. Repetitions are
 - ``run_scenario2_jsbsim_warm_floor`` / ``..._floor_s``: the least the warm JSBSim command above
   can take on this machine, measured just after it (:func:`warm_floor`: numba and JSBSim
   imported with one cached kernel, plus scenario2's runs flown bare on the workers).
+- ``study_sharing``: scenario2's runs flown bare (:func:`bare_flight`) with one process per run (a
+  study's default) and with one per core, interleaved: their medians and ratio.
 - ``targets``: issue 23's targets, each with its measured value (:data:`TARGETS`) and, for the
   warm JSBSim commands, the floor (:data:`FLOORS`) and whether the target is above it.
 - ``campaign_efficiency``: (steps flown x closed-loop JSBSim step) / (2 x wall time of the whole
@@ -552,8 +554,8 @@ def numba_floor(also: str = "") -> float:
 _CHILD_BARE_FLIGHT = """
 import json, sys, time
 from mfv_jsb.plants.jsbsim import JSBSimPlant, trim
-from mfv_jsb.results.forked import map_forked, per_job_workers
-runs = json.loads(sys.argv[1])
+from mfv_jsb.results.forked import default_workers, map_forked, per_job_workers
+runs, share = json.loads(sys.argv[1]), sys.argv[2]
 trims = [trim(V, h, xi) for _, _, V, h, xi in runs]
 
 def fly(i):
@@ -566,24 +568,39 @@ def fly(i):
     return n
 
 t0 = time.perf_counter()
-map_forked(fly, range(len(runs)), per_job_workers(len(runs)))
+map_forked(fly, range(len(runs)), (per_job_workers if share == "run" else default_workers)(len(runs)))
 print(time.perf_counter() - t0)
 """
 
 
-def bare_flight(study_file: str = "scenario2.yaml") -> float:
+def bare_flight(study_file: str = "scenario2.yaml", share: str = "run") -> float:
     """Wall seconds of the JSBSim runs of a shipped study flown bare (each run's plant steps,
     :meth:`~mfv_jsb.plants.jsbsim.JSBSimPlant.run_bare`, from its trim, with a fresh FDM) in a
     fresh process, on forked workers as :func:`mfv_jsb.studies.study.fly_study` shares the runs
-    out (one process per run): what the flying of that study costs on this
-    machine before any controller, logging or file."""
+    out (``share`` "run": one process per run, :func:`~mfv_jsb.results.forked.per_job_workers`;
+    "core": one per core, the default until 2026-12-21): what the flying of that study costs
+    on this machine before any controller, logging or file."""
     from mfv_jsb.loop.simulate import start_point
     from mfv_jsb.studies.scenario import load_study
     from mfv_jsb.vehicle import paths
 
     study = load_study(paths.project_root() / "scenarios" / study_file)
     runs = [[s.dt_plant_s, round(s.duration_s / s.dt_plant_s), *start_point(s)] for s in study.runs]
-    return _child(_CHILD_BARE_FLIGHT, {}, (json.dumps(runs),))
+    return _child(_CHILD_BARE_FLIGHT, {}, (json.dumps(runs), share))
+
+
+def study_sharing(reps: int = 5) -> dict[str, float]:
+    """:func:`bare_flight` of scenario2 (three runs) with one process per run and with one per core,
+    interleaved ``reps`` times: the medians and ``ratio`` (per run over per core; below 1 where
+    the runs do not divide evenly over the cores)."""
+    import statistics
+
+    walls: dict[str, list[float]] = {"run": [], "core": []}
+    for _ in range(reps):
+        for share in walls:
+            walls[share].append(bare_flight(share=share))
+    med = {share: statistics.median(v) for share, v in walls.items()}
+    return {"per_run_s": med["run"], "per_core_s": med["core"], "ratio": med["run"] / med["core"]}
 
 
 def warm_floor() -> dict[str, float]:
@@ -815,6 +832,7 @@ def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bo
                                                               - out["numba_floor_s"])
         out.update(tier_commands())
         floor = warm_floor()                    # just after the warm commands it bounds
+        out["study_sharing"] = study_sharing()
         out["run_scenario2_jsbsim_warm_floor"] = floor
         out["run_scenario2_jsbsim_warm_floor_s"] = floor["floor_s"]
     out["python_tier_jsbsim_step_us"] = python_tier_step("jsbsim") * 1e6
@@ -961,6 +979,10 @@ def format_report(r: dict) -> str:
         lines.append(f"  frontier {FRONTIER_FILE} (2 workers) {r['frontier_speed_wall_s']:.1f} s wall, "
                      f"{r['frontier_speed_cpu_s']:.1f} s CPU; "
                      + ", ".join(f"{k} {v:.1f} s" for k, v in r["frontier_speed_phases_s"].items()))
+    if "study_sharing" in r:
+        sh = r["study_sharing"]
+        lines.append(f"  scenario2's runs flown bare  {sh['per_run_s']:8.2f} s    one process per run; one per core "
+                     f"{sh['per_core_s']:.2f} s (x{sh['ratio']:.2f})")
     if "run_scenario2_jsbsim_warm_floor" in r:
         f = r["run_scenario2_jsbsim_warm_floor"]
         lines.append(f"  warm scenario2 floor        {f['floor_s']:8.2f} s    (numba and JSBSim imported, one "

@@ -100,8 +100,9 @@ def test_the_bare_flight_flies_the_plant_steps_it_is_given():
     import json
     from mfv_jsb import bench
     # one run of 0.2 s from scenario2's start, on the workers; it prints its wall
-    wall = bench._child(bench._CHILD_BARE_FLIGHT, {}, (json.dumps([[0.01, 20, 50.0, 3000.0, 0.0]] * 2),))
-    assert 0.0 < wall < 60.0
+    for share in ("run", "core"):
+        wall = bench._child(bench._CHILD_BARE_FLIGHT, {}, (json.dumps([[0.01, 20, 50.0, 3000.0, 0.0]] * 2), share))
+        assert 0.0 < wall < 60.0
 
 
 def test_the_campaign_s_loops_note_their_steps_and_cpu_as_they_fly(tmp_path):

@@ -57,9 +57,10 @@ def per_job_workers(n_jobs: int) -> int:
 
     [choice] With fewer processes than jobs the last round leaves cores idle: three runs on two
     cores in two processes take the wall of two runs, in three the system shares the cores and
-    they take that of one and a half. Measured 2026-12-21 (``mfv-jsb bench``'s bare flight of
-    scenario2's three JSBSim runs, pairs side by side): 0.66 / 0.74 / 0.88 / 0.45 s in three
-    processes against 0.84 / 0.86 / 0.81 / 0.57 s in two.
+    they take that of one and a half. Measured 2026-12-21 (``mfv-jsb bench``'s ``study_sharing``:
+    scenario2's three JSBSim runs flown bare, five pairs side by side per set): medians 0.62 /
+    0.59 / 0.81 s in three processes against 0.78 / 0.70 / 0.83 s in two; one set of five
+    the other way, 0.65 against 0.61 s (the machine's noise is of that size).
     """
     return max(1, min(n_jobs, MAX_WORKERS_PER_CORE * cores()))
 
