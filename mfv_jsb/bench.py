@@ -979,15 +979,13 @@ def format_report(r: dict) -> str:
         lines.append(f"  frontier {FRONTIER_FILE} (2 workers) {r['frontier_speed_wall_s']:.1f} s wall, "
                      f"{r['frontier_speed_cpu_s']:.1f} s CPU; "
                      + ", ".join(f"{k} {v:.1f} s" for k, v in r["frontier_speed_phases_s"].items()))
-    if "study_sharing" in r:
-        sh = r["study_sharing"]
-        lines.append(f"  scenario2's runs flown bare  {sh['per_run_s']:8.2f} s    one process per run; one per core "
-                     f"{sh['per_core_s']:.2f} s (x{sh['ratio']:.2f})")
-    if "run_scenario2_jsbsim_warm_floor" in r:
-        f = r["run_scenario2_jsbsim_warm_floor"]
-        lines.append(f"  warm scenario2 floor        {f['floor_s']:8.2f} s    (numba and JSBSim imported, one "
-                     f"cached kernel {f['numba_jsbsim_s']:.2f} s; its runs' bare plant steps on the workers "
-                     f"{f['bare_flight_s']:.2f} s)")
+    if "run_scenario2_jsbsim_warm_floor" in r:            # measured together (compile_)
+        f, sh = r["run_scenario2_jsbsim_warm_floor"], r["study_sharing"]
+        lines += [f"  warm scenario2 floor        {f['floor_s']:8.2f} s    (numba and JSBSim imported, one "
+                  f"cached kernel {f['numba_jsbsim_s']:.2f} s; its runs' bare plant steps on the workers "
+                  f"{f['bare_flight_s']:.2f} s)",
+                  f"  scenario2's runs flown bare {sh['per_run_s']:8.2f} s    one process per run; one per core "
+                  f"{sh['per_core_s']:.2f} s (x{sh['ratio']:.2f})"]
     for key, t in r.get("targets", {}).items():
         verdict = {True: "met", False: "MISSED"}.get(t["met"], "OPEN (the machine's speed moved under it)")
         if "floor" in t:
