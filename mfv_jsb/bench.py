@@ -549,8 +549,9 @@ def numba_floor(also: str = "") -> float:
         return time.perf_counter() - t0
 
 
-# The runs' bare plant steps on forked workers as a study shares them out (the FDMs built and
-# reset at their trims first, outside the clock: argv[1] is [[dt_plant, plant steps, V0, h0, xi0]]).
+# The runs' bare plant steps on forked workers as a study shares them out (argv[1]: [[dt_plant,
+# plant steps, V0, h0, xi0]]; argv[2]: "run" or "core"); the trims are found first, outside the
+# clock, each run's fresh FDM inside it, as a study's run pays it.
 _CHILD_BARE_FLIGHT = """
 import json, sys, time
 from mfv_jsb.plants.jsbsim import JSBSimPlant, trim

@@ -83,7 +83,7 @@ def _metric(value: float | None, unit: str) -> str:
 def _run(args: argparse.Namespace) -> int:
     from mfv_jsb.studies.study import check_start, fly_study, terminal_progress
 
-    plants = ("jsbsim", "reduced") if args.plant == "both" else (args.plant,)
+    plants = _plants(args.plant)
     studies = [_load(args, p) for p in plants]      # validate everything before writing
     outs = [Path(args.out) / plant if args.plant == "both" else Path(args.out) for plant in plants]
     _enter_tier(args, [r for study in studies for r in study.runs])
@@ -120,6 +120,12 @@ def _run(args: argparse.Namespace) -> int:
     return code
 
 
+def _plants(plant: str | None) -> tuple[str | None, ...]:
+    """The plants ``--plant`` names: both of them for ``both``, else the one given (None: each
+    run's own)."""
+    return ("jsbsim", "reduced") if plant == "both" else (plant,)
+
+
 def _enter_tier(args: argparse.Namespace, specs=None) -> None:
     """Fly ``specs`` on the tier :func:`mfv_jsb.loop.tier.choose` picks (None: a command that
     flies nothing long, :func:`~mfv_jsb.loop.tier.choose_small`); with ``-v`` say which."""
@@ -138,7 +144,7 @@ def _warm(args: argparse.Namespace) -> int:
     from mfv_jsb.studies.scenario import load_study, read_yaml
     from mfv_jsb.vehicle.paths import shipped_scenarios
     specs = []
-    plants = (None,) if args.plant is None else ("jsbsim", "reduced") if args.plant == "both" else (args.plant,)
+    plants = _plants(args.plant)
     for path in [_scenario_path(f) for f in args.file]:
         for plant in plants:
             specs += load_study(path, plant).runs           # bad input: one line, exit 2

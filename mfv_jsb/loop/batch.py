@@ -243,7 +243,8 @@ def _threads() -> int:
 
 def _fly_rows(module, kernel, layout, A: np.ndarray, P: np.ndarray, S: np.ndarray, L: np.ndarray,
               acc: np.ndarray, codes: np.ndarray, steps: np.ndarray) -> dict[int, str]:
-    """``fly_batch`` row by row (the Python path, or a plugin ``kernel``'s group that raised):
+    """``fly_batch`` row by row (the Python path, a small batch whose parallel loop would not pay,
+    or a plugin ``kernel``'s group that raised):
     a row whose controller faults ends ``controller_error`` there (its fault returned by row),
     the others fly on."""
     faults = {}
