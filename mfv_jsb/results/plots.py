@@ -46,7 +46,7 @@ from mfv_jsb.results.labels import controller_label, fault_onsets, run_name
 
 __all__ = ["DPI", "FIGURES", "NUMBERING", "VECTOR_FORMAT", "FigureFiles", "FigureSpec", "Panel",
            "decimate", "draw_envelope", "draw_faults", "draw_limits", "figure", "figure_files", "figure_name",
-           "has_surfaces", "identical_runs", "markdown_figure", "new_figure", "run_colours", "run_label", "study_figures", "write_figure",
+           "has_surfaces", "identical_runs", "markdown_figure", "new_figure", "pixel_columns", "run_colours", "run_label", "study_figures", "write_figure",
            "zoom_limit"]
 
 DPI = 130
@@ -175,6 +175,12 @@ def run_label(result: RunResult) -> str:
 
 def _series(result: RunResult, column: str) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(result.series["t"], float), np.asarray(result.series[column], float)
+
+
+def pixel_columns(width_in: float) -> int:
+    """The pixel columns of a figure ``width_in`` inches wide in its PNG (:data:`DPI`): the spans
+    :func:`decimate` cuts its series into are then no wider than a pixel of any of its axes."""
+    return int(width_in * DPI)
 
 
 def decimate(t: np.ndarray, y: np.ndarray, bins: int) -> tuple[np.ndarray, np.ndarray]:
@@ -488,7 +494,7 @@ def figure(key: str, results: Sequence[RunResult], *, number: int | None = None,
     # [choice] long series drawn as their min/max envelope (:func:`decimate`) in spans no wider
     # than a pixel column of the PNG (the figure's width in pixels > any axes' width): every
     # extreme is drawn, within a pixel of its time; the data files keep every sample
-    bins = int(width * DPI)
+    bins = pixel_columns(width)
     axes = fig.subplots(n, len(columns), sharex=True, squeeze=False)
     for j, (what, idx) in enumerate(columns):
         runs, cols = [results[i] for i in idx], [colours[i] for i in idx]

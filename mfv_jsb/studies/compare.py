@@ -56,8 +56,9 @@ from matplotlib.lines import Line2D
 from mfv_jsb.realism.blocks import effects_by_plant
 from mfv_jsb.results.forked import run_forked
 from mfv_jsb.results.metrics import metric_at
-from mfv_jsb.results.plots import (DPI, Panel, decimate, draw_envelope, draw_faults, draw_limits, new_figure,
-                                   run_colours, markdown_figure, run_label, single_line, write_figure)
+from mfv_jsb.results.plots import (Panel, decimate, draw_envelope, draw_faults, draw_limits, new_figure,
+                                   pixel_columns, run_colours, markdown_figure, run_label, single_line,
+                                   write_figure)
 from mfv_jsb.results.report import atomic_write_text, fmt_number, markdown_table, to_json
 from mfv_jsb.studies.scenario import Study
 from mfv_jsb.loop.simulate import RunResult, run
@@ -207,7 +208,7 @@ def overlay_figure(key: str, jsbsim: RunResult, reduced: RunResult, title: bool 
     grid = _common_grid(jsbsim, reduced)
     width = 13.0
     fig = new_figure(width, 1.6 + 2.6 * len(panels))
-    bins = int(width * DPI)   # min/max spans narrower than a pixel, as a study's figures (plots.figure)
+    bins = pixel_columns(width)          # min/max spans narrower than a pixel, as a study's figures
     axes = fig.subplots(len(panels), 2, sharex=True, squeeze=False,
                         gridspec_kw={"width_ratios": (3, 2)})
     for row, ((ax, ax_diff), panel) in enumerate(zip(axes, panels)):
