@@ -159,3 +159,24 @@ def test_a_worker_takes_its_own_key_then_an_unstarted_one():
     assert _take(taken, started, keys, {1}) == 4             # B: its key done, 2 not started
     assert _take(taken, started, keys, {1, 2}) == 3          # B: only key 0 is left
     assert _take(taken, started, keys, {0}) is None
+
+
+@pytest.mark.skipif(not hasattr(os, "sched_getaffinity"), reason="needs CPU affinity (Linux)")
+def test_campaign_and_tuning_defaults_count_the_cores_this_process_may_use(monkeypatch):
+    """A cluster job given one core of an 8-core node: one local worker with one numba thread,
+    not 8 workers (os.cpu_count() counts the node)."""
+    from mfv_jsb.campaign import runner
+    from mfv_jsb.studies import tune
+
+    monkeypatch.setattr(os, "cpu_count", lambda: 8)
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0})
+    assert cores() == 1 and runner.threads_per_worker(1) == 1
+    executor, slots, close = runner.make_executor(None, None)
+    try:
+        assert slots == 1 and executor.submit(int, "7").result() == 7
+    finally:
+        close()
+    with tune.open_workers(None, None) as pool:           # one worker: this process, no pool
+        assert pool.executor is None and pool.slots == 1
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: set(range(4)))
+    assert runner.threads_per_worker(2) == 2 and runner.threads_per_worker(8) == 1

@@ -44,7 +44,7 @@ from mfv_jsb.campaign.spec import Campaign, CampaignError, arm_spec, load_campai
 from mfv_jsb.progress import progress_bar
 from mfv_jsb.loop.simulate import RunSpec
 from mfv_jsb.results.breaches import BREACHED, FLEW
-from mfv_jsb.results.forked import exit_with_parent, fork_safe
+from mfv_jsb.results.forked import cores, exit_with_parent, fork_safe
 from mfv_jsb.results.outdir import claim, read_complete
 
 RESULTS, MANIFEST, CAMPAIGN_COPY, BASE_COPY = "results.csv", "manifest.json", "campaign.yaml", "base.yaml"
@@ -256,6 +256,13 @@ def warm_jsbsim_arms(campaign: Campaign) -> None:
     warm_up(spec for spec in campaign.study.runs if spec.plant == "jsbsim")
 
 
+def threads_per_worker(slots: int) -> int:
+    """numba threads for each of ``slots`` local workers: the cores this process may run on
+    (:func:`mfv_jsb.results.forked.cores`, its CPU affinity: a cluster job's share, not the
+    node's every core), shared out, at least one."""
+    return max(1, cores() // slots)
+
+
 def make_executor(workers: int | None, scheduler: str | None,
                   before_fork: Callable[[], object] | None = None
                   ) -> tuple[Executor, int, Callable[[], None]]:
@@ -283,7 +290,7 @@ def make_executor(workers: int | None, scheduler: str | None,
         slots = sum(client.nthreads().values()) or 1
         return client.get_executor(pure=False), slots, client.close
     import multiprocessing
-    n = workers or os.cpu_count() or 1
+    n = workers or cores()
     if before_fork is not None and _start_method() == "fork":
         before_fork()
     method = _start_method()                          # again: before_fork may have made it unsafe
@@ -481,7 +488,7 @@ def _fly_claimed(campaign: Campaign, d: Path,
     if not todo:
         close()
         return CampaignOutcome(d, 0, done, campaign.samples)
-    threads = 1 if scheduler else max(1, (os.cpu_count() or 1) // slots)
+    threads = 1 if scheduler else threads_per_worker(slots)
     size = _chunk_size(campaign, len(todo), slots)
     try:
         with open(d / RESULTS, "a", encoding="utf-8", newline="") as fh:

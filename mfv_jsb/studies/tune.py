@@ -37,7 +37,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from concurrent.futures import Executor
@@ -49,10 +48,11 @@ import numpy as np
 import yaml
 from matplotlib.ticker import MaxNLocator
 
-from mfv_jsb.campaign.runner import CampaignError, Task, fly_task, make_executor
+from mfv_jsb.campaign.runner import CampaignError, Task, fly_task, make_executor, threads_per_worker
 from mfv_jsb.campaign.spec import Campaign
 from mfv_jsb.campaign.summary import wilson
 from mfv_jsb.loop.simulate import RunSpec
+from mfv_jsb.results.forked import cores
 from mfv_jsb.results.outdir import LOCK, MARKER, claim, write_complete
 from mfv_jsb.results.plots import markdown_figure, new_figure, write_figure
 from mfv_jsb.results.report import atomic_write_text, markdown_table, to_json
@@ -143,13 +143,13 @@ def open_workers(workers: int | None, scheduler: str | None) -> Iterator[Workers
 
     [choice] ``workers=1`` uses no pool: one batch in this process, with every numba thread.
     """
-    n = workers or os.cpu_count() or 1
+    n = workers or cores()
     if not scheduler and n == 1:
         yield Workers(None, 1, 0)
         return
     executor, slots, close = make_executor(n, scheduler)
     try:
-        yield Workers(executor, slots, 1 if scheduler else max(1, (os.cpu_count() or 1) // slots))
+        yield Workers(executor, slots, 1 if scheduler else threads_per_worker(slots))
     finally:
         close()
 
