@@ -234,7 +234,8 @@ def _against(campaign: Campaign, rows: Sequence[Mapping[str, Any]], colour, show
             ok = [r for r in rs if r["status"] in FLEW]
             bad = [r for r in rs if r["status"] not in FLEW]
             ax.scatter([r[name] for r in ok], [r[m] for r in ok], s=6, color=colour[arm], label=shown[arm])
-            ax.scatter([r[name] for r in bad], [r[m] for r in bad], s=14, marker="x", color=colour[arm])
+            if bad:   # an empty scatter draws nothing and costs its collection (most campaigns)
+                ax.scatter([r[name] for r in bad], [r[m] for r in bad], s=14, marker="x", color=colour[arm])
         ax.set_xlabel(name)
         ax.set_ylabel(label)
     axes[0].legend(fontsize=8)
