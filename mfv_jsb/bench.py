@@ -65,11 +65,14 @@ Not a test: it measures and prints, absolute figures and ratios. Repetitions are
   ``mfv-jsb run scenarios/scenario2.yaml`` (and ``--plant reduced``) with figures after an empty
   cache, on the tier it chose (``..._tier``); ``warm_scenario2_s``: ``mfv-jsb warm`` of it (the
   compile the Python tier saved); ``run_scenario2_jsbsim_warm_s`` / ``..._warm_no_figures_s``:
-  the JSBSim command after it (:func:`tier_commands`). ``python_tier_jsbsim_step_us`` /
+  the JSBSim command after it (:func:`tier_commands`: the median of 3 rounds, each round's value
+  in ``..._reps_s``). ``python_tier_jsbsim_step_us`` /
   ``python_tier_reduced_step_us``: a control step on the Python tier, CPU time.
 - ``run_scenario2_jsbsim_warm_floor`` / ``..._floor_s``: the least the warm JSBSim command above
-  can take on this machine, measured just after it (:func:`warm_floor`: numba and JSBSim
-  imported with one cached kernel, plus scenario2's runs flown bare on the workers).
+  can take on this machine, measured just after it in each round (:func:`warm_floor`: numba and
+  JSBSim imported with one cached kernel, plus scenario2's runs flown bare on the workers);
+  ``run_scenario2_jsbsim_warm_no_figures_over_floor``: that command over its floor, the median of
+  the rounds' ratios.
 - ``study_sharing``: scenario2's runs flown bare (:func:`bare_flight`) with one process per run (a
   study's default) and with one per core, interleaved: their medians and ratio.
 - ``targets``: issue 23's targets, each with its measured value (:data:`TARGETS`) and, for the
@@ -360,35 +363,59 @@ def _bytecode_env() -> dict[str, str]:
     return {"PYTHONDONTWRITEBYTECODE": ""}
 
 
-def tier_commands() -> dict:
+def tier_commands(reps: int = 3) -> dict:
     """The default command ``mfv-jsb run scenarios/scenario2.yaml`` (JSBSim) and its
     ``--plant reduced``, whole commands with figures, after an empty compile cache (both fly on
     the Python tier, :mod:`mfv_jsb.loop.tier`); ``mfv-jsb warm scenarios/scenario2.yaml``
     (compiles its three JSBSim loops); then the JSBSim command warm, with figures and with
-    ``--no-figures``. Each with the tier its ``-v`` line named."""
+    ``--no-figures``, each round followed by its floor (:func:`warm_floor`). Each with the tier
+    its ``-v`` line named.
+
+    [choice] ``reps`` rounds, each command once a round (a cold one with a cache of its own),
+    and the median of each: one of each had been taken, and this machine's speed moves by up to
+    2x within a minute (2026-12-21 05:40 UTC: a floor of 2.60 s beside a warm command of 2.27 s
+    measured a minute before it). ``..._reps_s``: every round's value; the floor's parts are
+    the medians of theirs, ``floor_s`` the median of the rounds' sums;
+    ``run_scenario2_jsbsim_warm_no_figures_over_floor``: the median of the rounds' ratios,
+    what mfv-jsb adds to the least such a command takes, as a factor the drift cancels from."""
+    import statistics
+
     from mfv_jsb.vehicle import paths
 
     root = paths.project_root()
     scenario = str(root / "scenarios" / "scenario2.yaml")
-    out: dict = {}
+    times: dict[str, list[float]] = {}
+    tiers: dict[str, str] = {}
+    floors: list[dict[str, float]] = []
     with tempfile.TemporaryDirectory() as tmp:
-        env = {"MFV_JSB_CACHE_DIR": os.path.join(tmp, "cache"), "MPLBACKEND": "Agg", **_bytecode_env()}
 
-        def timed(key: str, argv: list[str]) -> None:
+        def timed(key: str, argv: list[str], cache: str = "cache") -> None:
+            env = {"MFV_JSB_CACHE_DIR": os.path.join(tmp, cache), "MPLBACKEND": "Agg", **_bytecode_env()}
             t0 = time.perf_counter()
             r = subprocess.run([sys.executable, "-m", "mfv_jsb.cli", *argv, "-v"], capture_output=True,
                                text=True, check=True, env={**os.environ, **env}, cwd=tmp)
-            out[key] = time.perf_counter() - t0
+            times.setdefault(key, []).append(time.perf_counter() - t0)
             tier = [line.split()[1] for line in r.stderr.splitlines() if line.startswith("tier: ")]
             if tier:
-                out[key.removesuffix("_s") + "_tier"] = tier[0]
+                tiers.setdefault(key.removesuffix("_s") + "_tier", tier[0])
 
         run = ["run", scenario, "--out", os.path.join(tmp, "out"), "--force"]
-        timed("run_scenario2_jsbsim_cold_s", run)
-        timed("run_scenario2_reduced_cold_s", [*run, "--plant", "reduced"])
+        for i in range(reps):
+            timed("run_scenario2_jsbsim_cold_s", run, f"cold-jsbsim-{i}")
+            timed("run_scenario2_reduced_cold_s", [*run, "--plant", "reduced"], f"cold-reduced-{i}")
         timed("warm_scenario2_s", ["warm", scenario])
-        timed("run_scenario2_jsbsim_warm_s", run)
-        timed("run_scenario2_jsbsim_warm_no_figures_s", [*run, "--no-figures"])
+        for _ in range(reps):
+            timed("run_scenario2_jsbsim_warm_s", run)
+            timed("run_scenario2_jsbsim_warm_no_figures_s", [*run, "--no-figures"])
+            floors.append(warm_floor())                 # just after the warm commands it bounds
+    out: dict = {key: statistics.median(v) for key, v in times.items()}
+    out.update(tiers)
+    out.update({key.removesuffix("_s") + "_reps_s": v for key, v in times.items() if len(v) > 1})
+    floor = {part: statistics.median(f[part] for f in floors) for part in floors[0]}
+    out["run_scenario2_jsbsim_warm_floor"] = floor
+    out["run_scenario2_jsbsim_warm_floor_s"] = floor["floor_s"]
+    out["run_scenario2_jsbsim_warm_no_figures_over_floor"] = statistics.median(
+        t / f["floor_s"] for t, f in zip(times["run_scenario2_jsbsim_warm_no_figures_s"], floors))
     return out
 
 
@@ -832,10 +859,7 @@ def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bo
         out["run_scenario2_warm_no_figures_above_floor_s"] = (out["run_scenario2_warm_no_figures_s"]
                                                               - out["numba_floor_s"])
         out.update(tier_commands())
-        floor = warm_floor()                    # just after the warm commands it bounds
         out["study_sharing"] = study_sharing()
-        out["run_scenario2_jsbsim_warm_floor"] = floor
-        out["run_scenario2_jsbsim_warm_floor_s"] = floor["floor_s"]
     out["python_tier_jsbsim_step_us"] = python_tier_step("jsbsim") * 1e6
     out["python_tier_reduced_step_us"] = python_tier_step("reduced") * 1e6
     if campaign:
@@ -984,7 +1008,8 @@ def format_report(r: dict) -> str:
         f, sh = r["run_scenario2_jsbsim_warm_floor"], r["study_sharing"]
         lines += [f"  warm scenario2 floor        {f['floor_s']:8.2f} s    (numba and JSBSim imported, one "
                   f"cached kernel {f['numba_jsbsim_s']:.2f} s; its runs' bare plant steps on the workers "
-                  f"{f['bare_flight_s']:.2f} s)",
+                  f"{f['bare_flight_s']:.2f} s); warm --no-figures "
+                  f"x{r['run_scenario2_jsbsim_warm_no_figures_over_floor']:.2f} its floor",
                   f"  scenario2's runs flown bare {sh['per_run_s']:8.2f} s    one process per run; one per core "
                   f"{sh['per_core_s']:.2f} s (x{sh['ratio']:.2f})"]
     for key, t in r.get("targets", {}).items():

@@ -96,6 +96,55 @@ def test_a_warm_target_reports_the_floor_beside_it():
     assert "floor" not in bench.targets({"ratio_closed_jsbsim_to_bare": 1.2})["ratio_closed_jsbsim_to_bare"]
 
 
+def test_the_tier_commands_are_medians_of_rounds_each_cold_one_on_an_empty_cache(monkeypatch):
+    """tier_commands: every command once a round, a cold one with a compile cache of its own, the
+    warm ones each followed by its floor; the medians, every round's value, and the warm command
+    over its floor as the median of the rounds' ratios."""
+    import os
+    import subprocess
+    import types
+
+    from mfv_jsb import bench
+
+    approx = pytest.approx                      # the fake clock sums the walls in floating point
+    clock, caches, order = [0.0], [], []
+    # each command's wall per round (a fake clock the fake subprocess advances)
+    walls = {"cold": [7.0, 5.0, 6.0], "reduced": [6.5, 4.5, 9.0], "warm": [3.0],
+             "figures": [5.0, 4.0, 6.0], "no-figures": [2.0, 3.0, 2.2]}
+
+    def fake_run(argv, **kw):
+        args, cache = argv[3:], kw["env"]["MFV_JSB_CACHE_DIR"]
+        if "cold" in os.path.basename(cache):
+            kind = "reduced" if "--plant" in args else "cold"
+        else:
+            kind = "warm" if args[0] == "warm" else "no-figures" if "--no-figures" in args else "figures"
+        order.append(kind)
+        caches.append(cache)
+        clock[0] += walls[kind].pop(0)
+        return subprocess.CompletedProcess(argv, 0, "", "tier: compiled (loops in the cache)\n")
+
+    floors = iter([{"numba_jsbsim_s": 1.0, "bare_flight_s": 0.5, "floor_s": 1.5},
+                   {"numba_jsbsim_s": 1.2, "bare_flight_s": 0.6, "floor_s": 1.8},
+                   {"numba_jsbsim_s": 0.9, "bare_flight_s": 0.5, "floor_s": 1.4}])
+    monkeypatch.setattr(bench.subprocess, "run", fake_run)
+    monkeypatch.setattr(bench, "time", types.SimpleNamespace(perf_counter=lambda: clock[0]))
+    monkeypatch.setattr(bench, "warm_floor", lambda: (order.append("floor"), next(floors))[1])
+    out = bench.tier_commands(reps=3)
+    assert order == ["cold", "reduced"] * 3 + ["warm"] + ["figures", "no-figures", "floor"] * 3
+    cold = [c for c, k in zip(caches, order[:7]) if k in ("cold", "reduced")]
+    assert len(set(cold)) == 6                       # every cold command on a cache of its own
+    assert out["run_scenario2_jsbsim_cold_s"] == approx(6.0) and out["run_scenario2_reduced_cold_s"] == approx(6.5)
+    assert out["run_scenario2_jsbsim_cold_reps_s"] == approx([7.0, 5.0, 6.0])
+    assert out["run_scenario2_jsbsim_warm_s"] == approx(5.0)
+    assert out["run_scenario2_jsbsim_warm_no_figures_s"] == approx(2.2)
+    assert out["warm_scenario2_s"] == approx(3.0) and "warm_scenario2_reps_s" not in out
+    assert out["run_scenario2_jsbsim_warm_floor_s"] == 1.5
+    assert out["run_scenario2_jsbsim_warm_floor"] == {"numba_jsbsim_s": 1.0, "bare_flight_s": 0.5, "floor_s": 1.5}
+    # the rounds' ratios 2.0 / 1.5 = 1.33, 3.0 / 1.8 = 1.67, 2.2 / 1.4 = 1.57: their median
+    assert out["run_scenario2_jsbsim_warm_no_figures_over_floor"] == approx(2.2 / 1.4)
+    assert out["run_scenario2_jsbsim_warm_tier"] == "compiled"
+
+
 def test_the_bare_flight_flies_the_plant_steps_it_is_given():
     import json
     from mfv_jsb import bench
