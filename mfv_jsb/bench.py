@@ -94,6 +94,9 @@ Not a test: it measures and prints, absolute figures and ratios. Repetitions are
   ``campaign_efficiency_N`` open, does not enter it (CPU time: a loop waiting off its core
   counts none of that wait; what two workers sharing a machine's caches cost each other does
   count, as it does in any campaign).
+- ``two_worker_ceiling``: the bare JSBSim step of one process alone and of two flying at once
+  (:func:`two_worker_ceiling`), and ``campaign_efficiency_ceiling``, alone over at once: the most
+  a campaign on two workers can score by ``campaign_efficiency_N``'s formula on this machine then.
 - ``campaign_run_overhead``: issue 23's per-run overhead of that campaign, its wall per run
   beyond its loop (:func:`mfv_jsb.bench_parts.run_overhead`: a few samples flown in this
   process, the loops timed inside them), with its parts (a fresh
@@ -455,13 +458,18 @@ MAX_STEP_DRIFT = 1.2
 #: flying those runs with a numba-compiled loop takes on this machine at that time.
 FLOORS = {"run_scenario2_jsbsim_warm_s": "run_scenario2_jsbsim_warm_floor_s",
           "run_scenario2_jsbsim_warm_no_figures_s": "run_scenario2_jsbsim_warm_floor_s"}
+#: The measured ceiling of each target that has one (:func:`two_worker_ceiling`): the most any
+#: campaign on two workers scores by issue 11's formula on this machine at that time.
+CEILINGS = {"campaign_efficiency_60": "campaign_efficiency_ceiling",
+            "campaign_efficiency_400": "campaign_efficiency_ceiling"}
 
 
 def targets(r: dict) -> dict:
     """Each measured target of :data:`TARGETS`: {key: {measured, target, met}}; ``met`` is None
     (open) for a campaign whose step drifted more than :data:`MAX_STEP_DRIFT` under it; with
-    ``floor`` (:data:`FLOORS`) where one was measured, and ``reachable`` False when the floor
-    itself is past the target (no code can meet it on this machine now)."""
+    ``floor`` (:data:`FLOORS`) or ``ceiling`` (:data:`CEILINGS`) where one was measured, and
+    ``reachable`` False when it is itself past the target (no code can meet it on this machine
+    now)."""
     out = {}
     for key, bound, kind in TARGETS:
         v = r.get(key)
@@ -471,9 +479,11 @@ def targets(r: dict) -> dict:
                     and r.get("campaign_step_drift", 1.0) > MAX_STEP_DRIFT):
                 met = None
             out[key] = {"measured": v, "target": f"{'<=' if kind == 'max' else '>='} {bound:g}", "met": met}
-            floor = r.get(FLOORS.get(key, ""))
+            floor, ceiling = r.get(FLOORS.get(key, "")), r.get(CEILINGS.get(key, ""))
             if isinstance(floor, float):
                 out[key].update(floor=floor, reachable=floor <= bound)
+            if isinstance(ceiling, float):
+                out[key].update(ceiling=ceiling, reachable=ceiling >= bound)
     return out
 
 
@@ -642,6 +652,57 @@ def warm_floor() -> dict[str, float]:
 
 
 CAMPAIGN_WORKERS = 2
+
+# A child timing the bare JSBSim step (argv[1]: calls of bench.bare_jsbsim_step) once the parent
+# says go on its stdin, so that two such children fly their steps at the same time.
+_CHILD_BARE_STEPS = """
+import statistics, sys
+from mfv_jsb import bench
+bench.bare_jsbsim_step(2000)                      # FDM loaded, trim in the memo
+print("ready", flush=True)
+sys.stdin.readline()
+print(statistics.median(bench.bare_jsbsim_step() for _ in range(int(sys.argv[1]))), flush=True)
+"""
+
+
+def _bare_steps_at_once(processes: int, calls: int = 5) -> float:
+    """The bare JSBSim step (seconds, the mean of the processes' medians of ``calls`` runs of
+    :func:`bare_jsbsim_step`) of ``processes`` fresh processes flying at the same time."""
+    children = [subprocess.Popen([sys.executable, "-c", _CHILD_BARE_STEPS, str(calls)], stdin=subprocess.PIPE,
+                                 stdout=subprocess.PIPE, text=True) for _ in range(processes)]
+    steps: list[float] = []
+    try:
+        for c in children:
+            if c.stdout.readline().strip() != "ready":
+                raise RuntimeError("a bare-step child did not start")
+        for c in children:
+            c.stdin.write("go\n")
+            c.stdin.flush()
+        steps = [float(c.stdout.readline()) for c in children]
+    finally:
+        for c in children:
+            if len(steps) < len(children):        # failed: none is left waiting for its go
+                c.kill()
+            c.wait()
+    return sum(steps) / len(steps)
+
+
+def two_worker_ceiling(reps: int = 3) -> dict[str, float]:
+    """The bare JSBSim step of one process alone and of :data:`CAMPAIGN_WORKERS` processes flying
+    at once (fresh processes, interleaved ``reps`` times, medians), and ``ceiling``: alone over
+    at once. Issue 11's formula sets a campaign's steps against the step of one loop alone; two
+    loops at once on this machine each step this much slower, so no campaign on its workers can
+    score above ``ceiling`` by that formula, whatever its overhead (``campaign_efficiency_in_run_N``
+    divides by the step as flown and has no such ceiling)."""
+    import statistics
+
+    alone, together = [], []
+    for _ in range(reps):
+        alone.append(_bare_steps_at_once(1))
+        together.append(_bare_steps_at_once(CAMPAIGN_WORKERS))
+    a, t = statistics.median(alone), statistics.median(together)
+    return {"alone_us": a * 1e6, "together_us": t * 1e6, "ceiling": a / t}
+
 #: Samples (x 3 arms) :func:`mfv_jsb.bench_parts.run_overhead` flies in the bench's process.
 RUN_OVERHEAD_SAMPLES = 3
 
@@ -891,6 +952,8 @@ def measure(reps: int = 5, batch_reps: int = 3, study: bool = True, compile_: bo
         out["campaign_step_in_run_us"] = command["in_run_step_s"] * 1e6
         out[f"campaign_efficiency_in_run_{campaign_samples}"] = \
             campaign_efficiency(command, command["in_run_step_s"])["efficiency"]
+        out["two_worker_ceiling"] = two_worker_ceiling()      # just after the steps it bounds
+        out["campaign_efficiency_ceiling"] = out["two_worker_ceiling"]["ceiling"]
         o = bench_parts.run_overhead(RUN_OVERHEAD_SAMPLES)
         out["campaign_run_overhead"] = o
         out["campaign_run_overhead_share"] = o["share"]
@@ -987,6 +1050,9 @@ def format_report(r: dict) -> str:
                      f"{r['campaign_flying_efficiency']:.2f}, without the figures "
                      f"{r['campaign_efficiency_without_figures']:.2f}); "
                      + ", ".join(f"{k} {v:.1f} s" for k, v in ph.items()))
+        w = r["two_worker_ceiling"]
+        lines.append(f"    bare JSBSim step alone / {CAMPAIGN_WORKERS} processes at once {w['alone_us']:.2f} / "
+                     f"{w['together_us']:.2f} us: ceiling of the efficiency by the step alone {w['ceiling']:.2f}")
         o = r["campaign_run_overhead"]
         lines.append(f"    per-run overhead {o['per_run_s'] * 1e3:.1f} ms = {o['share'] * 100:.1f} % of a "
                      f"{o['run_s']:.2f} s run ({o['runs']} runs in this process); a fresh FDM "
@@ -1016,6 +1082,8 @@ def format_report(r: dict) -> str:
         verdict = {True: "met", False: "MISSED"}.get(t["met"], "OPEN (the machine's speed moved under it)")
         if "floor" in t:
             verdict += f"; floor {t['floor']:.2f}" + ("" if t["reachable"] else ", past the target: out of reach here")
+        if "ceiling" in t:
+            verdict += f"; ceiling {t['ceiling']:.2f}" + ("" if t["reachable"] else ", below the target: out of reach here")
         lines.append(f"  target {key:42s} {t['target']:>7s}: measured {t['measured']:.2f} {verdict}")
     return "\n".join(lines)
 

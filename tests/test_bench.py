@@ -145,6 +145,23 @@ def test_the_tier_commands_are_medians_of_rounds_each_cold_one_on_an_empty_cache
     assert out["run_scenario2_jsbsim_warm_tier"] == "compiled"
 
 
+def test_a_campaign_target_reports_the_two_worker_ceiling_beside_it():
+    from mfv_jsb import bench
+    measured = {"campaign_efficiency_400": 0.81, "campaign_efficiency_ceiling": 0.86}
+    t = bench.targets(measured)["campaign_efficiency_400"]
+    assert (t["met"], t["ceiling"], t["reachable"]) == (False, 0.86, False)   # below 0.9: out of reach
+    measured["campaign_efficiency_ceiling"] = 0.95
+    assert bench.targets(measured)["campaign_efficiency_400"]["reachable"] is True
+    measured["campaign_efficiency_in_run_400"] = 0.92                       # by the step as flown: none
+    assert "ceiling" not in bench.targets(measured)["campaign_efficiency_in_run_400"]
+
+
+def test_two_bare_step_children_fly_at_once_and_report_their_step():
+    from mfv_jsb import bench
+    step = bench._bare_steps_at_once(2, calls=1)
+    assert 1e-7 < step < 1e-2                      # seconds per bare JSBSim step, of both children
+
+
 def test_the_bare_flight_flies_the_plant_steps_it_is_given():
     import json
     from mfv_jsb import bench
