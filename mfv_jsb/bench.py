@@ -96,7 +96,8 @@ Not a test: it measures and prints, absolute figures and ratios. Repetitions are
   count, as it does in any campaign).
 - ``two_worker_ceiling``: the bare JSBSim step of one process alone and of two flying at once
   (:func:`two_worker_ceiling`), and ``campaign_efficiency_ceiling``, alone over at once: the most
-  a campaign on two workers can score by ``campaign_efficiency_N``'s formula on this machine then.
+  a campaign of the bare plant on two workers scores by ``campaign_efficiency_N``'s formula on
+  this machine then (the plant's share of the limit).
 - ``campaign_run_overhead``: issue 23's per-run overhead of that campaign, its wall per run
   beyond its loop (:func:`mfv_jsb.bench_parts.run_overhead`: a few samples flown in this
   process, the loops timed inside them), with its parts (a fresh
@@ -458,8 +459,8 @@ MAX_STEP_DRIFT = 1.2
 #: flying those runs with a numba-compiled loop takes on this machine at that time.
 FLOORS = {"run_scenario2_jsbsim_warm_s": "run_scenario2_jsbsim_warm_floor_s",
           "run_scenario2_jsbsim_warm_no_figures_s": "run_scenario2_jsbsim_warm_floor_s"}
-#: The measured ceiling of each target that has one (:func:`two_worker_ceiling`): the most any
-#: campaign on two workers scores by issue 11's formula on this machine at that time.
+#: The measured ceiling of each target that has one (:func:`two_worker_ceiling`): the most a
+#: campaign of the bare plant on two workers scores by issue 11's formula on this machine then.
 CEILINGS = {"campaign_efficiency_60": "campaign_efficiency_ceiling",
             "campaign_efficiency_400": "campaign_efficiency_ceiling"}
 
@@ -691,9 +692,11 @@ def two_worker_ceiling(reps: int = 3) -> dict[str, float]:
     """The bare JSBSim step of one process alone and of :data:`CAMPAIGN_WORKERS` processes flying
     at once (fresh processes, interleaved ``reps`` times, medians), and ``ceiling``: alone over
     at once. Issue 11's formula sets a campaign's steps against the step of one loop alone; two
-    loops at once on this machine each step this much slower, so no campaign on its workers can
-    score above ``ceiling`` by that formula, whatever its overhead (``campaign_efficiency_in_run_N``
-    divides by the step as flown and has no such ceiling)."""
+    of JSBSim's own loops at once on this machine each step this much slower, so a campaign of
+    the bare plant on two workers cannot score above ``ceiling`` by that formula, whatever its
+    overhead, and a closed loop that slows as its plant does cannot either (it is the plant's
+    share of the limit: the controller's share is not in it). ``campaign_efficiency_in_run_N``
+    divides by the step as flown and has no such ceiling."""
     import statistics
 
     alone, together = [], []
@@ -702,6 +705,7 @@ def two_worker_ceiling(reps: int = 3) -> dict[str, float]:
         together.append(_bare_steps_at_once(CAMPAIGN_WORKERS))
     a, t = statistics.median(alone), statistics.median(together)
     return {"alone_us": a * 1e6, "together_us": t * 1e6, "ceiling": a / t}
+
 
 #: Samples (x 3 arms) :func:`mfv_jsb.bench_parts.run_overhead` flies in the bench's process.
 RUN_OVERHEAD_SAMPLES = 3
@@ -1052,7 +1056,7 @@ def format_report(r: dict) -> str:
                      + ", ".join(f"{k} {v:.1f} s" for k, v in ph.items()))
         w = r["two_worker_ceiling"]
         lines.append(f"    bare JSBSim step alone / {CAMPAIGN_WORKERS} processes at once {w['alone_us']:.2f} / "
-                     f"{w['together_us']:.2f} us: ceiling of the efficiency by the step alone {w['ceiling']:.2f}")
+                     f"{w['together_us']:.2f} us: the plant's ceiling of the efficiency by the step alone {w['ceiling']:.2f}")
         o = r["campaign_run_overhead"]
         lines.append(f"    per-run overhead {o['per_run_s'] * 1e3:.1f} ms = {o['share'] * 100:.1f} % of a "
                      f"{o['run_s']:.2f} s run ({o['runs']} runs in this process); a fresh FDM "
