@@ -4,7 +4,6 @@ shipped file carries the editor line and validates; bad input is refused by both
 the loader; ``scenarios/example.yaml`` names every key of the schema."""
 
 import json
-import math
 import re
 import sys
 from pathlib import Path
@@ -19,7 +18,7 @@ from mfv_jsb.studies import scenario as sc
 from mfv_jsb.studies import tune_spec
 from mfv_jsb.studies.json_schema import (KINDS, builtin_controllers, generated_files, kind_of, modeline,
                                          schema)
-from mfv_jsb.studies.schema import (Integer, Number, Raw, ScenarioError, Section, Sub, check_json,
+from mfv_jsb.studies.schema import (Integer, Number, Raw, ScenarioError, Sub, check_json,
                                     read_yaml)
 
 ROOT = Path(__file__).resolve().parents[1]

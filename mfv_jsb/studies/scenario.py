@@ -36,7 +36,6 @@ mistake worth stopping). The baselines have no envelope of their own, so theirs 
 from __future__ import annotations
 
 import math
-import re
 from functools import lru_cache
 from dataclasses import MISSING, dataclass, field, fields, replace
 from pathlib import Path
