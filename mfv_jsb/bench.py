@@ -114,6 +114,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from mfv_jsb import bench_parts
@@ -628,17 +629,24 @@ def bare_flight(study_file: str = "scenario2.yaml", share: str = "run") -> float
     return _child(_CHILD_BARE_FLIGHT, {}, (json.dumps(runs), share))
 
 
+def _interleaved_medians(measures: dict[str, Callable[[], float]], reps: int) -> dict[str, float]:
+    """Each of ``measures`` taken once a round, in the order given, ``reps`` rounds: the median
+    of each (side by side, so the machine's drift falls on all of them alike)."""
+    import statistics
+
+    values: dict[str, list[float]] = {name: [] for name in measures}
+    for _ in range(reps):
+        for name, take in measures.items():
+            values[name].append(take())
+    return {name: statistics.median(v) for name, v in values.items()}
+
+
 def study_sharing(reps: int = 5) -> dict[str, float]:
     """:func:`bare_flight` of scenario2 (three runs) with one process per run and with one per core,
     interleaved ``reps`` times: the medians and ``ratio`` (per run over per core; below 1 where
     the runs do not divide evenly over the cores)."""
-    import statistics
-
-    walls: dict[str, list[float]] = {"run": [], "core": []}
-    for _ in range(reps):
-        for share in walls:
-            walls[share].append(bare_flight(share=share))
-    med = {share: statistics.median(v) for share, v in walls.items()}
+    med = _interleaved_medians({"run": lambda: bare_flight(share="run"),
+                                "core": lambda: bare_flight(share="core")}, reps)
     return {"per_run_s": med["run"], "per_core_s": med["core"], "ratio": med["run"] / med["core"]}
 
 
@@ -697,14 +705,10 @@ def two_worker_ceiling(reps: int = 3) -> dict[str, float]:
     overhead, and a closed loop that slows as its plant does cannot either (it is the plant's
     share of the limit: the controller's share is not in it). ``campaign_efficiency_in_run_N``
     divides by the step as flown and has no such ceiling."""
-    import statistics
-
-    alone, together = [], []
-    for _ in range(reps):
-        alone.append(_bare_steps_at_once(1))
-        together.append(_bare_steps_at_once(CAMPAIGN_WORKERS))
-    a, t = statistics.median(alone), statistics.median(together)
-    return {"alone_us": a * 1e6, "together_us": t * 1e6, "ceiling": a / t}
+    med = _interleaved_medians({"alone": lambda: _bare_steps_at_once(1),
+                                "together": lambda: _bare_steps_at_once(CAMPAIGN_WORKERS)}, reps)
+    return {"alone_us": med["alone"] * 1e6, "together_us": med["together"] * 1e6,
+            "ceiling": med["alone"] / med["together"]}
 
 
 #: Samples (x 3 arms) :func:`mfv_jsb.bench_parts.run_overhead` flies in the bench's process.

@@ -156,6 +156,26 @@ def test_a_campaign_target_reports_the_two_worker_ceiling_beside_it():
     assert "ceiling" not in bench.targets(measured)["campaign_efficiency_in_run_400"]
 
 
+def test_the_side_by_side_measures_alternate_and_give_their_medians(monkeypatch):
+    """study_sharing and two_worker_ceiling take their two measures in turn, round after round,
+    and report the medians and their ratio."""
+    from mfv_jsb import bench
+    taken = []
+    walls = {1: iter([2.0, 4.0, 3.0]), 2: iter([4.0, 5.0, 6.0])}
+
+    def fake(processes):
+        taken.append(processes)
+        return next(walls[processes]) * 1e-6
+    monkeypatch.setattr(bench, "_bare_steps_at_once", fake)
+    out = bench.two_worker_ceiling(reps=3)
+    assert taken == [1, 2] * 3
+    assert out == pytest.approx({"alone_us": 3.0, "together_us": 5.0, "ceiling": 0.6})
+    shares = []
+    monkeypatch.setattr(bench, "bare_flight", lambda share: (shares.append(share), 1.0 if share == "run" else 2.0)[1])
+    assert bench.study_sharing(reps=2) == {"per_run_s": 1.0, "per_core_s": 2.0, "ratio": 0.5}
+    assert shares == ["run", "core"] * 2
+
+
 def test_two_bare_step_children_fly_at_once_and_report_their_step():
     from mfv_jsb import bench
     step = bench._bare_steps_at_once(2, calls=1)
