@@ -284,6 +284,21 @@ def test_stopped_and_resumed_campaign_has_every_sample_once(small, tmp_path):
     assert text.endswith("\n") and len(text.splitlines()) == 1 + 24
 
 
+def test_a_failing_head_start_does_not_fail_the_campaign(small, tmp_path):
+    # the head start is called once, while the workers fly; what it raises is dropped (the
+    # command does the same work again when it needs it), as with map_forked's
+    path, _, reference = small
+    calls = []
+
+    def head_start():
+        calls.append(1)
+        raise ImportError("dropped: a head start only")
+    outcome = C.fly_campaign(load_campaign(path), tmp_path, workers=2, max_samples=2,
+                             while_flying=head_start)
+    assert calls == [1] and outcome.written == 4
+    assert rows_of(outcome.campaign_dir) == [r for r in reference if int(r["sample"]) < 2]
+
+
 def test_diverging_and_failing_samples_are_rows(tmp_path):
     text = SMALL.split("dispersions:")[0].replace("samples: 12", "samples: 10") + (
         "dispersions:\n"

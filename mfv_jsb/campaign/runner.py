@@ -44,7 +44,7 @@ from mfv_jsb.campaign.spec import Campaign, CampaignError, arm_spec, load_campai
 from mfv_jsb.progress import progress_bar
 from mfv_jsb.loop.simulate import RunSpec
 from mfv_jsb.results.breaches import BREACHED, FLEW
-from mfv_jsb.results.forked import cores, exit_with_parent, fork_safe
+from mfv_jsb.results.forked import cores, exit_with_parent, fork_safe, head_start
 from mfv_jsb.results.outdir import claim, read_complete
 
 RESULTS, MANIFEST, CAMPAIGN_COPY, BASE_COPY = "results.csv", "manifest.json", "campaign.yaml", "base.yaml"
@@ -447,7 +447,8 @@ def fly_campaign(campaign: Campaign, out_dir: Path, *, workers: int | None = Non
     while_flying
         Called once in this process when every task is submitted, while the workers fly: the
         caller's own preparation for what comes after (e.g. importing the summary's modules),
-        done on the time this process would otherwise spend waiting.
+        done on the time this process would otherwise spend waiting, as a
+        :func:`mfv_jsb.results.forked.head_start` (what it raises is dropped).
 
     Raises
     ------
@@ -496,8 +497,7 @@ def _fly_claimed(campaign: Campaign, d: Path,
             for k in range(0, len(todo), size):
                 task = Task(campaign, tuple(todo[k:k + size]), threads)
                 futures[executor.submit(fly_task, task)] = task
-            if while_flying is not None:
-                while_flying()
+            head_start(while_flying)
             for fut in as_completed(futures):
                 try:
                     rows = fut.result()

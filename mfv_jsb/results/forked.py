@@ -200,6 +200,26 @@ class WorkerTraceback(Exception):
     """The traceback of an exception raised in a forked worker (the ``__cause__`` it carries here)."""
 
 
+def head_start(prepare: Callable[[], object] | None) -> None:
+    """Call ``prepare`` (if any) as a head start: what it raises is dropped.
+
+    The one rule for the work a command does early, on time it would spend waiting for its
+    workers (e.g. importing what comes after them): a head start never fails its command,
+    which does the same work again, and meets its error there, when it needs it.
+
+    Parameters
+    ----------
+    prepare : callable, optional
+        Called once with no argument; its value is ignored.
+    """
+    if prepare is None:
+        return
+    try:
+        prepare()
+    except Exception:                                 # noqa: BLE001 - a head start only
+        pass
+
+
 def map_forked(fn: Callable[[T], R], items: Sequence[T], workers: int | None = None, *,
                key: Callable[[T], Hashable] | None = None,
                on_result: Callable[[int, R], None] | None = None,
@@ -233,8 +253,7 @@ def map_forked(fn: Callable[[T], R], items: Sequence[T], workers: int | None = N
     while_forked : callable, optional
         Called here once the workers are forked, while they work (what this process needs
         after them, e.g. the figures' imports, off the critical path; a value a worker sends
-        meanwhile waits in its pipe); what it raises is dropped: it is only a head start, the
-        caller does the same work again when it needs it.
+        meanwhile waits in its pipe), as a :func:`head_start`.
 
     Returns
     -------
@@ -281,11 +300,7 @@ def map_forked(fn: Callable[[T], R], items: Sequence[T], workers: int | None = N
             readers.append(reader)
             pids.append(pid)
         gc.unfreeze()
-        if while_forked is not None:
-            try:
-                while_forked()
-            except Exception:                         # noqa: BLE001 - a head start only
-                pass
+        head_start(while_forked)
         values = _collect(readers, n, on_result)
         done = True
         return values
