@@ -72,7 +72,11 @@ Not a test: it measures and prints, absolute figures and ratios. Repetitions are
   can take on this machine, measured just after it in each round (:func:`warm_floor`: numba and
   JSBSim imported with one cached kernel, plus scenario2's runs flown bare on the workers);
   ``run_scenario2_jsbsim_warm_no_figures_over_floor``: that command over its floor, the median of
-  the rounds' ratios.
+  the rounds' ratios. ``run_scenario2_jsbsim_figures_floor_s``: the least its seven figures take
+  (:func:`figures_floor`: their frames, the axes, ticks, labels and titles without the data,
+  written with matplotlib and shared over the cores), measured in each round too;
+  ``run_scenario2_jsbsim_warm_with_figures_floor_s``: the two floors' sum, the floor of the warm
+  command with figures; ``run_scenario2_jsbsim_warm_over_floor``: that command over it.
 - ``study_sharing``: scenario2's runs flown bare (:func:`bare_flight`) with one process per run (a
   study's default) and with one per core, interleaved: their medians and ratio.
 - ``targets``: issue 23's targets, each with its measured value (:data:`TARGETS`) and, for the
@@ -392,10 +396,14 @@ def tier_commands(reps: int = 3) -> dict:
     times: dict[str, list[float]] = {}
     tiers: dict[str, str] = {}
     floors: list[dict[str, float]] = []
+    frames: list[float] = []
     with tempfile.TemporaryDirectory() as tmp:
 
+        def env_of(cache: str) -> dict[str, str]:
+            return {"MFV_JSB_CACHE_DIR": os.path.join(tmp, cache), "MPLBACKEND": "Agg", **_bytecode_env()}
+
         def timed(key: str, argv: list[str], cache: str = "cache") -> None:
-            env = {"MFV_JSB_CACHE_DIR": os.path.join(tmp, cache), "MPLBACKEND": "Agg", **_bytecode_env()}
+            env = env_of(cache)
             t0 = time.perf_counter()
             r = subprocess.run([sys.executable, "-m", "mfv_jsb.cli", *argv, "-v"], capture_output=True,
                                text=True, check=True, env={**os.environ, **env}, cwd=tmp)
@@ -413,6 +421,7 @@ def tier_commands(reps: int = 3) -> dict:
             timed("run_scenario2_jsbsim_warm_s", run)
             timed("run_scenario2_jsbsim_warm_no_figures_s", [*run, "--no-figures"])
             floors.append(warm_floor())                 # just after the warm commands it bounds
+            frames.append(figures_floor(env_of("cache"))["floor_s"])
     out: dict = {key: statistics.median(v) for key, v in times.items()}
     out.update(tiers)
     out.update({key.removesuffix("_s") + "_reps_s": v for key, v in times.items() if len(v) > 1})
@@ -421,6 +430,11 @@ def tier_commands(reps: int = 3) -> dict:
     out["run_scenario2_jsbsim_warm_floor_s"] = floor["floor_s"]
     out["run_scenario2_jsbsim_warm_no_figures_over_floor"] = statistics.median(
         t / f["floor_s"] for t, f in zip(times["run_scenario2_jsbsim_warm_no_figures_s"], floors))
+    with_figures = [f["floor_s"] + g for f, g in zip(floors, frames)]
+    out["run_scenario2_jsbsim_figures_floor_s"] = statistics.median(frames)
+    out["run_scenario2_jsbsim_warm_with_figures_floor_s"] = statistics.median(with_figures)
+    out["run_scenario2_jsbsim_warm_over_floor"] = statistics.median(
+        t / f for t, f in zip(times["run_scenario2_jsbsim_warm_s"], with_figures))
     return out
 
 
@@ -456,9 +470,10 @@ TARGETS = (("run_scenario2_jsbsim_cold_s", 5.0, "max"), ("run_scenario2_reduced_
 MAX_STEP_DRIFT = 1.2
 
 
-#: The measured floor of each target that has one (:func:`warm_floor`): the least any program
-#: flying those runs with a numba-compiled loop takes on this machine at that time.
-FLOORS = {"run_scenario2_jsbsim_warm_s": "run_scenario2_jsbsim_warm_floor_s",
+#: The measured floor of each target that has one (:func:`warm_floor`, with figures plus
+#: :func:`figures_floor`): the least any program flying those runs with a numba-compiled loop
+#: (and writing their figures with matplotlib) takes on this machine at that time.
+FLOORS = {"run_scenario2_jsbsim_warm_s": "run_scenario2_jsbsim_warm_with_figures_floor_s",
           "run_scenario2_jsbsim_warm_no_figures_s": "run_scenario2_jsbsim_warm_floor_s"}
 #: The measured ceiling of each target that has one (:func:`two_worker_ceiling`): the most a
 #: campaign of the bare plant on two workers scores by issue 11's formula on this machine then.
@@ -658,6 +673,77 @@ def warm_floor() -> dict[str, float]:
     flying these runs through JSBSim with a numba-compiled loop on this machine, now, is faster."""
     numba_jsbsim, flight = numba_floor("jsbsim"), bare_flight()
     return {"numba_jsbsim_s": numba_jsbsim, "bare_flight_s": flight, "floor_s": numba_jsbsim + flight}
+
+
+def figure_frame(fig):
+    """``fig`` reduced to its frame, in place: every axes keeps its limits, ticks, labels and
+    title, the figure its title; what the runs drew (lines, collections, patches, texts and
+    legends) is removed. Returns ``fig``."""
+    for ax in fig.axes:
+        ax.set_xlim(ax.get_xlim())                  # the limits the data gave, held
+        ax.set_ylim(ax.get_ylim())
+        for artist in (*ax.lines, *ax.collections, *ax.patches, *ax.texts):
+            artist.remove()
+        if ax.get_legend() is not None:
+            ax.get_legend().remove()
+    return fig
+
+
+def shared_floor(seconds: list[float], workers: int) -> float:
+    """The least wall in which ``workers`` processes finish jobs of these ``seconds``, however
+    they share them out: the longest job, or the total over the workers if that is more."""
+    return max(max(seconds), sum(seconds) / max(1, min(workers, len(seconds))))
+
+
+# A child writing the frames of a shipped study's figures (argv[1]: the study file, argv[2]: the
+# folder): its runs flown first (compiled from the cache it is given), outside the clock.
+_CHILD_FIGURE_FRAMES = """
+import json, sys
+from mfv_jsb import bench
+print(json.dumps(bench.figure_frame_times(sys.argv[1], sys.argv[2])))
+"""
+
+
+def figure_frame_times(study_file: str, out_dir: str) -> list[float]:
+    """Seconds to write (:func:`mfv_jsb.results.plots.write_figure`: PNG and PDF) the frame
+    (:func:`figure_frame`) of each figure a shipped study draws, one after another in this
+    process; the runs flown and each figure drawn whole before its clock starts."""
+    from mfv_jsb.loop.simulate import run
+    from mfv_jsb.results import plots
+    from mfv_jsb.results.report import study_kind
+    from mfv_jsb.studies.scenario import load_study
+    from mfv_jsb.vehicle import paths
+
+    study = load_study(paths.project_root() / "scenarios" / study_file)
+    results = [run(spec) for spec in study.runs]
+    numbering = study_kind(results)
+    times = []
+    for key, runs in plots.study_figure_list(results):
+        number = plots.NUMBERING.get(numbering or "", {}).get(key)
+        frame = figure_frame(plots.figure(key, runs, number=number, study_name=study.name))
+        t0 = time.perf_counter()
+        plots.write_figure(frame, Path(out_dir) / plots.figure_name(key, numbering))
+        times.append(time.perf_counter() - t0)
+    return times
+
+
+def figures_floor(env: dict[str, str], study_file: str = "scenario2.yaml") -> dict:
+    """The least the figures of a shipped study's ``mfv-jsb run`` take on this machine now: the
+    frames of its figures (:func:`figure_frame_times`, in a fresh process given ``env``), shared
+    out over the cores as the command shares its figures (:func:`shared_floor`). ``frames_s``:
+    each frame's seconds; ``floor_s``: the floor.
+
+    [choice] A frame is the figure's own axes, ticks, labels and titles, with no data: drawing
+    and writing those is about three quarters of a whole figure's time with matplotlib
+    (2026-12-21), so no copy of these figures (PNG and PDF, as the output contract has them)
+    written with matplotlib is faster; building the figure is not counted."""
+    from mfv_jsb.results.forked import cores
+
+    with tempfile.TemporaryDirectory() as tmp:
+        out = subprocess.run([sys.executable, "-c", _CHILD_FIGURE_FRAMES, study_file, tmp],
+                             capture_output=True, text=True, check=True, env={**os.environ, **env})
+    frames = json.loads(out.stdout.strip().splitlines()[-1])
+    return {"frames_s": frames, "floor_s": shared_floor(frames, cores())}
 
 
 CAMPAIGN_WORKERS = 2
@@ -1084,6 +1170,10 @@ def format_report(r: dict) -> str:
                   f"cached kernel {f['numba_jsbsim_s']:.2f} s; its runs' bare plant steps on the workers "
                   f"{f['bare_flight_s']:.2f} s); warm --no-figures "
                   f"x{r['run_scenario2_jsbsim_warm_no_figures_over_floor']:.2f} its floor",
+                  f"    with figures              {r['run_scenario2_jsbsim_warm_with_figures_floor_s']:8.2f} s    "
+                  f"(and the figures' frames on the cores {r['run_scenario2_jsbsim_figures_floor_s']:.2f} s: "
+                  f"axes, ticks, labels and titles, no data); warm with figures "
+                  f"x{r['run_scenario2_jsbsim_warm_over_floor']:.2f} its floor",
                   f"  scenario2's runs flown bare {sh['per_run_s']:8.2f} s    one process per run; one per core "
                   f"{sh['per_core_s']:.2f} s (x{sh['ratio']:.2f})"]
     for key, t in r.get("targets", {}).items():

@@ -129,8 +129,13 @@ def test_the_tier_commands_are_medians_of_rounds_each_cold_one_on_an_empty_cache
     monkeypatch.setattr(bench.subprocess, "run", fake_run)
     monkeypatch.setattr(bench, "time", types.SimpleNamespace(perf_counter=lambda: clock[0]))
     monkeypatch.setattr(bench, "warm_floor", lambda: (order.append("floor"), next(floors))[1])
+    frames = iter([1.0, 2.5, 1.1])
+    frame_caches = []
+    monkeypatch.setattr(bench, "figures_floor", lambda env: (order.append("frames"), frame_caches.append(
+        env["MFV_JSB_CACHE_DIR"]), {"floor_s": next(frames)})[2])
     out = bench.tier_commands(reps=3)
-    assert order == ["cold", "reduced"] * 3 + ["warm"] + ["figures", "no-figures", "floor"] * 3
+    assert order == ["cold", "reduced"] * 3 + ["warm"] + ["figures", "no-figures", "floor", "frames"] * 3
+    assert set(frame_caches) == {caches[6]}          # the figures' runs fly from the warm cache
     cold = [c for c, k in zip(caches, order[:7]) if k in ("cold", "reduced")]
     assert len(set(cold)) == 6                       # every cold command on a cache of its own
     assert out["run_scenario2_jsbsim_cold_s"] == approx(6.0) and out["run_scenario2_reduced_cold_s"] == approx(6.5)
@@ -143,6 +148,39 @@ def test_the_tier_commands_are_medians_of_rounds_each_cold_one_on_an_empty_cache
     # the rounds' ratios 2.0 / 1.5 = 1.33, 3.0 / 1.8 = 1.67, 2.2 / 1.4 = 1.57: their median
     assert out["run_scenario2_jsbsim_warm_no_figures_over_floor"] == approx(2.2 / 1.4)
     assert out["run_scenario2_jsbsim_warm_tier"] == "compiled"
+    # with figures: each round's floor plus its figures' floor (2.5, 4.3, 2.5), and the ratios
+    # 5.0 / 2.5, 4.0 / 4.3, 6.0 / 2.5: their medians
+    assert out["run_scenario2_jsbsim_figures_floor_s"] == approx(1.1)
+    assert out["run_scenario2_jsbsim_warm_with_figures_floor_s"] == approx(2.5)
+    assert out["run_scenario2_jsbsim_warm_over_floor"] == approx(2.0)
+    t = bench.targets(out)["run_scenario2_jsbsim_warm_s"]
+    assert (t["floor"], t["reachable"]) == (approx(2.5), True)
+
+
+def test_a_figure_frame_keeps_the_axes_text_and_drops_what_the_runs_drew():
+    from mfv_jsb import bench
+    from mfv_jsb.results.plots import new_figure
+    fig = new_figure(4.0, 3.0)
+    ax = fig.subplots()
+    ax.plot([0.0, 10.0], [-1.0, 3.0], label="run")
+    ax.fill_between([0.0, 10.0], -2.0, 4.0, alpha=0.2)
+    ax.annotate("fault", xy=(5.0, 0.0))
+    ax.legend()
+    ax.set_ylabel("e1 [deg]")
+    fig.suptitle("Fig. 10")
+    limits = ax.get_xlim(), ax.get_ylim()
+    assert bench.figure_frame(fig) is fig
+    assert not (ax.lines or ax.collections or ax.texts) and ax.get_legend() is None
+    assert (ax.get_xlim(), ax.get_ylim()) == limits          # so the same ticks and labels
+    assert ax.get_ylabel() == "e1 [deg]" and fig.get_suptitle() == "Fig. 10"
+
+
+def test_the_shared_floor_is_the_longest_job_or_the_total_over_the_workers():
+    from mfv_jsb import bench
+    assert bench.shared_floor([1.0, 1.0, 1.0, 1.0], 2) == 2.0
+    assert bench.shared_floor([3.0, 0.5, 0.5], 2) == 3.0        # one job longer than the rest together
+    assert bench.shared_floor([1.0, 2.0], 8) == 2.0             # no more workers than jobs count
+    assert bench.shared_floor([1.0, 2.0], 1) == 3.0
 
 
 def test_a_campaign_target_reports_the_two_worker_ceiling_beside_it():

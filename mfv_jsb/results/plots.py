@@ -46,7 +46,7 @@ from mfv_jsb.results.labels import controller_label, fault_onsets, run_name
 
 __all__ = ["DPI", "FIGURES", "NUMBERING", "VECTOR_FORMAT", "FigureFiles", "FigureSpec", "Panel",
            "decimate", "draw_envelope", "draw_faults", "draw_limits", "figure", "figure_files", "figure_name",
-           "has_surfaces", "identical_runs", "markdown_figure", "new_figure", "pixel_columns", "run_colours", "run_label", "study_figures", "write_figure",
+           "has_surfaces", "identical_runs", "markdown_figure", "new_figure", "pixel_columns", "run_colours", "run_label", "study_figure_list", "study_figures", "write_figure",
            "zoom_limit"]
 
 DPI = 130
@@ -660,10 +660,7 @@ def study_figures(
         stem, :data:`VECTOR_FORMAT`). Every file is written atomically.
     """
     out_dir = Path(out_dir)
-    lateral = [r for r in results if LATERAL_FIGURE.panels[0].lines[0][0] in r.series]
-    surfaces = any(has_surfaces(r) for r in results)
-    drawn = [(spec.key, results) for spec in FIGURES if spec.layout != "surfaces" or surfaces] \
-        + ([(LATERAL_FIGURE.key, lateral)] if lateral else [])
+    drawn = study_figure_list(results)
     paths = [out_dir / figure_name(key, numbering) for key, _ in drawn]
 
     def job(key: str, runs: Sequence[RunResult], path: Path) -> Callable[[], FigureFiles]:
@@ -676,3 +673,23 @@ def study_figures(
     axes = [len(_BY_KEY[key].panels) * (2 if _BY_KEY[key].layout != "column" else 1) for key, _ in drawn]
     run_forked([jobs[i] for i in sorted(range(len(jobs)), key=lambda i: -axes[i])], workers)
     return paths
+
+
+def study_figure_list(results: Sequence[RunResult]) -> list[tuple[str, Sequence[RunResult]]]:
+    """The figures :func:`study_figures` draws for a study's runs, in the paper's order.
+
+    Parameters
+    ----------
+    results : sequence of RunResult
+        The study's runs.
+
+    Returns
+    -------
+    list of (str, sequence of RunResult)
+        Each figure's key (:data:`FIGURES`, ``"sliding"`` only when a run has sliding surfaces;
+        :data:`LATERAL_FIGURE` last when a run logs the lateral columns) and the runs it shows.
+    """
+    lateral = [r for r in results if LATERAL_FIGURE.panels[0].lines[0][0] in r.series]
+    surfaces = any(has_surfaces(r) for r in results)
+    return [(spec.key, results) for spec in FIGURES if spec.layout != "surfaces" or surfaces] \
+        + ([(LATERAL_FIGURE.key, lateral)] if lateral else [])
