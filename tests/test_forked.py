@@ -129,6 +129,50 @@ def test_map_forked_gives_this_process_its_head_start_while_the_workers_work():
                         "print('ok')\n")
 
 
+@pytest.mark.parametrize("share", ["map_forked", "run_forked"])
+def test_a_ctrl_c_while_the_workers_are_forked_is_not_lost(share):
+    # Python drops an exception raised inside fork's own hooks ("Exception ignored in"); a
+    # Ctrl-C landing there (logging's lock release after each fork, 2026-12-21 under .ci/run)
+    # was lost and the command flew on. Here the hook itself sends it, at every fork: it must
+    # reach this process once the workers are forked, and no worker may outlive the call.
+    _in_a_fresh_process(
+        "import os, signal, time\n"
+        "from mfv_jsb.results import forked\n"
+        "os.register_at_fork(after_in_parent=lambda: os.kill(os.getpid(), signal.SIGINT))\n"
+        "pids = []\n"
+        "real = forked._fork\n"
+        "forked._fork = lambda *a, **k: pids.append(real(*a, **k)) or pids[-1]\n"
+        "try:\n"
+        f"    if {share!r} == 'map_forked':\n"
+        "        forked.map_forked(lambda x: time.sleep(0.3) or x, [1, 2, 3], workers=2)\n"
+        "    else:\n"
+        "        forked.run_forked([lambda: time.sleep(0.3)] * 3, workers=3)\n"
+        "except KeyboardInterrupt:\n"
+        "    def reaped(pid):\n"
+        "        try:\n"
+        "            os.waitpid(pid, os.WNOHANG)\n"
+        "        except ChildProcessError:\n"
+        "            return True\n"
+        "        return False\n"
+        "    print('ok' if len(pids) == 2 and all(map(reaped, pids)) else f'left {pids}')\n"
+        "else:\n"
+        "    print('the interrupt was lost')\n")
+
+
+def test_a_ctrl_c_while_a_campaign_pool_is_forked_is_not_lost():
+    # the campaign's fork pool forks all its workers at once (make_executor): the same rule
+    _in_a_fresh_process(
+        "import multiprocessing, os, signal\n"
+        "from mfv_jsb.campaign.runner import make_executor\n"
+        "os.register_at_fork(after_in_parent=lambda: os.kill(os.getpid(), signal.SIGINT))\n"
+        "try:\n"
+        "    make_executor(2, None)\n"
+        "except KeyboardInterrupt:\n"
+        "    print('ok' if not multiprocessing.active_children() else 'workers left')\n"
+        "else:\n"
+        "    print('the interrupt was lost')\n")
+
+
 def test_map_forked_runs_here_in_order_when_forking_is_unsafe():
     import threading
 

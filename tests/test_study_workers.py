@@ -179,7 +179,8 @@ def test_an_interrupt_leaves_no_worker_behind(tmp_path):
     # [choice] the child starts with Ctrl-C at its default, as from a terminal: in the full suite
     # under .ci/run (xdist) the child did not act on SIGINT, twice, never when run alone; no test
     # changes the worker's ignored signals (checked after every test), so it is what the child
-    # inherits there; the default set in the child (before exec) fixes it
+    # inherits there; the default set in the child (before exec) fixes it. A third time (12-21)
+    # the Ctrl-C landed in fork's own hooks, where Python drops it: forked.forking holds it now
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:

@@ -44,7 +44,7 @@ from mfv_jsb.campaign.spec import Campaign, CampaignError, arm_spec, load_campai
 from mfv_jsb.progress import progress_bar
 from mfv_jsb.loop.simulate import RunSpec
 from mfv_jsb.results.breaches import BREACHED, FLEW
-from mfv_jsb.results.forked import cores, exit_with_parent, fork_safe, head_start
+from mfv_jsb.results.forked import cores, fork_safe, forking, head_start, pool_worker_start
 from mfv_jsb.results.outdir import claim, read_complete
 
 RESULTS, MANIFEST, CAMPAIGN_COPY, BASE_COPY = "results.csv", "manifest.json", "campaign.yaml", "base.yaml"
@@ -270,7 +270,9 @@ def make_executor(workers: int | None, scheduler: str | None,
 
     Local workers are forked or spawned (:func:`_start_method`); forked ones start here, before
     the caller opens any file, right after ``before_fork`` (called only when they will be forked:
-    what this process loads there, every worker has without loading it).
+    what this process loads there, every worker has without loading it). A Ctrl-C while they
+    are forked is held until they all are (:func:`mfv_jsb.results.forked.forking`), then
+    raised here, the pool shut down first.
 
     Raises
     ------
@@ -294,13 +296,23 @@ def make_executor(workers: int | None, scheduler: str | None,
     if before_fork is not None and _start_method() == "fork":
         before_fork()
     method = _start_method()                          # again: before_fork may have made it unsafe
-    if method == "fork":
-        sys.stdout.flush()                            # else each child would write the buffers again
-        sys.stderr.flush()
-    ex = ProcessPoolExecutor(n, mp_context=multiprocessing.get_context(method),
-                             initializer=exit_with_parent, initargs=(os.getpid(),))
-    if method == "fork":
-        ex.submit(int)        # a fork pool forks all its workers at its first task: now, not later
+    context = multiprocessing.get_context(method)
+    if method != "fork":
+        ex = ProcessPoolExecutor(n, mp_context=context, initializer=pool_worker_start,
+                                 initargs=(os.getpid(),))
+        return ex, n, lambda: ex.shutdown(wait=True, cancel_futures=True)
+    sys.stdout.flush()                                # else each child would write the buffers again
+    sys.stderr.flush()
+    ex = None
+    try:
+        with forking() as mask:                       # a Ctrl-C meanwhile: held, raised once all are forked
+            ex = ProcessPoolExecutor(n, mp_context=context, initializer=pool_worker_start,
+                                     initargs=(os.getpid(), mask))
+            ex.submit(int)        # a fork pool forks all its workers at its first task: now, not later
+    except BaseException:
+        if ex is not None:
+            ex.shutdown(wait=True, cancel_futures=True)
+        raise
     return ex, n, lambda: ex.shutdown(wait=True, cancel_futures=True)
 
 

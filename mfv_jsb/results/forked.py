@@ -24,6 +24,7 @@ import threading
 import time
 import traceback
 from collections.abc import Callable, Hashable, Iterator, Sequence
+from contextlib import contextmanager
 from functools import partial
 from multiprocessing.connection import Connection, wait
 from typing import Any, TypeVar
@@ -98,15 +99,13 @@ def run_forked(jobs: Sequence[Callable[[], object]], workers: int | None = None)
     def work() -> None:
         for job in _next(jobs, taken):
             job()
-    gc.freeze()                                       # see _fork
     try:
-        for _ in range(workers - 1):
-            pids.append(_fork(work))
-        gc.unfreeze()
+        with forking() as mask:
+            for _ in range(workers - 1):
+                pids.append(_fork(work, mask=mask))
         for job in _next(jobs, taken):
             job()
     finally:
-        gc.unfreeze()
         failed = [pid for pid in pids if os.waitpid(pid, 0)[1] != 0]
     if failed:
         raise RuntimeError(f"{len(failed)} of {workers - 1} forked worker(s) failed (see stderr)")
@@ -123,18 +122,38 @@ def _next(jobs: Sequence[Callable[[], object]], taken) -> Iterator[Callable[[], 
         yield jobs[i]
 
 
-def _fork(work: Callable[[], None], before: Callable[[], None] = lambda: None) -> int:
-    """Fork a worker that calls ``before`` then ``work`` and exits; its pid.
+@contextmanager
+def forking() -> Iterator[set[signal.Signals]]:
+    """The span in which a caller forks its workers; yields the signal mask each worker restores
+    first (:func:`_fork` does; a pool's worker start, :func:`pool_worker_start`).
+
+    [choice] Ctrl-C (SIGINT) is held, blocked, until every worker is forked and recorded, then
+    delivered here. Python drops an exception raised inside fork's own hooks ("Exception
+    ignored in", e.g. logging's lock release after each fork): a Ctrl-C landing there was
+    lost and the command flew on (2026-12-21, under .ci/run's load).
+
+    [choice] The collector is frozen meanwhile (``gc.freeze()``): what exists then is left out
+    of its scans, else a worker's collection would walk every object of this process (numba,
+    JSBSim, the runs), costing time and copying each page it touches (copy-on-write).
+    """
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    gc.freeze()
+    try:
+        yield mask
+    finally:
+        gc.unfreeze()
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)     # a held Ctrl-C is raised here
+
+
+def _fork(work: Callable[[], None], before: Callable[[], None] = lambda: None,
+          mask: set[signal.Signals] | None = None) -> int:
+    """Fork a worker that calls ``before`` then ``work`` and exits; its pid. Call it inside
+    :func:`forking`, giving its ``mask``, which the worker restores first.
 
     The worker exits with 0, or 1 after printing the traceback of an exception on stderr, or
     130 quietly on an interrupt (Ctrl-C reaches every process of the group; this process
     reports it). The standard streams are flushed first, else each copy would write their
     buffers again.
-
-    [choice] Fork between ``gc.freeze()`` and ``gc.unfreeze()`` (the callers do): what exists
-    then is left out of the collector's scans, else a worker's collection would walk every
-    object of this process (numba, JSBSim, the runs), costing time and copying each page it
-    touches (copy-on-write).
     """
     sys.stdout.flush()
     sys.stderr.flush()
@@ -143,6 +162,8 @@ def _fork(work: Callable[[], None], before: Callable[[], None] = lambda: None) -
         return pid
     code = 0                                          # a worker: its jobs, then exit
     try:
+        if mask is not None:
+            signal.pthread_sigmask(signal.SIG_SETMASK, mask)   # a Ctrl-C held meanwhile: here
         before()
         work()
     except KeyboardInterrupt:
@@ -194,6 +215,14 @@ def exit_with_parent(parent: int, poll_s: float = 0.5) -> None:
         os._exit(1)
 
     threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
+
+
+def pool_worker_start(parent: int, mask: set[signal.Signals] | None = None) -> None:
+    """A pool worker's start: restore the signal ``mask`` it was forked under (:func:`forking`),
+    then :func:`exit_with_parent`."""
+    if mask is not None:
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+    exit_with_parent(parent)
 
 
 class WorkerTraceback(Exception):
@@ -286,26 +315,24 @@ def map_forked(fn: Callable[[T], R], items: Sequence[T], workers: int | None = N
     taken = multiprocessing.Array("b", n)             # taken[i]: item i has a worker (with its lock)
     started = multiprocessing.Array("b", len(keys_of), lock=False)   # under taken's lock
     parent, readers, pids, done = os.getpid(), [], [], False
-    gc.freeze()                                       # see _fork
     try:
-        for _ in range(workers):
-            reader, writer = multiprocessing.Pipe(duplex=False)
+        with forking() as mask:
+            for _ in range(workers):
+                reader, writer = multiprocessing.Pipe(duplex=False)
 
-            def start(mine: Connection = reader, others: tuple[Connection, ...] = tuple(readers)) -> None:
-                exit_with_parent(parent)
-                for r in (mine, *others):             # this process's ends
-                    r.close()
-            pid = _fork(partial(_serve, fn, items, keys, taken, started, writer), before=start)
-            writer.close()
-            readers.append(reader)
-            pids.append(pid)
-        gc.unfreeze()
+                def start(mine: Connection = reader, others: tuple[Connection, ...] = tuple(readers)) -> None:
+                    exit_with_parent(parent)
+                    for r in (mine, *others):         # this process's ends
+                        r.close()
+                pid = _fork(partial(_serve, fn, items, keys, taken, started, writer), before=start, mask=mask)
+                writer.close()
+                readers.append(reader)
+                pids.append(pid)
         head_start(while_forked)
         values = _collect(readers, n, on_result)
         done = True
         return values
     finally:
-        gc.unfreeze()
         for pid in pids:
             if not done:
                 try:
