@@ -173,6 +173,23 @@ def test_a_ctrl_c_while_a_campaign_pool_is_forked_is_not_lost():
         "    print('the interrupt was lost')\n")
 
 
+def test_the_workers_take_ctrl_c_as_this_process_does():
+    # Ctrl-C is held while they are forked; each worker restores the mask first, so a Ctrl-C in
+    # a terminal (the whole group) reaches them, a study's runs and a campaign's pool alike
+    _in_a_fresh_process(
+        "import signal\n"
+        "from mfv_jsb.campaign.runner import make_executor\n"
+        "from mfv_jsb.results.forked import map_forked\n"
+        "def held(_=None):\n"
+        "    return signal.SIGINT in signal.pthread_sigmask(signal.SIG_BLOCK, [])\n"
+        "assert map_forked(held, [1, 2], workers=2) == [False, False]\n"
+        "ex, n, close = make_executor(2, None)\n"
+        "assert [ex.submit(held).result() for _ in range(4)] == [False] * 4\n"
+        "close()\n"
+        "assert not held()\n"
+        "print('ok')\n")
+
+
 def test_map_forked_runs_here_in_order_when_forking_is_unsafe():
     import threading
 

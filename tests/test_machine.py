@@ -130,6 +130,35 @@ def test_an_interrupted_run_with_two_workers_is_one_line_exit_130_and_no_worker_
     assert not (out / "s" / COMPLETE).exists()
 
 
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_an_interrupted_campaign_is_one_line_exit_130_and_no_worker_left(tmp_path):
+    # Ctrl-C in a terminal (the whole process group) while the campaign's fork pool flies: its
+    # workers restore the Ctrl-C the pool was forked under (forked.pool_worker_start)
+    text = (ROOT / "scenarios" / "campaign-scenario2.yaml").read_text().replace(
+        "base: scenario2.yaml", f"base: {ROOT / 'scenarios' / 'scenario2.yaml'}")
+    (tmp_path / "c.yaml").write_text(text)
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "mfv_jsb", "campaign", str(tmp_path / "c.yaml"), "--plant",
+                             "jsbsim", "--max-samples", "200", "--workers", "2", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    t0 = time.monotonic()
+    while not (out / "campaign-scenario2" / "results.csv").exists() and proc.poll() is None \
+            and time.monotonic() - t0 < 300:
+        time.sleep(0.05)
+    workers = _children(proc.pid)
+    time.sleep(1.0)                                   # flying
+    os.killpg(proc.pid, signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=120)
+    left = [w for w in workers if _alive(w)]
+    for w in left:
+        os.kill(w, signal.SIGKILL)
+    assert proc.returncode == 130, stdout + stderr
+    assert len(workers) >= 2 and not left, (workers, left)      # the pool (and any helper of it)
+    assert stderr.count("\n") == 1 and "Traceback" not in stderr, stderr
+    assert stderr.startswith("mfv-jsb campaign: interrupted; the rows written are kept"), stderr
+
+
 # ----------------------------------------------------------------------------- bad settings
 
 @pytest.mark.parametrize("args", [["list"], ["validate", "scenario2.yaml"], ["trim"]])
