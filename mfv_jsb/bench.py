@@ -120,8 +120,12 @@ import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from mfv_jsb import bench_parts
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 DURATION_S = 140.0
 BATCH_SIZES = (1, 100, 1000)
@@ -675,7 +679,7 @@ def warm_floor() -> dict[str, float]:
     return {"numba_jsbsim_s": numba_jsbsim, "bare_flight_s": flight, "floor_s": numba_jsbsim + flight}
 
 
-def figure_frame(fig):
+def figure_frame(fig: Figure) -> Figure:
     """``fig`` reduced to its frame, in place: every axes keeps its limits, ticks, labels and
     title, the figure its title; what the runs drew (lines, collections, patches, texts and
     legends) is removed. Returns ``fig``."""
