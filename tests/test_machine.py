@@ -99,30 +99,38 @@ def test_a_really_full_disk_on_the_command_line(tmp_path):
 
 # ----------------------------------------------------------------------------- interrupts
 
+def _from_a_terminal(*args: str) -> subprocess.Popen:
+    """``mfv-jsb ARGS`` in a session of its own, with Ctrl-C at its default, as from a terminal
+    (tests/test_study_workers.py says why: under .ci/run's xdist the child did not act on SIGINT)."""
+    return subprocess.Popen([sys.executable, "-m", "mfv_jsb", *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+
+
+def _interrupt(proc: subprocess.Popen, workers: list[int], group: bool) -> tuple[str, str, list[int]]:
+    """Ctrl-C to ``proc`` (``group``: to every process of its group, as a terminal sends it); its
+    stdout, stderr, and the ``workers`` that outlived it (killed after being listed)."""
+    (os.killpg if group else os.kill)(proc.pid, signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=120)
+    left = [w for w in workers if _alive(w)]
+    for w in left:
+        os.kill(w, signal.SIGKILL)
+    return stdout, stderr, left
+
+
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 @pytest.mark.parametrize("group", [False, True], ids=["parent", "process group"])
 def test_an_interrupted_run_with_two_workers_is_one_line_exit_130_and_no_worker_left(tmp_path, group):
     out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "mfv_jsb", "run", str(study(tmp_path, "jsbsim", 140.0, 4)),
-                             "--out", str(out), "--workers", "2", "--no-figures"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
-                            # Ctrl-C at its default, as from a terminal (tests/test_study_workers.py
-                            # says why: under .ci/run's xdist the child did not act on SIGINT)
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    proc = _from_a_terminal("run", str(study(tmp_path, "jsbsim", 140.0, 4)), "--out", str(out),
+                            "--workers", "2", "--no-figures")
     t0 = time.monotonic()
     while len(_children(proc.pid)) < 2 and proc.poll() is None and time.monotonic() - t0 < 300:
         time.sleep(0.05)
     assert proc.poll() is None, proc.communicate()
     workers = _children(proc.pid)
     time.sleep(0.5)                                   # flying, not starting
-    if group:
-        os.killpg(proc.pid, signal.SIGINT)            # Ctrl-C in a terminal: every process of the group
-    else:
-        os.kill(proc.pid, signal.SIGINT)
-    stdout, stderr = proc.communicate(timeout=120)
-    left = [w for w in workers if _alive(w)]
-    for w in left:
-        os.kill(w, signal.SIGKILL)
+    stdout, stderr, left = _interrupt(proc, workers, group)
     assert proc.returncode == 130, stdout + stderr
     assert stderr.count("\n") == 1 and "Traceback" not in stderr, stderr
     assert stderr.startswith(f"mfv-jsb run: interrupted; {out / 's'} is incomplete")
@@ -138,21 +146,15 @@ def test_an_interrupted_campaign_is_one_line_exit_130_and_no_worker_left(tmp_pat
         "base: scenario2.yaml", f"base: {ROOT / 'scenarios' / 'scenario2.yaml'}")
     (tmp_path / "c.yaml").write_text(text)
     out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "mfv_jsb", "campaign", str(tmp_path / "c.yaml"), "--plant",
-                             "jsbsim", "--max-samples", "200", "--workers", "2", "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    proc = _from_a_terminal("campaign", str(tmp_path / "c.yaml"), "--plant", "jsbsim", "--max-samples", "200",
+                            "--workers", "2", "--out", str(out))
     t0 = time.monotonic()
     while not (out / "campaign-scenario2" / "results.csv").exists() and proc.poll() is None \
             and time.monotonic() - t0 < 300:
         time.sleep(0.05)
     workers = _children(proc.pid)
     time.sleep(1.0)                                   # flying
-    os.killpg(proc.pid, signal.SIGINT)
-    stdout, stderr = proc.communicate(timeout=120)
-    left = [w for w in workers if _alive(w)]
-    for w in left:
-        os.kill(w, signal.SIGKILL)
+    stdout, stderr, left = _interrupt(proc, workers, group=True)
     assert proc.returncode == 130, stdout + stderr
     assert len(workers) >= 2 and not left, (workers, left)      # the pool (and any helper of it)
     assert stderr.count("\n") == 1 and "Traceback" not in stderr, stderr
