@@ -723,7 +723,7 @@ def figure_frame_times(study_file: str, out_dir: str) -> list[float]:
     numbering = study_kind(results)
     times = []
     for key, runs in plots.study_figure_list(results):
-        number = plots.NUMBERING.get(numbering or "", {}).get(key)
+        number = plots.figure_number(key, numbering)
         frame = figure_frame(plots.figure(key, runs, number=number, study_name=study.name))
         t0 = time.perf_counter()
         plots.write_figure(frame, Path(out_dir) / plots.figure_name(key, numbering))

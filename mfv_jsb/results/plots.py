@@ -45,7 +45,7 @@ from mfv_jsb.results.forked import run_forked
 from mfv_jsb.results.labels import controller_label, fault_onsets, run_name
 
 __all__ = ["DPI", "FIGURES", "NUMBERING", "VECTOR_FORMAT", "FigureFiles", "FigureSpec", "Panel",
-           "decimate", "draw_envelope", "draw_faults", "draw_limits", "figure", "figure_files", "figure_name",
+           "decimate", "draw_envelope", "draw_faults", "draw_limits", "figure", "figure_files", "figure_name", "figure_number",
            "has_surfaces", "identical_runs", "markdown_figure", "new_figure", "pixel_columns", "run_colours", "run_label", "study_figure_list", "study_figures", "write_figure",
            "zoom_limit"]
 
@@ -152,10 +152,16 @@ NUMBERING: dict[str, dict[str, int]] = {
 }
 
 
+def figure_number(key: str, numbering: Literal["scenario1", "scenario2"] | None) -> int | None:
+    """The paper's number of figure ``key`` (:data:`NUMBERING`); None without numbering, or for a
+    figure the paper has not for that scenario."""
+    return NUMBERING.get(numbering or "", {}).get(key)
+
+
 def figure_name(key: str, numbering: Literal["scenario1", "scenario2"] | None) -> str:
     """File name of figure ``key``: ``fig04_errors.png`` with the paper's number, else
     ``errors.png`` (no numbering, or a figure the paper has not for that scenario)."""
-    number = NUMBERING.get(numbering or "", {}).get(key)
+    number = figure_number(key, numbering)
     return f"fig{number:02d}_{key}.png" if number is not None else f"{key}.png"
 
 
@@ -664,7 +670,7 @@ def study_figures(
     paths = [out_dir / figure_name(key, numbering) for key, _ in drawn]
 
     def job(key: str, runs: Sequence[RunResult], path: Path) -> Callable[[], FigureFiles]:
-        number = NUMBERING.get(numbering or "", {}).get(key)
+        number = figure_number(key, numbering)
         return lambda: write_figure(figure(key, runs, number=number, study_name=study_name, title=titles), path)
 
     jobs = [job(key, runs, path) for (key, runs), path in zip(drawn, paths)]
