@@ -129,8 +129,10 @@ def test_map_forked_gives_this_process_its_head_start_while_the_workers_work():
                         "print('ok')\n")
 
 
-@pytest.mark.parametrize("share", ["map_forked", "run_forked"])
-def test_a_ctrl_c_while_the_workers_are_forked_is_not_lost(share):
+@pytest.mark.parametrize("call", [
+    "forked.map_forked(lambda x: time.sleep(0.3) or x, [1, 2, 3], workers=2)",
+    "forked.run_forked([lambda: time.sleep(0.3)] * 3, workers=3)"], ids=["map_forked", "run_forked"])
+def test_a_ctrl_c_while_the_workers_are_forked_is_not_lost(call):
     # Python drops an exception raised inside fork's own hooks ("Exception ignored in"); a
     # Ctrl-C landing there (logging's lock release after each fork, 2026-12-21 under .ci/run)
     # was lost and the command flew on. Here the hook itself sends it, at every fork: it must
@@ -143,10 +145,7 @@ def test_a_ctrl_c_while_the_workers_are_forked_is_not_lost(share):
         "real = forked._fork\n"
         "forked._fork = lambda *a, **k: pids.append(real(*a, **k)) or pids[-1]\n"
         "try:\n"
-        f"    if {share!r} == 'map_forked':\n"
-        "        forked.map_forked(lambda x: time.sleep(0.3) or x, [1, 2, 3], workers=2)\n"
-        "    else:\n"
-        "        forked.run_forked([lambda: time.sleep(0.3)] * 3, workers=3)\n"
+        f"    {call}\n"
         "except KeyboardInterrupt:\n"
         "    def reaped(pid):\n"
         "        try:\n"
