@@ -449,15 +449,12 @@ def python_tier_step(plant: str) -> float:
     from mfv_jsb import jit
     from mfv_jsb.loop.simulate import run
 
-    jit.use_python(True)
-    try:
+    with jit.python_path():
         spec = _spec(plant, 20.0)
         run(_spec(plant, 0.0))
         t0 = time.process_time()
         r = run(spec)
         return (time.process_time() - t0) / r.steps
-    finally:
-        jit.use_python(False)
 
 
 #: The targets of issue 23 the bench reports: key, bound, "max" (measured <= bound) or "min".

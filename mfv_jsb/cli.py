@@ -11,9 +11,11 @@ import math
 import os
 import sys
 import tempfile
+from contextlib import nullcontext
 from pathlib import Path
 
 import mfv_jsb
+from mfv_jsb import jit
 from mfv_jsb.checks import positive_int
 from mfv_jsb.results.outdir import FolderError, check_folder
 from mfv_jsb.vehicle.model import TrimError
@@ -618,7 +620,9 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit code (0 done, 1 a run ended early or breached, 2 bad input).
 
     Run as the program (no ``argv``), a command that returns ends the process here
-    (:func:`_exit_now`); a call with ``argv`` returns the code.
+    (:func:`_exit_now`); a call with ``argv`` returns the code, its process back on the tier
+    it was on (a command picks its own, :func:`_enter_tier`; one left on the Python path made
+    whatever that process flew next about 30 x slower).
     """
     args = _parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
@@ -626,7 +630,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if os.environ.get("MFV_JSB_ROOT"):
             project_root()               # a bad override is bad input, before anything is read
-        code = args.func(args)
+        with nullcontext() if argv is None else jit.tier_kept():
+            code = args.func(args)
         if sys.stdout is not None:       # a closed pipe shows here, not at interpreter exit
             sys.stdout.flush()
     except _input_errors() as exc:

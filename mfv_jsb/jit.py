@@ -160,15 +160,23 @@ def use_python(on: bool = True) -> None:
 
 
 @contextmanager
-def python_path() -> Iterator[None]:
-    """The Python path inside a with-block (:func:`use_python`), then the tier before it:
-    for a few steps that must not wait for the compiler (a plugin's probe step)."""
+def tier_kept() -> Iterator[None]:
+    """Whichever tier the with-block puts this process on (:func:`use_python`), the tier
+    before it afterwards: for a command called in a process that goes on (``cli.main(argv)``)."""
     before = _STATE["python"]
-    use_python(True)
     try:
         yield
     finally:
         use_python(before)
+
+
+@contextmanager
+def python_path() -> Iterator[None]:
+    """The Python path inside a with-block (:func:`use_python`), then the tier before it:
+    for a few steps that must not wait for the compiler (a plugin's probe step)."""
+    with tier_kept():
+        use_python(True)
+        yield
 
 
 def python_function(fn):

@@ -5,6 +5,7 @@ from pathlib import Path
 import pytest
 from _pytest.scope import Scope
 
+from mfv_jsb import jit
 from mfv_jsb.vehicle import aero
 from mfv_jsb.vehicle.model import ReducedModel
 
@@ -17,6 +18,22 @@ def aero_data():
 @pytest.fixture(scope="session")
 def paper_model(aero_data):
     return ReducedModel(aero_data)
+
+
+@pytest.fixture(autouse=True)
+def _tier_left_as_found():
+    """Every test leaves its worker on the tier it found (:func:`mfv_jsb.jit.use_python`). A
+    test that left it on the Python path made each later test of that worker fly there: a tiny
+    tuning of tests/test_smc_ppc_ftc.py took 84-115 s in the suite, 3-5 s alone (2026-12-21)."""
+    def name(python: bool) -> str:
+        return "Python" if python else "compiled"
+
+    before = jit.python_tier()
+    yield
+    if (after := jit.python_tier()) != before:
+        jit.use_python(before)
+        pytest.fail(f"the test left this process on the {name(after)} tier; it found it on the "
+                    f"{name(before)} tier")
 
 
 def _module_fixture_instances(item) -> list[tuple]:

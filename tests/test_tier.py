@@ -169,6 +169,31 @@ def test_choice_python_for_small_cold_work_compiled_for_large_or_cached(tmp_path
     assert tier.choose(reduced).tier == tier.COMPILED
 
 
+@needs_jit
+@pytest.mark.parametrize("found", [False, True], ids=["found-compiled", "found-python"])
+def test_a_command_called_in_process_leaves_it_on_the_tier_it_found(found, tmp_path, monkeypatch,
+                                                                    capsys):
+    """``cli.main(argv)`` picks its command's tier, then gives the caller's back. It had left
+    its process on the Python path: every later flight of a pytest worker flew there."""
+    from mfv_jsb.cli import main
+
+    monkeypatch.delenv("MFV_JSB_TIER", raising=False)
+    # an empty cache: Python for validate; a marked one: compiled (nothing is compiled either way)
+    monkeypatch.setattr(jit, "CACHE_DIR", str(tmp_path / "cache"))
+    if found:
+        spec = load_study(ROOT / "scenarios" / "scenario2.yaml").runs[0]
+        tier.mark_compiled(layout_of(spec), spec.plant)
+    jit.use_python(found)
+    try:
+        assert main(["validate", "scenario2.yaml", "-v"]) == 0
+        picked = "compiled" if found else "python"
+        assert f"tier: {picked} (" in capsys.readouterr().err      # it did switch
+        assert jit.python_tier() is found
+    finally:
+        jit.use_python(False)
+    assert not list((tmp_path / "cache").rglob("*.nb[ic]"))
+
+
 TINY = """
 study: {name: tiny, description: one short run}
 seed: 0
