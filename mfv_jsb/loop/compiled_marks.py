@@ -41,12 +41,20 @@ def any_cached() -> bool:
 
 
 def mark_compiled(layout, plant: str) -> None:
-    """Record that ``layout``'s loop flew compiled on ``plant`` (errors ignored: only a hint)."""
+    """Record that ``layout``'s loop flew compiled on ``plant`` (errors ignored: only a hint).
+
+    [choice] A cache that holds a loop holds the kernels every command shares (:func:`any_cached`),
+    the CSV writer (:func:`mfv_jsb.results.csv_text.load_writer`) among them: it is compiled
+    with each new marker's loop, while the command waits for the compiler anyway (3.3 s once).
+    """
     if not jit.ENABLED or jit.python_tier() or jit.CACHE_PROBLEM is not None:
         return
     path = _marker(layout, plant)
     if path is None or path.exists():
         return
+    from mfv_jsb.results.csv_text import load_writer
+
+    load_writer()
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")

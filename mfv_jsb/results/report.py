@@ -29,6 +29,7 @@ from mfv_jsb.mission.faults import BIAS, LOE
 from mfv_jsb.results.breaches import (estimate_intervals, guaranteed_bands, interval_event,
                                      outside_intervals)
 from mfv_jsb.results.atomic import atomic_write_bytes, atomic_write_text
+from mfv_jsb.results.csv_text import csv_rows
 from mfv_jsb.results.metrics import paper_comparison
 from mfv_jsb.loop.simulate import COLUMNS, RunResult
 
@@ -92,11 +93,8 @@ def _timeseries_csv(series: Mapping[str, np.ndarray]) -> str:
     columns = COLUMNS + tuple(c for c in series if c not in COLUMNS)   # block outputs append
     table = np.column_stack([np.asarray(series[c], dtype=float) for c in columns]) \
         if len(series[COLUMNS[0]]) else np.empty((0, len(columns)))
-    # [choice] One %-format over the whole table: the bytes np.savetxt(fmt="%.9g") writes, in
-    # half its time (0.17 -> 0.09 s for a 140 s run; tests/test_report.py holds them equal).
-    rows, cols = table.shape
-    line = ",".join(["%.9g"] * cols) + "\n"
-    return ",".join(columns) + "\n" + (line * rows) % tuple(table.ravel().tolist())
+    # The bytes np.savetxt(fmt="%.9g") writes (tests/test_report.py holds them equal), compiled
+    return ",".join(columns) + "\n" + csv_rows(table)
 
 
 def write_run(

@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from mfv_jsb.results import report
+from mfv_jsb.results.csv_text import load_writer
 from mfv_jsb.results.forked import map_forked, per_job_workers
 from mfv_jsb.results.breaches import FLEW, band_notes, guaranteed_bands
 from mfv_jsb.results.outdir import COMPLETE, LOCK, MARKER, claim, utc_now, write_complete
@@ -220,10 +221,10 @@ def warm_up(specs: Iterable[RunSpec]) -> None:
     """Fly each of ``specs`` for 0 s in this process, before forking workers.
 
     The workers inherit what a run loads on first use (JSBSim, scipy's root finders, the shared
-    kernels and the run's compiled loop): with an empty kernel cache they are compiled once,
-    not once per worker. A 0 s run leaves nothing behind but the trim memo (pure, keyed on its
-    inputs) and launches no numba threads. A run that cannot start is left to be flown, which
-    reports it.
+    kernels, the run's compiled loop and the CSV writer's): with an empty kernel cache they are
+    compiled once, not once per worker. A 0 s run leaves nothing behind but the trim memo (pure,
+    keyed on its inputs) and launches no numba threads. A run that cannot start is left to be
+    flown, which reports it.
 
     [choice] A study warms its first run only: the kernels every loop shares come with it
     (most of a cold first run: 5.5 of 7 s for scenario2 on the reduced plant), and the other
@@ -236,6 +237,7 @@ def warm_up(specs: Iterable[RunSpec]) -> None:
             run(replace(spec, duration_s=0.0), aircraft_data())
         except Exception:                             # noqa: BLE001 - a warm-up, not a result
             pass
+    load_writer()
 
 
 def _import_figures() -> None:
