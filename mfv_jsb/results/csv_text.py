@@ -60,6 +60,14 @@ def _split(a: float) -> tuple[float, float]:
 
 
 @kernel(inline=True)
+def _product_error(a: float, b: float, p: float) -> float:
+    """``a b - p`` for ``p = a * b`` rounded, exactly (Dekker's two-product, no overflow here)."""
+    ah, al = _split(a)
+    bh, bl = _split(b)
+    return ((ah * bh - p) + ah * bl + al * bh) + al * bl
+
+
+@kernel(inline=True)
 def _half_even(n: float, above: float) -> float:
     """``n`` rounded by the sign of ``above`` (the exact fraction less one half): up, down,
     or on a tie (0) to the even one."""
@@ -75,9 +83,7 @@ def _nine_digits(a: float, e10: int, hi: np.ndarray, lo: np.ndarray) -> float:
     if 0 <= k <= 22:                            # 10^k exact: so are the product and its error
         b = hi[k + KMAX]
         p = a * b
-        ah, al = _split(a)
-        bh, bl = _split(b)
-        err = ((ah * bh - p) + ah * bl + al * bh) + al * bl
+        err = _product_error(a, b, p)
         n = math.floor(p)
         d = (p - n) - 0.5                       # exact, a multiple of p's ulp > 2 |err|
         return _half_even(n, d if d != 0.0 else err)
@@ -90,11 +96,9 @@ def _nine_digits(a: float, e10: int, hi: np.ndarray, lo: np.ndarray) -> float:
         elif r >= b:
             n, r = n + 1.0, r - b
         return _half_even(n, 2.0 * r - b)
-    b, c = hi[k + KMAX], lo[k + KMAX]
+    b = hi[k + KMAX]
     p = a * b
-    ah, al = _split(a)
-    bh, bl = _split(b)
-    err = ((ah * bh - p) + ah * bl + al * bh) + al * bl + a * c
+    err = _product_error(a, b, p) + a * lo[k + KMAX]
     n = math.floor(p)
     f = (p - n) + err
     if abs(f - 0.5) < 2.0 ** -40:
