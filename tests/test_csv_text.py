@@ -16,7 +16,7 @@ def _compiled(table: np.ndarray) -> str | None:
     """The kernel's own text of ``table``, None where it leaves the table to Python."""
     table = np.ascontiguousarray(table, dtype=np.float64)
     out = np.empty(table.size * (csv_text.WIDTH + 1) + len(table), dtype=np.uint8)
-    n = csv_text._rows_kernel(table, csv_text._HI, csv_text._LO, np.empty(9, dtype=np.uint8), out)
+    n = csv_text._rows_kernel(table, *csv_text._powers(), np.empty(9, dtype=np.uint8), out)
     return None if n < 0 else out[:n].tobytes().decode("ascii")
 
 

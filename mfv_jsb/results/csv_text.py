@@ -21,8 +21,8 @@ rounded half to even. :func:`_nine_digits` computes ``round(|v| x 10^k)`` for ``
 
 from __future__ import annotations
 
+import functools
 import math
-from fractions import Fraction
 
 import numpy as np
 
@@ -38,8 +38,12 @@ WIDTH = 16
 _COMMA, _NEWLINE, _MINUS, _POINT, _ZERO, _E, _PLUS = (ord(c) for c in ",\n-.0e+")
 
 
+@functools.cache
 def _powers() -> tuple[np.ndarray, np.ndarray]:
-    """``10^k`` for ``k`` in ``[-KMAX, KMAX]`` as (nearest double, nearest double to the rest)."""
+    """``10^k`` for ``k`` in ``[-KMAX, KMAX]`` as (nearest double, nearest double to the rest),
+    built on first use (12 ms: not on the start-up of every command that imports the writer)."""
+    from fractions import Fraction
+
     hi, lo = np.empty(2 * KMAX + 1), np.empty(2 * KMAX + 1)
     for k in range(-KMAX, KMAX + 1):
         exact = Fraction(10) ** k
@@ -47,8 +51,6 @@ def _powers() -> tuple[np.ndarray, np.ndarray]:
         lo[k + KMAX] = float(exact - Fraction(hi[k + KMAX]))
     return hi, lo
 
-
-_HI, _LO = _powers()
 
 
 @kernel(inline=True)
@@ -106,6 +108,32 @@ def _nine_digits(a: float, e10: int, hi: np.ndarray, lo: np.ndarray) -> float:
     return n + 1.0 if f > 0.5 else (n - 1.0 if f < -0.5 else n)
 
 
+@kernel(inline=True)
+def _put_digits(buf: np.ndarray, at: int, value: int, width: int) -> None:
+    """The last ``width`` decimal digits of ``value`` (>= 0), as ASCII, into ``buf[at:at + width]``."""
+    for i in range(width - 1, -1, -1):
+        buf[at + i] = _ZERO + value % 10
+        value //= 10
+
+
+@kernel(inline=True)
+def _put_copy(out: np.ndarray, at: int, digits: np.ndarray, start: int, stop: int) -> int:
+    """``digits[start:stop]`` into ``out`` from ``at``; where it ended."""
+    for i in range(start, stop):
+        out[at] = digits[i]
+        at += 1
+    return at
+
+
+@kernel(inline=True)
+def _put_zeros(out: np.ndarray, at: int, count: int) -> int:
+    """``count`` (none if <= 0) ASCII zeros into ``out`` from ``at``; where they ended."""
+    for _ in range(count):
+        out[at] = _ZERO
+        at += 1
+    return at
+
+
 @kernel
 def _rows_kernel(table: np.ndarray, hi: np.ndarray, lo: np.ndarray, digits: np.ndarray,
                  out: np.ndarray) -> int:
@@ -151,10 +179,7 @@ def _rows_kernel(table: np.ndarray, hi: np.ndarray, lo: np.ndarray, digits: np.n
                 n = _nine_digits(v, e10, hi, lo)
             if not 1e8 <= n < 1e9:
                 return -1
-            d = int(n)
-            for i in range(8, -1, -1):
-                digits[i] = _ZERO + d % 10
-                d //= 10
+            _put_digits(digits, 0, int(n), 9)
             kept = 9                            # significant digits once trailing zeros go
             while kept > 1 and digits[kept - 1] == _ZERO:
                 kept -= 1
@@ -163,37 +188,24 @@ def _rows_kernel(table: np.ndarray, hi: np.ndarray, lo: np.ndarray, digits: np.n
                 at += 1
                 if kept > 1:
                     out[at] = _POINT
-                    at += 1
-                    for i in range(1, kept):
-                        out[at] = digits[i]
-                        at += 1
+                    at = _put_copy(out, at + 1, digits, 1, kept)
                 out[at] = _E
                 out[at + 1] = _MINUS if e10 < 0 else _PLUS
                 x = -e10 if e10 < 0 else e10
                 width = 3 if x >= 100 else 2
-                for i in range(width - 1, -1, -1):
-                    out[at + 2 + i] = _ZERO + x % 10
-                    x //= 10
+                _put_digits(out, at + 2, x, width)
                 at += 2 + width
             elif e10 >= 0:                      # ddd.ddd
-                for i in range(e10 + 1):
-                    out[at] = digits[i] if i < kept else _ZERO
-                    at += 1
-                if kept > e10 + 1:
+                whole = e10 + 1                 # digits before the point
+                at = _put_copy(out, at, digits, 0, min(kept, whole))
+                at = _put_zeros(out, at, whole - kept)
+                if kept > whole:
                     out[at] = _POINT
-                    at += 1
-                    for i in range(e10 + 1, kept):
-                        out[at] = digits[i]
-                        at += 1
+                    at = _put_copy(out, at + 1, digits, whole, kept)
             else:                               # 0.000ddd
                 out[at], out[at + 1] = _ZERO, _POINT
-                at += 2
-                for _ in range(-e10 - 1):
-                    out[at] = _ZERO
-                    at += 1
-                for i in range(kept):
-                    out[at] = digits[i]
-                    at += 1
+                at = _put_zeros(out, at + 2, -e10 - 1)
+                at = _put_copy(out, at, digits, 0, kept)
         out[at] = _NEWLINE
         at += 1
     return at
@@ -226,7 +238,7 @@ def csv_rows(table: np.ndarray) -> str:
     if jit.python_tier() or not table.size:
         return python_rows(table)
     out = np.empty(table.size * (WIDTH + 1) + len(table), dtype=np.uint8)
-    n = _rows_kernel(table, _HI, _LO, np.empty(9, dtype=np.uint8), out)
+    n = _rows_kernel(table, *_powers(), np.empty(9, dtype=np.uint8), out)
     return python_rows(table) if n < 0 else out[:n].tobytes().decode("ascii")
 
 
